@@ -1,0 +1,9 @@
+# agents: see the folder's README in docs/. Sources are globbed.
+file(GLOB ISC3_AGENTS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(ISC3_AGENTS_SOURCES)
+  add_library(isc3_agents STATIC ${ISC3_AGENTS_SOURCES})
+  target_link_libraries(isc3_agents PUBLIC isc3_core)
+else()
+  add_library(isc3_agents INTERFACE)
+  target_link_libraries(isc3_agents INTERFACE isc3_core)
+endif()

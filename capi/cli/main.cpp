@@ -1,0 +1,86 @@
+// isc3: the command-line tool. Exit codes: 0 success, 1 failure, 2 bad usage; errors are one line.
+#include <cstdio>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "capi/cli/commands.hpp"
+#include "core/error.hpp"
+#include "core/progress.hpp"
+#include "isc3_paths.hpp"
+
+using namespace isc3;
+
+int main(int argc, char** argv) {
+  CLI::App app{"isc3: teleoperation with semantic communication (ISC3) - data, training, evaluation, rendering"};
+  app.set_version_flag("--version", std::string("isc3 ") + ISC3_VERSION_STRING);
+  app.require_subcommand(1);
+  cli::Global g;
+  app.add_option("--config", g.config_path, "TOML configuration file (see `isc3 config --defaults`)")->check(CLI::ExistingFile);
+  app.add_flag("--progress", g.progress, "show progress lines even when stdout is not a terminal");
+
+  // config
+  auto* config = app.add_subcommand("config", "print or check the configuration");
+  bool defaults = false, check = false;
+  config->add_flag("--defaults", defaults, "print the full default configuration as TOML");
+  config->add_flag("--check", check, "validate the file given with --config and print it resolved");
+
+  // data
+  auto* data = app.add_subcommand("data", "operator trajectories: generate synthetic data, statistics");
+  data->require_subcommand(1);
+  auto* gen = data->add_subcommand("generate", "write a synthetic operator dataset (train/ and test/ CSV files)");
+  cli::DataGenerateArgs ga;
+  gen->add_option("--out", ga.out_dir, "output directory")->required();
+  gen->add_option("--samples", ga.samples, "total samples, train + test (default: [data] train_samples + test_samples)")
+      ->check(CLI::Range(int64_t{1}, int64_t{1000000000}));
+  gen->add_option("--seed", ga.seed, "seed (default: the config's seed)");
+  gen->add_option("--kind", ga.kind, "what the operator draws")->check(CLI::IsMember({"text", "shapes", "gestures", "mixed"}));
+  gen->add_flag("--paper-size", ga.paper_size, "the paper's size: 700 000 train + 120 000 test samples");
+  gen->add_option("--test-fraction", ga.test_fraction, "share of samples in test/ (default: from [data])")
+      ->check(CLI::Range(0.0, 0.9));
+  auto* stats = data->add_subcommand("stats", "statistics of trajectory CSV files (t,x,y,z in s and Touch mm)");
+  std::vector<std::string> stat_files;
+  bool stats_json = false;
+  stats->add_option("files", stat_files, "CSV files or directories")->required();
+  stats->add_flag("--json", stats_json, "print JSON instead of a table");
+
+  // demo: the main job
+  auto* demo = app.add_subcommand("demo", "the main job on built-in defaults: data, models, evaluation, pictures");
+  cli::DemoArgs da;
+  demo->add_option("--out", da.out_dir, "output directory")->capture_default_str();
+  demo->add_option("--seed", da.seed, "seed (default: the config's seed)");
+  demo->add_flag("--quick", da.quick, "a small run (for smoke tests)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "isc3: %s (see --help)\n", e.what());
+    return 2;
+  }
+
+  try {
+    Progress::set_forced(g.progress);
+    if (config->parsed()) {
+      if (defaults) return cli::config_defaults();
+      if (check) return cli::config_check(g);
+      std::fprintf(stderr, "isc3 config: give --defaults or --check (see --help)\n");
+      return 2;
+    }
+    if (gen->parsed()) return cli::data_generate(g, ga);
+    if (stats->parsed()) return cli::data_stats(g, stat_files, stats_json);
+    if (demo->parsed()) return cli::demo(g, da);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "isc3: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "isc3: internal error: %s\n", e.what());
+    return 1;
+  }
+  return 2;
+}

@@ -1,0 +1,364 @@
+#include "core/config.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "core/error.hpp"
+
+namespace isc3 {
+namespace {
+
+// One visitor walks every field: printing, parsing and listing share this single table.
+// field(section, name, ref, lo, hi, doc): numeric ranges are inclusive.
+template <class V>
+void visit(Config& c, V& v) {
+  v.field("", "seed", c.seed, 0.0, 1.8446744073709552e19, "master seed; every random stream derives from it");
+
+  auto& t = c.time;
+  v.field("time", "slot_hz", t.slot_hz, 1.0, 10000.0, "operator samples per second (one slot each)");
+  v.field("time", "substeps", t.substeps, 1, 100, "physics steps per slot");
+
+  auto& s = c.spaces;
+  v.field("spaces", "touch_lo_mm", s.touch_lo_mm, -1e4, 1e4, "Touch box lower corner (mm)");
+  v.field("spaces", "touch_hi_mm", s.touch_hi_mm, -1e4, 1e4, "Touch box upper corner (mm)");
+  v.field("spaces", "panda_lo_mm", s.panda_lo_mm, -1e4, 1e4, "Panda box lower corner (mm, workspace frame)");
+  v.field("spaces", "panda_hi_mm", s.panda_hi_mm, -1e4, 1e4, "Panda box upper corner (mm, workspace frame)");
+  v.field("spaces", "workspace_origin_m", s.workspace_origin_m, -2.0, 2.0, "workspace origin in the robot base frame (m)");
+
+  v.field("sensing", "sigma_s_mm", c.sensing.sigma_s_mm, 0.0, 100.0, "sensing noise std per axis (mm)");
+
+  auto& ch = c.channel;
+  v.field("channel", "psnr_db", ch.psnr_db, -20.0, 120.0, "PSNR of the link (dB); sigma^2 = 480000 mm^2 / 10^(PSNR/10)");
+  v.field("channel", "train_psnr_lo_db", ch.train_psnr_lo_db, -20.0, 120.0, "training PSNR range, low end (dB)");
+  v.field("channel", "train_psnr_hi_db", ch.train_psnr_hi_db, -20.0, 120.0, "training PSNR range, high end (dB)");
+  v.choice("channel", "loss_model", ch.loss_model, {"none", "bernoulli", "gilbert_elliott"}, "packet loss model");
+  v.field("channel", "loss_p", ch.loss_p, 0.0, 1.0, "Bernoulli loss probability per packet");
+  v.field("channel", "ge_p_good_to_bad", ch.ge_p_good_to_bad, 0.0, 1.0, "Gilbert-Elliott P(good -> bad) per slot");
+  v.field("channel", "ge_p_bad_to_good", ch.ge_p_bad_to_good, 0.0, 1.0, "Gilbert-Elliott P(bad -> good) per slot");
+  v.field("channel", "ge_loss_good", ch.ge_loss_good, 0.0, 1.0, "loss probability in the good state");
+  v.field("channel", "ge_loss_bad", ch.ge_loss_bad, 0.0, 1.0, "loss probability in the bad state");
+  v.field("channel", "delay_slots", ch.delay_slots, 0, 1000, "constant delivery delay (slots)");
+  v.field("channel", "disturbance", ch.disturbance, "random force on the hand, std scaled with sigma");
+  v.field("channel", "disturbance_n_per_mm", ch.disturbance_n_per_mm, 0.0, 100.0, "force std (N) per mm of sigma");
+
+  v.field("reward", "delta_l_mm", c.reward.delta_l_mm, 1e-6, 1e4, "Huber threshold delta_l (mm)");
+  v.field("reward", "delta_u_mm", c.reward.delta_u_mm, 1e-6, 1e4, "control-error bound delta_u (mm), > delta_l");
+
+  auto& k = c.control;
+  v.field("control", "k_max", k.k_max, 0.0, 1000.0, "maximum control gain K_max (1/s)");
+  v.field("control", "fixed_gain", k.fixed_gain, 0.0, 1000.0, "gain of fixed-gain schemes (1/s)");
+  v.field("control", "v_max_m_s", k.v_max_m_s, 0.0, 10.0, "Cartesian speed limit of the hand (m/s)");
+  v.field("control", "a_max_m_s2", k.a_max_m_s2, 0.0, 100.0, "Cartesian acceleration limit of the hand (m/s^2)");
+  v.field("control", "feedforward", k.feedforward, "add the receiver's velocity estimate to the P command");
+
+  auto& e = c.episode;
+  v.field("episode", "warmup_slots", e.warmup_slots, 0, 100000, "T: slots with a_i = 1 at the start of an episode");
+  v.field("episode", "length_slots", e.length_slots, 1, 100000000, "slots per episode, warm-up included");
+  v.field("episode", "max_steps", e.max_steps, 0, 100000000, "truncation limit in slots (0 = none)");
+
+  auto& f = c.sfe;
+  v.field("sfe", "velocity_scale_mm", f.velocity_scale_mm, 1e-6, 1e4, "velocities (mm/slot) are divided by this before MINE");
+  v.field("sfe", "lr", f.lr, 1e-7, 1.0, "Adam learning rate");
+  v.field("sfe", "batch", f.batch, 1, 1000000, "batch size");
+  v.field("sfe", "steps", f.steps, 1, 100000000, "training steps");
+  v.field("sfe", "ema_gamma", f.ema_gamma, 1e-6, 1.0, "moving-average weight for E[e^T]");
+
+  auto& r = c.sfr;
+  v.field("sfr", "history", r.history, 1, 10000, "T: input window (slots)");
+  v.field("sfr", "horizon", r.horizon, 1, 10000, "M: predicted slots");
+  v.field("sfr", "layers", r.layers, 1, 16, "LSTM layers in encoder and decoder");
+  v.field("sfr", "hidden", r.hidden, 1, 4096, "LSTM hidden units");
+  v.field("sfr", "velocity_scale_mm", r.velocity_scale_mm, 1e-6, 1e4, "velocities (mm/slot) are divided by this");
+  v.field("sfr", "lr", r.lr, 1e-7, 1.0, "Adam learning rate");
+  v.field("sfr", "batch", r.batch, 1, 1000000, "batch size");
+  v.field("sfr", "steps", r.steps, 1, 100000000, "training steps");
+
+  auto& a = c.agents;
+  v.field("agents", "gamma", a.gamma, 0.0, 1.0, "discount factor");
+  v.field("agents", "lr", a.lr, 1e-7, 1.0, "Adam learning rate");
+  v.field("agents", "polyak_rho", a.polyak_rho, 0.0, 1.0, "target update weight: theta' <- rho theta + (1-rho) theta'");
+  v.field("agents", "batch", a.batch, 1, 1000000, "minibatch size");
+  v.field("agents", "replay", a.replay, 1, 100000000, "replay buffer capacity (transitions)");
+  v.field("agents", "updates_per_episode", a.updates_per_episode, 0, 100000, "N_u");
+  v.field("agents", "eps_start", a.eps_start, 0.0, 1.0, "initial epsilon");
+  v.field("agents", "eps_decay", a.eps_decay, 0.0, 1.0, "epsilon decrement per episode");
+  v.field("agents", "eps_min", a.eps_min, 0.0, 1.0, "epsilon floor");
+  v.field("agents", "p_a", a.p_a, 0.0, 1.0, "exploration draws a ~ B(p_a)");
+  v.field("agents", "td3_policy_noise_var", a.td3_policy_noise_var, 0.0, 10.0, "target policy noise variance sigma_pi^2");
+  v.field("agents", "td3_noise_clip", a.td3_noise_clip, 0.0, 10.0, "target policy noise clip");
+  v.field("agents", "td3_policy_delay", a.td3_policy_delay, 1, 1000, "tau_d: critic updates per actor/target update");
+  v.field("agents", "td3_expl_var", a.td3_expl_var, 0.0, 10.0, "exploration noise variance delta_a^2");
+  v.field("agents", "td3_expl_decay", a.td3_expl_decay, 0.0, 1.0, "eta_a: exploration variance decay per episode");
+  v.field("agents", "episodes", a.episodes, 1, 100000000, "training episodes");
+
+  auto& o = c.op;
+  v.choice("operator", "kind", o.kind, {"text", "shapes", "gestures", "mixed"}, "what the synthetic operator draws");
+  v.field("operator", "speed_lo_mm_s", o.speed_lo_mm_s, 0.1, 10000.0, "slowest stroke peak speed (mm/s)");
+  v.field("operator", "speed_hi_mm_s", o.speed_hi_mm_s, 0.1, 10000.0, "fastest stroke peak speed (mm/s)");
+  v.field("operator", "tremor_rms_mm", o.tremor_rms_mm, 0.0, 10.0, "physiological tremor RMS (mm)");
+  v.field("operator", "tremor_lo_hz", o.tremor_lo_hz, 0.1, 59.0, "tremor band, low edge (Hz)");
+  v.field("operator", "tremor_hi_hz", o.tremor_hi_hz, 0.1, 59.0, "tremor band, high edge (Hz)");
+  v.field("operator", "drift_mm_s", o.drift_mm_s, 0.0, 100.0, "slow drift speed scale (mm/s)");
+  v.field("operator", "pause_prob", o.pause_prob, 0.0, 1.0, "probability of a pause after a stroke");
+
+  v.field("data", "train_samples", c.data.train_samples, 1, 100000000, "training samples (paper: 700000)");
+  v.field("data", "test_samples", c.data.test_samples, 1, 100000000, "test samples (paper: 120000)");
+}
+
+std::string fmt_double(double x) {
+  char buf[64];
+  auto [p, ec] = std::to_chars(buf, buf + sizeof buf, x);
+  std::string s(buf, p);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // keep it a TOML float
+  return s;
+}
+
+std::string key_of(std::string_view section, std::string_view name) {
+  return section.empty() ? std::string(name) : std::string(section) + "." + std::string(name);
+}
+
+struct Printer {
+  std::ostringstream out;
+  bool comments;
+  std::string current = "";
+  void header(std::string_view section, std::string_view doc) {
+    if (section != current) {
+      out << "\n[" << section << "]\n";
+      current = section;
+    }
+    if (comments) out << "# " << doc << "\n";
+  }
+  void field(std::string_view sec, std::string_view name, double& x, double lo, double hi, std::string_view doc) {
+    std::ostringstream d;
+    d << doc << "; range [" << lo << ", " << hi << "]";
+    header(sec, d.str());
+    out << name << " = " << fmt_double(x) << "\n";
+  }
+  void field(std::string_view sec, std::string_view name, int64_t& x, int64_t lo, int64_t hi, std::string_view doc) {
+    std::ostringstream d;
+    d << doc << "; integer in [" << lo << ", " << hi << "]";
+    header(sec, d.str());
+    out << name << " = " << x << "\n";
+  }
+  void field(std::string_view sec, std::string_view name, uint64_t& x, double, double, std::string_view doc) {
+    header(sec, std::string(doc) + "; integer >= 0");
+    out << name << " = " << x << "\n";
+  }
+  void field(std::string_view sec, std::string_view name, bool& x, std::string_view doc) {
+    header(sec, std::string(doc) + "; true or false");
+    out << name << " = " << (x ? "true" : "false") << "\n";
+  }
+  void field(std::string_view sec, std::string_view name, Vec3d& x, double lo, double hi, std::string_view doc) {
+    std::ostringstream d;
+    d << doc << "; 3 numbers in [" << lo << ", " << hi << "]";
+    header(sec, d.str());
+    out << name << " = [" << fmt_double(x[0]) << ", " << fmt_double(x[1]) << ", " << fmt_double(x[2]) << "]\n";
+  }
+  void choice(std::string_view sec, std::string_view name, std::string& x, std::initializer_list<const char*> ch,
+              std::string_view doc) {
+    std::string d = std::string(doc) + "; one of";
+    for (auto* c : ch) d += std::string(" ") + c;
+    header(sec, d);
+    out << name << " = \"" << x << "\"\n";
+  }
+};
+
+struct Lister {
+  std::vector<std::string> keys;
+  template <class T, class... R>
+  void field(std::string_view sec, std::string_view name, T&, R&&...) { keys.push_back(key_of(sec, name)); }
+  void choice(std::string_view sec, std::string_view name, std::string&, std::initializer_list<const char*>,
+              std::string_view) {
+    keys.push_back(key_of(sec, name));
+  }
+};
+
+struct Parser {
+  const toml::table& root;
+  std::string source;
+  std::set<std::string> known;
+
+  std::string where(const toml::node& n) const {
+    const auto& src = n.source();
+    return source + ":" + std::to_string(src.begin.line);
+  }
+  const toml::node* find(std::string_view sec, std::string_view name) {
+    known.insert(key_of(sec, name));
+    if (sec.empty()) return root.get(name);
+    const toml::node* s = root.get(sec);
+    if (!s || !s->is_table()) return nullptr;
+    return s->as_table()->get(name);
+  }
+  [[noreturn]] void fail(const toml::node& n, std::string_view sec, std::string_view name, const std::string& msg) {
+    throw Error(where(n) + ": " + key_of(sec, name) + " " + msg);
+  }
+  double number(const toml::node& n, std::string_view sec, std::string_view name) {
+    if (auto v = n.as_floating_point()) return v->get();
+    if (auto v = n.as_integer()) return static_cast<double>(v->get());
+    fail(n, sec, name, "must be a number");
+  }
+  static std::string num_str(double x) {
+    std::ostringstream o;
+    o << x;
+    return o.str();
+  }
+  void check_range(const toml::node& n, std::string_view sec, std::string_view name, double x, double lo, double hi) {
+    if (!std::isfinite(x) || x < lo || x > hi)
+      fail(n, sec, name, "= " + num_str(x) + " is out of range [" + num_str(lo) + ", " + num_str(hi) + "]");
+  }
+  void field(std::string_view sec, std::string_view name, double& x, double lo, double hi, std::string_view) {
+    const toml::node* n = find(sec, name);
+    if (!n) return;
+    double v = number(*n, sec, name);
+    check_range(*n, sec, name, v, lo, hi);
+    x = v;
+  }
+  void field(std::string_view sec, std::string_view name, int64_t& x, int64_t lo, int64_t hi, std::string_view) {
+    const toml::node* n = find(sec, name);
+    if (!n) return;
+    auto v = n->as_integer();
+    if (!v) fail(*n, sec, name, "must be an integer");
+    if (v->get() < lo || v->get() > hi)
+      fail(*n, sec, name,
+           "= " + std::to_string(v->get()) + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    x = v->get();
+  }
+  void field(std::string_view sec, std::string_view name, uint64_t& x, double, double, std::string_view) {
+    const toml::node* n = find(sec, name);
+    if (!n) return;
+    auto v = n->as_integer();
+    if (!v) fail(*n, sec, name, "must be an integer");
+    if (v->get() < 0) fail(*n, sec, name, "= " + std::to_string(v->get()) + " must be >= 0");
+    x = static_cast<uint64_t>(v->get());
+  }
+  void field(std::string_view sec, std::string_view name, bool& x, std::string_view) {
+    const toml::node* n = find(sec, name);
+    if (!n) return;
+    auto v = n->as_boolean();
+    if (!v) fail(*n, sec, name, "must be true or false");
+    x = v->get();
+  }
+  void field(std::string_view sec, std::string_view name, Vec3d& x, double lo, double hi, std::string_view) {
+    const toml::node* n = find(sec, name);
+    if (!n) return;
+    auto arr = n->as_array();
+    if (!arr || arr->size() != 3) fail(*n, sec, name, "must be an array of 3 numbers");
+    Vec3d out{};
+    for (size_t i = 0; i < 3; ++i) {
+      out[i] = number(*arr->get(i), sec, name);
+      check_range(*n, sec, name, out[i], lo, hi);
+    }
+    x = out;
+  }
+  void choice(std::string_view sec, std::string_view name, std::string& x, std::initializer_list<const char*> ch,
+              std::string_view) {
+    const toml::node* n = find(sec, name);
+    if (!n) return;
+    auto v = n->as_string();
+    if (!v) fail(*n, sec, name, "must be a string");
+    std::string allowed;
+    for (auto* c : ch) {
+      if (v->get() == c) {
+        x = v->get();
+        return;
+      }
+      allowed += std::string(allowed.empty() ? "" : ", ") + c;
+    }
+    fail(*n, sec, name, "= \"" + v->get() + "\" is not one of: " + allowed);
+  }
+
+  void reject_unknown() {
+    for (const auto& [k, node] : root) {
+      std::string key(k.str());
+      if (node.is_table()) {
+        for (const auto& [k2, node2] : *node.as_table()) {
+          std::string full = key + "." + std::string(k2.str());
+          if (!known.count(full)) throw Error(where(node2) + ": unknown key '" + full + "'");
+        }
+      } else if (!known.count(key)) {
+        throw Error(where(node) + ": unknown key '" + key + "'");
+      }
+    }
+  }
+};
+
+}  // namespace
+
+Config Config::from_toml(std::string_view text, std::string_view source) {
+  toml::table tbl;
+  try {
+    tbl = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw Error(std::string(source) + ":" + std::to_string(e.source().begin.line) + ": TOML syntax error: " +
+                std::string(e.description()));
+  }
+  Config c;
+  Parser p{tbl, std::string(source), {}};
+  // Sections must be tables.
+  visit(c, p);
+  std::set<std::string> sections;
+  for (auto& k : p.known)
+    if (auto dot = k.find('.'); dot != std::string::npos) sections.insert(k.substr(0, dot));
+  for (const auto& [k, node] : tbl) {
+    std::string key(k.str());
+    if (sections.count(key) && !node.is_table())
+      throw Error(p.where(node) + ": '" + key + "' must be a table ([" + key + "])");
+  }
+  p.reject_unknown();
+  c.validate();
+  return c;
+}
+
+Config Config::from_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot open config file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return from_toml(ss.str(), path);
+}
+
+std::string Config::to_toml(bool with_comments) const {
+  Config copy = *this;
+  Printer p;
+  p.comments = with_comments;
+  if (with_comments)
+    p.out << "# isc3 configuration. Every key is optional; missing keys keep these defaults.\n"
+             "# Units: mm, s, dB unless a name says otherwise.\n";
+  visit(copy, p);
+  return p.out.str();
+}
+
+void Config::validate() const {
+  auto need = [](bool ok, const std::string& msg) {
+    if (!ok) throw Error("config: " + msg);
+  };
+  for (int i = 0; i < 3; ++i) {
+    need(spaces.touch_lo_mm[i] < spaces.touch_hi_mm[i], "spaces.touch_lo_mm must be below spaces.touch_hi_mm on every axis");
+    need(spaces.panda_lo_mm[i] < spaces.panda_hi_mm[i], "spaces.panda_lo_mm must be below spaces.panda_hi_mm on every axis");
+  }
+  need(channel.train_psnr_lo_db <= channel.train_psnr_hi_db, "channel.train_psnr_lo_db must be <= channel.train_psnr_hi_db");
+  need(reward.delta_l_mm < reward.delta_u_mm,
+       "reward.delta_l_mm = " + std::to_string(reward.delta_l_mm) + " must be below reward.delta_u_mm = " +
+           std::to_string(reward.delta_u_mm));
+  need(control.fixed_gain <= control.k_max, "control.fixed_gain must be <= control.k_max");
+  need(op.speed_lo_mm_s <= op.speed_hi_mm_s, "operator.speed_lo_mm_s must be <= operator.speed_hi_mm_s");
+  need(op.tremor_lo_hz < op.tremor_hi_hz, "operator.tremor_lo_hz must be below operator.tremor_hi_hz");
+  need(op.tremor_hi_hz < time.slot_hz / 2, "operator.tremor_hi_hz must be below the Nyquist rate time.slot_hz/2");
+  need(agents.eps_min <= agents.eps_start, "agents.eps_min must be <= agents.eps_start");
+  need(episode.warmup_slots < episode.length_slots, "episode.warmup_slots must be below episode.length_slots");
+}
+
+std::vector<std::string> config_keys() {
+  Config c;
+  Lister l;
+  visit(c, l);
+  return l.keys;
+}
+
+}  // namespace isc3

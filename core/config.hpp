@@ -1,0 +1,151 @@
+#pragma once
+// The one configuration of isc3: every default of SPEC.md in one place (config.cpp, visit()).
+// TOML file format; unknown keys and out-of-range values are errors that name the key, the value,
+// the allowed range and the line. `isc3 config --defaults` prints the full default file.
+//
+// Units: SI inside the code, except where a field name says otherwise (`_mm`, `_db`, `_slots`).
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace isc3 {
+
+using Vec3d = std::array<double, 3>;
+
+struct TimeConfig {
+  double slot_hz = 120.0;  // operator sample rate = one slot
+  int64_t substeps = 10;   // physics steps per slot (1200 Hz)
+};
+
+struct SpacesConfig {
+  Vec3d touch_lo_mm{-105, -100, -220};
+  Vec3d touch_hi_mm{263, 150, 100};
+  Vec3d panda_lo_mm{-200, -200, 0};
+  Vec3d panda_hi_mm{200, 200, 400};
+  Vec3d workspace_origin_m{0.45, 0.0, 0.10};  // Panda-space mm origin in the robot base frame
+};
+
+struct SensingConfig {
+  double sigma_s_mm = 0.025;  // pen resolution, per axis
+};
+
+struct ChannelConfig {
+  double psnr_db = 30.0;           // evaluation default; training draws from [train_psnr_lo, hi]
+  double train_psnr_lo_db = 10.0;
+  double train_psnr_hi_db = 50.0;
+  std::string loss_model = "none";  // none | bernoulli | gilbert_elliott
+  double loss_p = 0.0;              // Bernoulli loss probability
+  double ge_p_good_to_bad = 0.01;   // Gilbert-Elliott transition probabilities per slot
+  double ge_p_bad_to_good = 0.25;
+  double ge_loss_good = 0.0;        // loss probability in each state
+  double ge_loss_bad = 0.8;
+  int64_t delay_slots = 0;          // constant delivery delay d
+  bool disturbance = false;         // random force on the hand scaled with sigma
+  double disturbance_n_per_mm = 0.05;  // force std (N) per mm of channel sigma
+};
+
+struct RewardConfig {
+  double delta_l_mm = 5.0;
+  double delta_u_mm = 20.0;
+};
+
+struct ControlConfig {
+  double k_max = 30.0;          // s^-1
+  double fixed_gain = 15.0;     // s^-1, for fixed-gain schemes
+  double v_max_m_s = 1.7;       // Panda Cartesian translation limits
+  double a_max_m_s2 = 13.0;
+  bool feedforward = false;     // v = V_rx/dt + K (x~ - x̄)
+};
+
+struct EpisodeConfig {
+  int64_t warmup_slots = 80;    // T: a_i = 1 during warm-up
+  int64_t length_slots = 1200;  // slots per episode (trajectory segment), warm-up included
+  int64_t max_steps = 0;        // truncation limit, 0 = none
+};
+
+struct SfeConfig {
+  double velocity_scale_mm = 5.0;  // V / scale enters the MINE network
+  double lr = 1e-3;
+  int64_t batch = 512;
+  int64_t steps = 3000;
+  double ema_gamma = 0.01;         // moving-average weight of E[e^T] for the bias correction
+};
+
+struct SfrConfig {
+  int64_t history = 80;    // T
+  int64_t horizon = 20;    // M
+  int64_t layers = 3;
+  int64_t hidden = 64;
+  double velocity_scale_mm = 5.0;
+  double lr = 1e-3;
+  int64_t batch = 64;
+  int64_t steps = 2000;
+};
+
+struct AgentsConfig {
+  double gamma = 0.99;
+  double lr = 1e-3;
+  double polyak_rho = 0.005;
+  int64_t batch = 1024;
+  int64_t replay = 1000000;
+  int64_t updates_per_episode = 20;  // N_u
+  double eps_start = 1.0;
+  double eps_decay = 7e-4;
+  double eps_min = 0.05;
+  double p_a = 0.4;                  // exploration a ~ B(p_a)
+  double td3_policy_noise_var = 0.2;
+  double td3_noise_clip = 0.1;
+  int64_t td3_policy_delay = 3;
+  double td3_expl_var = 0.2;
+  double td3_expl_decay = 0.999;
+  int64_t episodes = 300;
+};
+
+struct OperatorConfig {
+  std::string kind = "mixed";        // text | shapes | gestures | mixed
+  double speed_lo_mm_s = 20.0;
+  double speed_hi_mm_s = 200.0;
+  double tremor_rms_mm = 0.1;
+  double tremor_lo_hz = 8.0;
+  double tremor_hi_hz = 12.0;
+  double drift_mm_s = 0.5;           // slow drift speed scale
+  double pause_prob = 0.15;          // chance of a pause after a stroke
+};
+
+struct DataConfig {
+  int64_t train_samples = 60000;     // paper size: 700000 (use --samples)
+  int64_t test_samples = 12000;      // paper size: 120000
+};
+
+struct Config {
+  uint64_t seed = 1;
+  TimeConfig time;
+  SpacesConfig spaces;
+  SensingConfig sensing;
+  ChannelConfig channel;
+  RewardConfig reward;
+  ControlConfig control;
+  EpisodeConfig episode;
+  SfeConfig sfe;
+  SfrConfig sfr;
+  AgentsConfig agents;
+  OperatorConfig op;
+  DataConfig data;
+
+  double dt() const { return 1.0 / time.slot_hz; }
+
+  // Parse TOML text (keys not given keep their defaults). `source` names the file in messages.
+  static Config from_toml(std::string_view text, std::string_view source = "<string>");
+  static Config from_file(const std::string& path);
+  // The whole configuration as TOML, with a comment per key (units, range).
+  std::string to_toml(bool with_comments = true) const;
+  // Cross-field checks (lo < hi, ...). Throws isc3::Error.
+  void validate() const;
+};
+
+// Every key as "section.name" (for docs and tests).
+std::vector<std::string> config_keys();
+
+}  // namespace isc3

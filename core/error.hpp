@@ -1,0 +1,14 @@
+#pragma once
+// The one exception type of isc3. Messages say what went wrong and where (file:line, field, range).
+// Exceptions never cross the C ABI: capi/ turns them into status codes and isc3_last_error().
+#include <stdexcept>
+#include <string>
+
+namespace isc3 {
+
+class Error : public std::runtime_error {
+ public:
+  explicit Error(const std::string& what) : std::runtime_error(what) {}
+};
+
+}  // namespace isc3

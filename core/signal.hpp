@@ -1,0 +1,111 @@
+#pragma once
+// The signal chain of one slot (SPEC §2-4): Touch -> Panda mapping, sensing and channel noise,
+// packet loss and delay, the Huber error, the update reward and the evaluation metrics.
+// Positions here are in millimetres (Panda space unless a name says touch).
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/config.hpp"
+#include "core/rng.hpp"
+
+namespace isc3 {
+
+using Vec3 = Eigen::Vector3d;
+
+inline Vec3 to_vec(const Vec3d& a) { return Vec3(a[0], a[1], a[2]); }
+
+// Per-axis linear map of the Touch box onto the Panda box (paper eq. touch2panda).
+class TouchToPanda {
+ public:
+  TouchToPanda(const Vec3& touch_lo, const Vec3& touch_hi, const Vec3& panda_lo, const Vec3& panda_hi);
+  explicit TouchToPanda(const SpacesConfig& s);
+  Vec3 map(const Vec3& touch_mm) const { return panda_lo_ + scale_.cwiseProduct(touch_mm - touch_lo_); }
+  Vec3 unmap(const Vec3& panda_mm) const { return touch_lo_ + (panda_mm - panda_lo_).cwiseQuotient(scale_); }
+  const Vec3& scale() const { return scale_; }  // Panda mm per Touch mm, per axis
+  const Vec3& panda_lo() const { return panda_lo_; }
+  const Vec3& panda_hi() const { return panda_hi_; }
+
+ private:
+  Vec3 touch_lo_, panda_lo_, panda_hi_, scale_;
+};
+
+// ||x_b,u - x_b,l||^2 of the Panda box (480 000 mm^2 for the default box).
+double panda_range_sq_mm2(const SpacesConfig& s);
+// Per-axis total noise variance sigma^2 (mm^2) for a PSNR: sigma^2 = range^2 / 10^(PSNR/10).
+double sigma2_from_psnr(double psnr_db, double range_sq_mm2 = 480000.0);
+double psnr_from_sigma2(double sigma2_mm2, double range_sq_mm2 = 480000.0);
+// The channel's share: sigma_c^2 = sigma^2 - sigma_s^2 (never negative).
+double channel_sigma2(double total_sigma2_mm2, double sigma_s_mm);
+
+// Huber error v(e) with threshold delta_l (paper eq. error).
+double huber(double e, double delta_l);
+// Update-agent reward (paper eq. reward): -v if sent, c2 (c1 - v) if not.
+struct UpdateReward {
+  double delta_l, delta_u, c1, c2;
+  UpdateReward(double delta_l_mm, double delta_u_mm);
+  explicit UpdateReward(const RewardConfig& r) : UpdateReward(r.delta_l_mm, r.delta_u_mm) {}
+  double operator()(int a, double e) const;
+};
+
+// The link from Tx to Rx: AWGN, optional Bernoulli or Gilbert-Elliott losses, constant delay.
+// Each slot: send(a, x) with what the Tx decided; returns what reaches the Rx in this slot, if anything.
+class Channel {
+ public:
+  struct Packet {
+    Vec3 value_mm;     // x_r = x̂_b + ε_c
+    int64_t sent_slot; // slot the Tx sent it in
+  };
+  Channel(const ChannelConfig& cfg, double channel_sigma_mm, Rng rng);
+  void reset();
+  std::optional<Packet> step(bool send, const Vec3& x_hat_b_mm);
+  double sigma_mm() const { return sigma_mm_; }
+  void set_sigma_mm(double s) { sigma_mm_ = s; }
+  bool bad_state() const { return bad_; }
+  int64_t slot() const { return slot_; }
+  int64_t lost() const { return lost_; }
+
+ private:
+  bool drop();
+  ChannelConfig cfg_;
+  double sigma_mm_;
+  Rng rng_;
+  bool bad_ = false;
+  int64_t slot_ = 0;
+  int64_t lost_ = 0;
+  std::deque<std::pair<int64_t, Packet>> in_flight_;  // (arrival slot, packet)
+};
+
+// Sensing: x̂ = x + ε_s, ε_s ~ N(0, σ_s² I) (Touch mm).
+inline Vec3 sense(const Vec3& x_touch_mm, double sigma_s_mm, Rng& rng) {
+  return x_touch_mm + sigma_s_mm * Vec3(rng.normal(), rng.normal(), rng.normal());
+}
+
+// Summary of an error sequence (mm). p95 interpolates linearly between order statistics
+// (numpy's default "linear" method).
+struct ErrorStats {
+  double mean = 0, p95 = 0, max = 0;
+  int64_t n = 0;
+};
+ErrorStats error_stats(std::vector<double> errors_mm);
+double percentile(std::vector<double> v, double q);  // q in [0, 100]
+
+// DC = #(a=1) / #slots, with and without the warm-up slots.
+struct DutyCycle {
+  int64_t sent = 0, slots = 0, sent_after_warmup = 0, slots_after_warmup = 0;
+  void add(int a, bool warmup) {
+    sent += a;
+    ++slots;
+    if (!warmup) {
+      sent_after_warmup += a;
+      ++slots_after_warmup;
+    }
+  }
+  double dc() const { return slots ? double(sent) / double(slots) : 0.0; }
+  double dc_after_warmup() const { return slots_after_warmup ? double(sent_after_warmup) / double(slots_after_warmup) : 0.0; }
+};
+
+}  // namespace isc3

@@ -1,0 +1,9 @@
+# envs: see the folder's README in docs/. Sources are globbed.
+file(GLOB ISC3_ENVS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(ISC3_ENVS_SOURCES)
+  add_library(isc3_envs STATIC ${ISC3_ENVS_SOURCES})
+  target_link_libraries(isc3_envs PUBLIC isc3_core)
+else()
+  add_library(isc3_envs INTERFACE)
+  target_link_libraries(isc3_envs INTERFACE isc3_core)
+endif()

@@ -1,0 +1,33 @@
+# One Google Test binary per area (tests/<area>/*.cpp). An area with its own CMakeLists.txt builds itself.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+function(isc3_test_area area)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
+    add_subdirectory(${area})
+    return()
+  endif()
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
+  if(srcs)
+    add_executable(test_${area} ${srcs})
+    target_link_libraries(test_${area} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main GTest::gmock Threads::Threads)
+    target_compile_definitions(test_${area} PRIVATE
+      ISC3_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+      ISC3_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+      ISC3_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 120 WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
+      PROPERTIES LABELS ${area})
+  endif()
+endfunction()
+
+isc3_test_area(core isc3_core)
+isc3_test_area(nn isc3_core)
+isc3_test_area(envs isc3_envs)
+isc3_test_area(agents isc3_agents isc3_envs)
+isc3_test_area(render isc3_render isc3_envs)
+isc3_test_area(capi isc3 isc3_core)
+isc3_test_area(cli isc3_core)
+
+if(ISC3_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,93 @@
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "core/config.hpp"
+#include "core/error.hpp"
+
+using namespace isc3;
+
+static std::string error_of(const std::string& toml) {
+  try {
+    Config::from_toml(toml, "test.toml");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Config, DefaultsRoundTripThroughToml) {
+  const Config d;
+  const Config back = Config::from_toml(d.to_toml(true), "defaults.toml");
+  EXPECT_EQ(back.to_toml(false), d.to_toml(false));
+  EXPECT_DOUBLE_EQ(back.channel.psnr_db, 30.0);
+  EXPECT_EQ(back.episode.warmup_slots, 80);
+}
+
+TEST(Config, DefaultsFollowSpec) {
+  const Config c;
+  EXPECT_DOUBLE_EQ(c.time.slot_hz, 120.0);
+  EXPECT_EQ(c.time.substeps, 10);
+  EXPECT_DOUBLE_EQ(c.spaces.touch_lo_mm[2], -220.0);
+  EXPECT_DOUBLE_EQ(c.spaces.panda_hi_mm[2], 400.0);
+  EXPECT_DOUBLE_EQ(c.control.k_max, 30.0);
+  EXPECT_DOUBLE_EQ(c.control.fixed_gain, 15.0);
+  EXPECT_DOUBLE_EQ(c.agents.p_a, 0.4);
+  EXPECT_DOUBLE_EQ(c.agents.eps_decay, 7e-4);
+  EXPECT_EQ(c.agents.td3_policy_delay, 3);
+  EXPECT_DOUBLE_EQ(c.agents.polyak_rho, 0.005);
+  EXPECT_EQ(c.agents.batch, 1024);
+  EXPECT_DOUBLE_EQ(c.sensing.sigma_s_mm, 0.025);
+}
+
+TEST(Config, OverridesApply) {
+  const Config c = Config::from_toml("seed = 7\n[channel]\npsnr_db = 20\nloss_model = \"bernoulli\"\nloss_p = 0.1\n");
+  EXPECT_EQ(c.seed, 7u);
+  EXPECT_DOUBLE_EQ(c.channel.psnr_db, 20.0);
+  EXPECT_EQ(c.channel.loss_model, "bernoulli");
+}
+
+TEST(Config, UnknownKeyNamesKeyAndLine) {
+  const std::string e = error_of("[channel]\npsnr_db = 20\npsnr = 3\n");
+  EXPECT_NE(e.find("test.toml:3"), std::string::npos) << e;
+  EXPECT_NE(e.find("channel.psnr"), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown"), std::string::npos) << e;
+  EXPECT_NE(error_of("[nosuch]\nx = 1\n").find("nosuch.x"), std::string::npos);
+  EXPECT_NE(error_of("bogus = 1\n").find("bogus"), std::string::npos);
+}
+
+TEST(Config, OutOfRangeNamesKeyValueAndRange) {
+  const std::string e = error_of("[channel]\nloss_p = 1.5\n");
+  EXPECT_NE(e.find("channel.loss_p"), std::string::npos) << e;
+  EXPECT_NE(e.find("1.5"), std::string::npos) << e;
+  EXPECT_NE(e.find("[0, 1]"), std::string::npos) << e;
+  EXPECT_NE(e.find("test.toml:2"), std::string::npos) << e;
+  EXPECT_NE(error_of("[episode]\nwarmup_slots = -1\n").find("episode.warmup_slots"), std::string::npos);
+  EXPECT_NE(error_of("[channel]\npsnr_db = nan\n").find("out of range"), std::string::npos);
+}
+
+TEST(Config, WrongTypesAndChoices) {
+  EXPECT_NE(error_of("[episode]\nwarmup_slots = 1.5\n").find("integer"), std::string::npos);
+  EXPECT_NE(error_of("[channel]\nloss_model = \"burst\"\n").find("not one of"), std::string::npos);
+  EXPECT_NE(error_of("[spaces]\ntouch_lo_mm = [1, 2]\n").find("3 numbers"), std::string::npos);
+  EXPECT_NE(error_of("channel = 3\n").find("must be a table"), std::string::npos);
+  EXPECT_NE(error_of("[channel\n").find("syntax"), std::string::npos);
+}
+
+TEST(Config, CrossFieldChecks) {
+  EXPECT_NE(error_of("[reward]\ndelta_l_mm = 30\n").find("delta_u_mm"), std::string::npos);
+  EXPECT_NE(error_of("[spaces]\ntouch_lo_mm = [300, 0, 0]\n").find("touch_lo_mm"), std::string::npos);
+}
+
+TEST(Config, KeysAreUniqueAndComplete) {
+  const auto keys = config_keys();
+  std::set<std::string> s(keys.begin(), keys.end());
+  EXPECT_EQ(s.size(), keys.size());
+  EXPECT_GT(keys.size(), 60u);
+  // Every key appears in the printed defaults.
+  const std::string text = "\n" + Config{}.to_toml(false);
+  for (const auto& k : keys) {
+    const auto name = k.substr(k.find('.') == std::string::npos ? 0 : k.find('.') + 1);
+    EXPECT_NE(text.find("\n" + name + " = "), std::string::npos) << k;
+  }
+}

@@ -1,9 +1,10 @@
-# envs: see the folder's README in docs/. Sources are globbed.
+# envs: ODE physics, kinematics, drive system, environments. Only envs/ includes ODE.
+# envs: sources are globbed.
 file(GLOB ISC3_ENVS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(ISC3_ENVS_SOURCES)
   add_library(isc3_envs STATIC ${ISC3_ENVS_SOURCES})
-  target_link_libraries(isc3_envs PUBLIC isc3_core)
+  target_link_libraries(isc3_envs PUBLIC isc3_core isc3_robot)
 else()
   add_library(isc3_envs INTERFACE)
-  target_link_libraries(isc3_envs INTERFACE isc3_core)
+  target_link_libraries(isc3_envs INTERFACE isc3_core isc3_robot)
 endif()

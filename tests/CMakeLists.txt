@@ -21,10 +21,10 @@ function(isc3_test_area area)
 endfunction()
 
 isc3_test_area(core isc3_core)
-isc3_test_area(nn isc3_core)
+isc3_test_area(nn isc3_nn)
 isc3_test_area(envs isc3_envs)
 isc3_test_area(agents isc3_agents isc3_envs)
-isc3_test_area(render isc3_render isc3_envs)
+isc3_test_area(render isc3_render)
 isc3_test_area(capi isc3 isc3_core)
 isc3_test_area(cli isc3_core)
 

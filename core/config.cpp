@@ -109,6 +109,18 @@ void visit(Config& c, V& v) {
 
   v.field("data", "train_samples", c.data.train_samples, 1, 100000000, "training samples (paper: 700000)");
   v.field("data", "test_samples", c.data.test_samples, 1, 100000000, "test samples (paper: 120000)");
+
+  auto& en = c.env;
+  v.text("env", "trajectories", en.trajectories, "\"synthetic\" or a trajectory CSV file / directory of CSV files");
+  v.choice("env", "psnr_mode", en.psnr_mode, {"fixed", "train_range"}, "fixed: channel.psnr_db; train_range: uniform per episode");
+  v.choice("env", "update_policy", en.update_policy, {"external", "always", "every_s", "model"}, "who plays the update agent");
+  v.choice("env", "gain_policy", en.gain_policy, {"external", "fixed", "model"}, "who plays the gain agent");
+  v.field("env", "every_s", en.every_s, 1, 1000, "S of the every-S update policy");
+  v.text("env", "sfe_model", en.sfe_model, "SFE (MINE) model file; empty: distance fallback");
+  v.text("env", "sfr_model", en.sfr_model, "SFR (LSTM) model file; empty: hold the last value");
+  v.text("env", "update_model", en.update_model, "trained update policy file (update_policy = model)");
+  v.text("env", "gain_model", en.gain_model, "trained gain policy file (gain_policy = model)");
+  v.field("env", "start_at_target", en.start_at_target, "reset the arm with the hand at the first target");
 }
 
 std::string fmt_double(double x) {
@@ -160,6 +172,10 @@ struct Printer {
     header(sec, d.str());
     out << name << " = [" << fmt_double(x[0]) << ", " << fmt_double(x[1]) << ", " << fmt_double(x[2]) << "]\n";
   }
+  void text(std::string_view sec, std::string_view name, std::string& x, std::string_view doc) {
+    header(sec, doc);
+    out << name << " = \"" << x << "\"\n";
+  }
   void choice(std::string_view sec, std::string_view name, std::string& x, std::initializer_list<const char*> ch,
               std::string_view doc) {
     std::string d = std::string(doc) + "; one of";
@@ -177,6 +193,7 @@ struct Lister {
               std::string_view) {
     keys.push_back(key_of(sec, name));
   }
+  void text(std::string_view sec, std::string_view name, std::string&, std::string_view) { keys.push_back(key_of(sec, name)); }
 };
 
 struct Parser {
@@ -255,6 +272,14 @@ struct Parser {
       check_range(*n, sec, name, out[i], lo, hi);
     }
     x = out;
+  }
+  void text(std::string_view sec, std::string_view name, std::string& x, std::string_view) {
+    const toml::node* n = find(sec, name);
+    if (!n) return;
+    auto v = n->as_string();
+    if (!v) fail(*n, sec, name, "must be a string");
+    if (v->get().size() > 4096) fail(*n, sec, name, "is longer than 4096 characters");
+    x = v->get();
   }
   void choice(std::string_view sec, std::string_view name, std::string& x, std::initializer_list<const char*> ch,
               std::string_view) {

@@ -119,6 +119,19 @@ struct DataConfig {
   int64_t test_samples = 12000;      // paper size: 120000
 };
 
+struct EnvConfig {
+  std::string trajectories = "synthetic";  // "synthetic" or a CSV file / directory of CSV files
+  std::string psnr_mode = "train_range";   // fixed (channel.psnr_db) | train_range (uniform per episode)
+  std::string update_policy = "external";  // external | always | every_s | model
+  std::string gain_policy = "external";    // external | fixed | model
+  int64_t every_s = 2;                     // S of the every-S update policy
+  std::string sfe_model;                   // model files; empty = documented fallback
+  std::string sfr_model;
+  std::string update_model;
+  std::string gain_model;
+  bool start_at_target = true;             // reset the arm with the hand at the first target
+};
+
 struct Config {
   uint64_t seed = 1;
   TimeConfig time;
@@ -133,6 +146,7 @@ struct Config {
   AgentsConfig agents;
   OperatorConfig op;
   DataConfig data;
+  EnvConfig env;
 
   double dt() const { return 1.0 / time.slot_hz; }
 

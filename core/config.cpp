@@ -107,8 +107,18 @@ void visit(Config& c, V& v) {
   v.field("operator", "drift_mm_s", o.drift_mm_s, 0.0, 100.0, "slow drift speed scale (mm/s)");
   v.field("operator", "pause_prob", o.pause_prob, 0.0, 1.0, "probability of a pause after a stroke");
 
+  auto& dr = c.drive;
+  v.field("drive", "joint_bandwidth_hz", dr.joint_bandwidth_hz, 0.1, 100.0, "natural frequency of the joint PD loops (Hz)");
+  v.field("drive", "joint_damping_ratio", dr.joint_damping_ratio, 0.05, 10.0, "damping ratio of the joint PD loops");
+  v.field("drive", "ik_damping", dr.ik_damping, 0.0, 1.0, "damped-least-squares lambda of the IK (m, rad)");
+  v.field("drive", "orientation_gain_s", dr.orientation_gain_s, 0.0, 1000.0, "gain holding the hand pointing down (1/s)");
+  v.field("drive", "nullspace_gain_s", dr.nullspace_gain_s, 0.0, 1000.0, "null-space pull towards the home posture (1/s)");
+  v.field("drive", "limit_margin_rad", dr.limit_margin_rad, 0.0, 0.5, "the IK keeps this far inside the joint limits (rad)");
+  v.field("drive", "table", dr.table, "a table plane at the base height that the arm collides with");
+
   v.field("data", "train_samples", c.data.train_samples, 1, 100000000, "training samples (paper: 700000)");
   v.field("data", "test_samples", c.data.test_samples, 1, 100000000, "test samples (paper: 120000)");
+  v.field("data", "trajectory_samples", c.data.trajectory_samples, 2, 100000000, "samples per trajectory file; train/test split by trajectory");
 
   auto& en = c.env;
   v.text("env", "trajectories", en.trajectories, "\"synthetic\" or a trajectory CSV file / directory of CSV files");

@@ -114,9 +114,20 @@ struct OperatorConfig {
   double pause_prob = 0.15;          // chance of a pause after a stroke
 };
 
+struct DriveConfig {            // the Panda's drive system G (docs/panda.md)
+  double joint_bandwidth_hz = 6.0;    // natural frequency of the joint PD loops
+  double joint_damping_ratio = 1.0;
+  double ik_damping = 0.02;           // damped-least-squares lambda
+  double orientation_gain_s = 10.0;   // 1/s, holds the hand pointing down
+  double nullspace_gain_s = 1.0;      // 1/s, pull of the redundancy towards the home posture
+  double limit_margin_rad = 0.05;     // the IK stays this far inside the joint limits
+  bool table = true;                  // a table plane at the base that the arm can touch
+};
+
 struct DataConfig {
   int64_t train_samples = 60000;     // paper size: 700000 (use --samples)
   int64_t test_samples = 12000;      // paper size: 120000
+  int64_t trajectory_samples = 7200; // samples per trajectory file (60 s at 120 Hz)
 };
 
 struct EnvConfig {
@@ -146,6 +157,7 @@ struct Config {
   AgentsConfig agents;
   OperatorConfig op;
   DataConfig data;
+  DriveConfig drive;
   EnvConfig env;
 
   double dt() const { return 1.0 / time.slot_hz; }

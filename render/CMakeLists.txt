@@ -2,8 +2,11 @@
 # render: sources are globbed.
 file(GLOB ISC3_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(ISC3_RENDER_SOURCES)
+  pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)  # llvmpipe; GL_GLEXT_PROTOTYPES needs only -lOSMesa
+  find_package(assimp REQUIRED)                              # assimp::assimp (STL, OBJ, COLLADA meshes)
+  find_package(PNG REQUIRED)                                 # PNG::PNG
   add_library(isc3_render STATIC ${ISC3_RENDER_SOURCES})
-  target_link_libraries(isc3_render PUBLIC isc3_core isc3_robot)
+  target_link_libraries(isc3_render PUBLIC isc3_core isc3_robot PRIVATE PkgConfig::OSMESA assimp::assimp PNG::PNG)
 else()
   add_library(isc3_render INTERFACE)
   target_link_libraries(isc3_render INTERFACE isc3_core isc3_robot)

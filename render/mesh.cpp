@@ -1,0 +1,176 @@
+// Mesh loading through assimp and the unit primitives. See mesh.hpp.
+#include "render/mesh.hpp"
+
+#include <cmath>
+#include <filesystem>
+
+#include <assimp/Importer.hpp>
+#include <assimp/config.h>
+#include <assimp/material.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include "core/error.hpp"
+
+namespace isc3 {
+
+namespace {
+
+// Alpha < 0 marks "no colour in the file" so that the renderer uses the visual's rgba for those vertices.
+constexpr float kNoColourAlpha = -1.0f;
+
+void append_node(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent, TriangleMesh& out,
+                 bool& any_colour) {
+  const aiMatrix4x4 transform = parent * node.mTransformation;
+  aiMatrix3x3 normal_matrix(transform);
+  normal_matrix.Inverse().Transpose();
+  for (unsigned k = 0; k < node.mNumMeshes; ++k) {
+    const aiMesh& mesh = *scene.mMeshes[node.mMeshes[k]];
+    if (!(mesh.mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
+    // The material's diffuse colour, unless it is assimp's placeholder (STL, OBJ without .mtl).
+    aiColor4D diffuse(0, 0, 0, kNoColourAlpha);
+    if (mesh.mMaterialIndex < scene.mNumMaterials) {
+      const aiMaterial& mat = *scene.mMaterials[mesh.mMaterialIndex];
+      aiString name;
+      mat.Get(AI_MATKEY_NAME, name);
+      aiColor4D c;
+      if (std::string(name.C_Str()) != AI_DEFAULT_MATERIAL_NAME && mat.Get(AI_MATKEY_COLOR_DIFFUSE, c) == AI_SUCCESS) {
+        float opacity = 1.0f;
+        mat.Get(AI_MATKEY_OPACITY, opacity);
+        diffuse = aiColor4D(c.r, c.g, c.b, std::clamp(opacity, 0.0f, 1.0f));
+      }
+    }
+    const bool vertex_colours = mesh.HasVertexColors(0);
+    const uint32_t base = static_cast<uint32_t>(out.num_vertices());
+    for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+      const aiVector3D p = transform * mesh.mVertices[v];
+      aiVector3D n = mesh.HasNormals() ? normal_matrix * mesh.mNormals[v] : aiVector3D(0, 0, 1);
+      n.NormalizeSafe();
+      out.positions.insert(out.positions.end(), {p.x, p.y, p.z});
+      out.normals.insert(out.normals.end(), {n.x, n.y, n.z});
+      const aiColor4D c = vertex_colours ? mesh.mColors[0][v] : diffuse;
+      out.colors.insert(out.colors.end(), {c.r, c.g, c.b, c.a});
+      if (c.a >= 0) any_colour = true;
+    }
+    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+      const aiFace& face = mesh.mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      out.indices.insert(out.indices.end(), {base + face.mIndices[0], base + face.mIndices[1], base + face.mIndices[2]});
+    }
+  }
+  for (unsigned c = 0; c < node.mNumChildren; ++c) append_node(scene, *node.mChildren[c], transform, out, any_colour);
+}
+
+void push_vertex(TriangleMesh& m, const Eigen::Vector3f& p, const Eigen::Vector3f& n) {
+  m.positions.insert(m.positions.end(), {p.x(), p.y(), p.z()});
+  m.normals.insert(m.normals.end(), {n.x(), n.y(), n.z()});
+}
+
+}  // namespace
+
+Eigen::Vector3f TriangleMesh::bounds_lo() const {
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(INFINITY);
+  for (size_t i = 0; i + 2 < positions.size(); i += 3) lo = lo.cwiseMin(Eigen::Vector3f(positions[i], positions[i + 1], positions[i + 2]));
+  return lo;
+}
+
+Eigen::Vector3f TriangleMesh::bounds_hi() const {
+  Eigen::Vector3f hi = Eigen::Vector3f::Constant(-INFINITY);
+  for (size_t i = 0; i + 2 < positions.size(); i += 3) hi = hi.cwiseMax(Eigen::Vector3f(positions[i], positions[i + 1], positions[i + 2]));
+  return hi;
+}
+
+TriangleMesh load_mesh_file(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) throw Error("mesh file not found: " + path);
+  Assimp::Importer importer;
+  // URDF meshes are authored in the robot's frame (Z up); assimp would otherwise rotate COLLADA to Y up.
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                                     aiProcess_GenSmoothNormals | aiProcess_SortByPType);
+  if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
+    throw Error("cannot read mesh " + path + ": " + importer.GetErrorString());
+  TriangleMesh out;
+  bool any_colour = false;
+  append_node(*scene, *scene->mRootNode, aiMatrix4x4(), out, any_colour);
+  if (out.indices.empty()) throw Error("mesh " + path + " has no triangles");
+  if (!any_colour) out.colors.clear();
+  return out;
+}
+
+TriangleMesh make_unit_box() {
+  TriangleMesh m;
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int sign = -1; sign <= 1; sign += 2) {
+      Eigen::Vector3f n = Eigen::Vector3f::Zero();
+      n[axis] = static_cast<float>(sign);
+      const Eigen::Vector3f u = Eigen::Vector3f::Unit((axis + 1) % 3), w = Eigen::Vector3f::Unit((axis + 2) % 3);
+      const uint32_t base = static_cast<uint32_t>(m.num_vertices());
+      const Eigen::Vector3f c = 0.5f * n;
+      push_vertex(m, c - 0.5f * u - 0.5f * w, n);
+      push_vertex(m, c + 0.5f * u - 0.5f * w, n);
+      push_vertex(m, c + 0.5f * u + 0.5f * w, n);
+      push_vertex(m, c - 0.5f * u + 0.5f * w, n);
+      // Counter-clockwise seen from outside: u x w = n for sign +1; flip winding for sign -1.
+      if (sign > 0) m.indices.insert(m.indices.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+      else m.indices.insert(m.indices.end(), {base, base + 2, base + 1, base, base + 3, base + 2});
+    }
+  }
+  return m;
+}
+
+TriangleMesh make_unit_cylinder(int segments) {
+  TriangleMesh m;
+  const float two_pi = 6.28318530718f;
+  // Side: a ring of vertices at each end with radial normals.
+  for (int i = 0; i <= segments; ++i) {
+    const float a = two_pi * static_cast<float>(i) / static_cast<float>(segments);
+    const Eigen::Vector3f radial(std::cos(a), std::sin(a), 0);
+    push_vertex(m, radial + Eigen::Vector3f(0, 0, -0.5f), radial);
+    push_vertex(m, radial + Eigen::Vector3f(0, 0, 0.5f), radial);
+  }
+  for (int i = 0; i < segments; ++i) {
+    const uint32_t b = static_cast<uint32_t>(2 * i);
+    m.indices.insert(m.indices.end(), {b, b + 2, b + 3, b, b + 3, b + 1});
+  }
+  // Caps: a centre vertex and a ring with axial normals.
+  for (int cap = 0; cap < 2; ++cap) {
+    const float z = cap == 0 ? -0.5f : 0.5f;
+    const Eigen::Vector3f n(0, 0, cap == 0 ? -1.0f : 1.0f);
+    const uint32_t centre = static_cast<uint32_t>(m.num_vertices());
+    push_vertex(m, Eigen::Vector3f(0, 0, z), n);
+    for (int i = 0; i <= segments; ++i) {
+      const float a = two_pi * static_cast<float>(i) / static_cast<float>(segments);
+      push_vertex(m, Eigen::Vector3f(std::cos(a), std::sin(a), z), n);
+    }
+    for (int i = 0; i < segments; ++i) {
+      const uint32_t r = centre + 1 + static_cast<uint32_t>(i);
+      if (cap == 1) m.indices.insert(m.indices.end(), {centre, r, r + 1});
+      else m.indices.insert(m.indices.end(), {centre, r + 1, r});
+    }
+  }
+  return m;
+}
+
+TriangleMesh make_unit_sphere(int segments, int rings) {
+  TriangleMesh m;
+  const float pi = 3.14159265359f;
+  for (int r = 0; r <= rings; ++r) {
+    const float theta = pi * static_cast<float>(r) / static_cast<float>(rings);
+    for (int s = 0; s <= segments; ++s) {
+      const float phi = 2 * pi * static_cast<float>(s) / static_cast<float>(segments);
+      const Eigen::Vector3f p(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
+      push_vertex(m, p, p);
+    }
+  }
+  const uint32_t row = static_cast<uint32_t>(segments + 1);
+  for (int r = 0; r < rings; ++r) {
+    for (int s = 0; s < segments; ++s) {
+      const uint32_t a = static_cast<uint32_t>(r) * row + static_cast<uint32_t>(s), b = a + row;
+      m.indices.insert(m.indices.end(), {a, b, a + 1, a + 1, b, b + 1});
+    }
+  }
+  return m;
+}
+
+}  // namespace isc3

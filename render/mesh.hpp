@@ -1,0 +1,35 @@
+#pragma once
+// Triangle meshes on the CPU: read through assimp (STL, OBJ, COLLADA, ...) or generated (unit box,
+// cylinder, sphere). No GL here; render/renderer.cpp uploads these.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace isc3 {
+
+struct TriangleMesh {
+  std::vector<float> positions;   // (n x 3) in the file's root frame, node transforms applied (m)
+  std::vector<float> normals;     // (n x 3) unit
+  std::vector<float> colors;      // (n x 4) rgba from the file's materials; empty: use the visual's rgba
+  std::vector<uint32_t> indices;  // (t x 3)
+  size_t num_vertices() const { return positions.size() / 3; }
+  size_t num_triangles() const { return indices.size() / 3; }
+  Eigen::Vector3f bounds_lo() const;  // axis-aligned bounds of the positions
+  Eigen::Vector3f bounds_hi() const;
+};
+
+// Reads every mesh of a file into one mesh in the file's root frame: each node's transform chain is
+// applied (COLLADA visuals of the Panda carry them), the COLLADA up-axis rotation is not (URDF meshes
+// are Z-up already). Per-vertex colours come from the materials' diffuse colours unless the file has
+// no real material (STL). Throws isc3::Error naming the file and assimp's message.
+TriangleMesh load_mesh_file(const std::string& path);
+
+// Unit primitives, scaled by the renderer: a cube of side 1 centred at the origin, a cylinder of radius 1
+// and length 1 along z centred at the origin (URDF convention), a sphere of radius 1.
+TriangleMesh make_unit_box();
+TriangleMesh make_unit_cylinder(int segments = 32);
+TriangleMesh make_unit_sphere(int segments = 24, int rings = 16);
+
+}  // namespace isc3

@@ -1,0 +1,420 @@
+// Headless rendering checks on known scenes: pixels are where the geometry says, poses change images,
+// the same state gives the same bytes, trails and markers land on their projections, files are valid.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "core/error.hpp"
+#include "render/image_io.hpp"
+#include "render/mesh.hpp"
+#include "render/renderer.hpp"
+#include "render/stroke_font.hpp"
+#include "render/video_writer.hpp"
+
+namespace fs = std::filesystem;
+using namespace isc3;
+
+namespace {
+
+constexpr int kWidth = 320, kHeight = 240;
+const char* kOfficialMeshes = "/work/shared/assets/franka-meshes";
+
+// A two-link test robot: a grey base box and a red bar that turns about z at 0.1 m height.
+RobotModel make_bar_robot() {
+  RobotModel robot;
+  LinkModel base;
+  base.name = "base";
+  Geometry base_box;
+  base_box.type = Geometry::Type::Box;
+  base_box.box_size = {0.2, 0.2, 0.1};
+  base_box.origin = Eigen::Translation3d(0, 0, 0.05);
+  base_box.rgba = {0.5, 0.5, 0.5, 1};
+  base.visuals.push_back(base_box);
+  LinkModel bar;
+  bar.name = "bar";
+  bar.parent_joint = 0;
+  Geometry bar_box;
+  bar_box.type = Geometry::Type::Box;
+  bar_box.box_size = {0.4, 0.06, 0.06};
+  bar_box.origin = Eigen::Translation3d(0.2, 0, 0);
+  bar_box.rgba = {0.9, 0.1, 0.1, 1};
+  bar.visuals.push_back(bar_box);
+  Geometry knob;  // a cylinder and a sphere exercise the other primitives
+  knob.type = Geometry::Type::Cylinder;
+  knob.radius = 0.04;
+  knob.length = 0.08;
+  knob.rgba = {0.1, 0.1, 0.9, 1};
+  bar.visuals.push_back(knob);
+  Geometry tip;
+  tip.type = Geometry::Type::Sphere;
+  tip.radius = 0.05;
+  tip.origin = Eigen::Translation3d(0.4, 0, 0);
+  tip.rgba = {0.1, 0.8, 0.1, 1};
+  bar.visuals.push_back(tip);
+  robot.links = {base, bar};
+  JointModel j;
+  j.name = "turn";
+  j.type = JointModel::Type::Revolute;
+  j.parent_link = 0;
+  j.child_link = 1;
+  j.origin = Eigen::Translation3d(0, 0, 0.1);
+  j.q_index = 0;
+  robot.joints = {j};
+  robot.num_q_ = 1;
+  return robot;
+}
+
+std::vector<Eigen::Isometry3d> bar_poses(double angle_rad) {
+  Eigen::Isometry3d bar = Eigen::Translation3d(0, 0, 0.1) * Eigen::AngleAxisd(angle_rad, Eigen::Vector3d::UnitZ());
+  return {Eigen::Isometry3d::Identity(), bar};
+}
+
+Camera top_view() {
+  // Looking down from above at the origin: x to the right of the image, y up in the image.
+  Camera c;
+  c.eye_m = {0, -0.01, 2.0};
+  c.target_m = {0, 0, 0};
+  c.up = {0, 1, 0};
+  c.fov_y_deg = 40;
+  return c;
+}
+
+std::vector<uint8_t> rgb_of(const Renderer& r) {
+  std::vector<uint8_t> rgb(size_t(r.width()) * r.height() * 3);
+  r.read_rgb(rgb.data());
+  return rgb;
+}
+
+struct Rgb {
+  int r, g, b;
+};
+Rgb at(const std::vector<uint8_t>& rgb, int width, int x, int y) {
+  const uint8_t* p = rgb.data() + (size_t(y) * width + x) * 3;
+  return {p[0], p[1], p[2]};
+}
+
+// Counts pixels within radius_px of (x, y) that satisfy pred.
+template <class Pred>
+int count_near(const std::vector<uint8_t>& rgb, int width, int height, const Eigen::Vector3d& px, int radius_px, Pred pred) {
+  int n = 0;
+  for (int dy = -radius_px; dy <= radius_px; ++dy)
+    for (int dx = -radius_px; dx <= radius_px; ++dx) {
+      const int x = int(std::floor(px.x())) + dx, y = int(std::floor(px.y())) + dy;
+      if (x < 0 || y < 0 || x >= width || y >= height) continue;
+      if (pred(at(rgb, width, x, y))) ++n;
+    }
+  return n;
+}
+
+bool is_red(Rgb c) { return c.r > 120 && c.g < 70 && c.b < 70; }
+bool near_colour(Rgb c, const std::array<float, 4>& want, int tol) {
+  return std::abs(c.r - int(want[0] * 255)) <= tol && std::abs(c.g - int(want[1] * 255)) <= tol &&
+         std::abs(c.b - int(want[2] * 255)) <= tol;
+}
+
+std::string out_dir() {
+  const char* env = std::getenv("ISC3_RENDER_TEST_OUT");  // keep the images to look at them
+  fs::path dir = env && *env ? fs::path(env) : fs::temp_directory_path() / "isc3_test_render";
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+}  // namespace
+
+TEST(Render, ContextIsLlvmpipeWithRequestedSize) {
+  Renderer r(kWidth, kHeight);
+  EXPECT_EQ(r.width(), kWidth);
+  EXPECT_EQ(r.height(), kHeight);
+  EXPECT_NE(r.gl_renderer().find("llvmpipe"), std::string::npos) << r.gl_renderer();
+}
+
+TEST(Render, ProjectionMatchesCameraGeometry) {
+  Renderer r(kWidth, kHeight);
+  const Camera cam = top_view();
+  Eigen::Vector3d px;
+  ASSERT_TRUE(r.project(cam, cam.target_m, px));
+  EXPECT_NEAR(px.x(), kWidth / 2.0, 0.5);
+  EXPECT_NEAR(px.y(), kHeight / 2.0, 0.5);
+  // +x goes right, +y goes up (image y decreases) in the top view; a point behind the camera is rejected.
+  Eigen::Vector3d px_x, px_y;
+  ASSERT_TRUE(r.project(cam, {0.2, 0, 0}, px_x));
+  ASSERT_TRUE(r.project(cam, {0, 0.2, 0}, px_y));
+  EXPECT_GT(px_x.x(), px.x() + 20);
+  EXPECT_LT(px_y.y(), px.y() - 20);
+  EXPECT_FALSE(r.project(cam, {0, 0, 3.0}, px));
+  // Vertical extent: at distance 2 m a 40-degree view spans 2 * 2 tan(20 deg) = 1.456 m over 240 px.
+  ASSERT_TRUE(r.project(cam, {0, 0.5, 0}, px_y));
+  EXPECT_NEAR(kHeight / 2.0 - px_y.y(), 0.5 / 1.4559 * kHeight, 1.5);
+}
+
+TEST(Render, ArmIsWhereTheModelSays) {
+  Renderer r(kWidth, kHeight);
+  r.set_robot(make_bar_robot());
+  FrameState s;
+  s.camera = top_view();
+  for (double angle_deg : {0.0, 90.0, -135.0}) {
+    const double a = angle_deg * M_PI / 180;
+    s.link_poses = bar_poses(a);
+    r.draw(s);
+    const auto rgb = rgb_of(r);
+    // A point on the bar at 0.25 m from the axis (top face z = 0.13 m) and the opposite point.
+    const Eigen::Vector3d on_bar(0.25 * std::cos(a), 0.25 * std::sin(a), 0.13);
+    const Eigen::Vector3d off_bar(-0.25 * std::cos(a), -0.25 * std::sin(a), 0.13);
+    Eigen::Vector3d px_on, px_off;
+    ASSERT_TRUE(r.project(s.camera, on_bar, px_on));
+    ASSERT_TRUE(r.project(s.camera, off_bar, px_off));
+    EXPECT_EQ(count_near(rgb, kWidth, kHeight, px_on, 1, is_red), 9) << "angle " << angle_deg;
+    EXPECT_EQ(count_near(rgb, kWidth, kHeight, px_off, 1, is_red), 0) << "angle " << angle_deg;
+    // The sphere at the bar's tip is green, the cylinder on the axis is blue.
+    Eigen::Vector3d px_tip, px_axis;
+    ASSERT_TRUE(r.project(s.camera, {0.4 * std::cos(a), 0.4 * std::sin(a), 0.15}, px_tip));
+    ASSERT_TRUE(r.project(s.camera, {0, 0, 0.14}, px_axis));
+    EXPECT_EQ(count_near(rgb, kWidth, kHeight, px_tip, 1, [](Rgb c) { return c.g > 120 && c.r < 80 && c.b < 80; }), 9);
+    EXPECT_EQ(count_near(rgb, kWidth, kHeight, px_axis, 1, [](Rgb c) { return c.b > 120 && c.r < 80 && c.g < 80; }), 9);
+  }
+}
+
+TEST(Render, ChangedPoseChangesTheImageAndSameStateGivesSameBytes) {
+  Renderer r(kWidth, kHeight);
+  r.set_robot(make_bar_robot());
+  FrameState s;
+  s.link_poses = bar_poses(0.3);
+  r.draw(s);
+  const auto first = rgb_of(r);
+  r.draw(s);
+  EXPECT_EQ(rgb_of(r), first) << "drawing the same state twice must give the same bytes";
+  Renderer other(kWidth, kHeight);  // a second context, same options: same bytes too
+  other.set_robot(make_bar_robot());
+  other.draw(s);
+  EXPECT_EQ(rgb_of(other), first);
+
+  s.link_poses = bar_poses(0.6);
+  r.draw(s);
+  const auto moved = rgb_of(r);
+  size_t differing = 0;
+  for (size_t i = 0; i < first.size(); i += 3)
+    if (std::memcmp(&first[i], &moved[i], 3) != 0) ++differing;
+  EXPECT_GT(differing, 200u) << "turning the bar by 0.3 rad must change many pixels";
+  EXPECT_LT(differing, first.size() / 3 / 4) << "the background must not change";
+}
+
+TEST(Render, TrailsAndMarkersAppearWhereTheTrajectoryIs) {
+  RenderOptions o;
+  o.draw_grid = false;
+  o.draw_workspace = false;
+  o.draw_floor = false;
+  o.msaa_samples = 0;  // exact colours on the line centres
+  Renderer r(kWidth, kHeight, o);
+  FrameState s;
+  s.camera = top_view();
+  const int n = 120;
+  for (int i = 0; i < n; ++i) {
+    const double t = 2 * M_PI * i / (n - 1);
+    s.pen_trail.points_m.emplace_back(0.3 * std::cos(t), 0.3 * std::sin(t), 0.1);
+    s.hand_trail.points_m.emplace_back(0.15 * std::cos(t), 0.15 * std::sin(t), 0.1);
+    s.hand_trail.predicted.push_back(i >= n / 2 ? 1 : 0);  // the second half was predicted
+  }
+  s.sent_markers_m = {{0.3, 0.3, 0.1}, {-0.3, 0.3, 0.1}};
+  r.draw(s);
+  const auto rgb = rgb_of(r);
+  r.save_png(out_dir() + "/trails.png");
+  int pen_hits = 0, actual_hits = 0, predicted_hits = 0, checked = 0;
+  for (int i = 5; i < n - 5; i += 7) {  // skip the ends, where the head markers sit
+    Eigen::Vector3d px;
+    ASSERT_TRUE(r.project(s.camera, s.pen_trail.points_m[i], px));
+    pen_hits += count_near(rgb, kWidth, kHeight, px, 1, [&](Rgb c) { return near_colour(c, o.pen_rgba, 4); }) > 0;
+    ASSERT_TRUE(r.project(s.camera, s.hand_trail.points_m[i], px));
+    const bool predicted = i >= n / 2 + 1;
+    const auto& want = predicted ? o.predicted_rgba : o.hand_rgba;
+    const int hits = count_near(rgb, kWidth, kHeight, px, 1, [&](Rgb c) { return near_colour(c, want, 4); });
+    (predicted ? predicted_hits : actual_hits) += hits > 0;
+    ++checked;
+  }
+  EXPECT_EQ(pen_hits, checked);
+  EXPECT_EQ(actual_hits + predicted_hits, checked);
+  EXPECT_GT(predicted_hits, 3);
+  for (const auto& m : s.sent_markers_m) {
+    Eigen::Vector3d px;
+    ASSERT_TRUE(r.project(s.camera, m, px));
+    EXPECT_EQ(count_near(rgb, kWidth, kHeight, px, 1, [&](Rgb c) { return near_colour(c, o.sent_rgba, 4); }), 9);
+  }
+  // Away from every trail: background.
+  Eigen::Vector3d px;
+  ASSERT_TRUE(r.project(s.camera, {0.0, 0.0, 0.1}, px));
+  EXPECT_EQ(count_near(rgb, kWidth, kHeight, px, 3, [&](Rgb c) { return near_colour(c, {o.background[0], o.background[1], o.background[2], 1}, 2); }), 49);
+}
+
+TEST(Render, OverlayTextDrawsOnlyInTheTopLeftCorner) {
+  if (!fs::exists(StrokeFont::default_path())) GTEST_SKIP() << "no stroke font at " << StrokeFont::default_path();
+  Renderer r(kWidth, kHeight);
+  FrameState s;
+  r.draw(s);
+  const auto plain = rgb_of(r);
+  s.overlay_lines = {"PSNR 30.0 dB", "DC 0.25  err 3.1 mm"};
+  r.draw(s);
+  const auto text = rgb_of(r);
+  r.save_png(out_dir() + "/overlay.png");
+  int changed = 0, changed_outside = 0;
+  for (int y = 0; y < kHeight; ++y)
+    for (int x = 0; x < kWidth; ++x) {
+      const size_t i = (size_t(y) * kWidth + x) * 3;
+      if (std::memcmp(&plain[i], &text[i], 3) == 0) continue;
+      ++changed;
+      if (y > 60 || x > 240) {
+        if (changed_outside < 5) ADD_FAILURE() << "pixel (" << x << ", " << y << ") changed";
+        ++changed_outside;
+      }
+    }
+  EXPECT_GT(changed, 150);
+  EXPECT_EQ(changed_outside, 0);
+}
+
+TEST(Render, StrokeFontLayout) {
+  if (!fs::exists(StrokeFont::default_path())) GTEST_SKIP() << "no stroke font";
+  const StrokeFont& font = StrokeFont::default_font();
+  std::vector<Eigen::Vector2f> segments;
+  font.layout("I", {10, 50}, 21, segments);  // Roman simplex 'I': one vertical stroke, cap height 21
+  ASSERT_EQ(segments.size(), 2u);
+  EXPECT_NEAR(std::abs(segments[0].y() - segments[1].y()), 21.0f, 1e-4);
+  EXPECT_NEAR(std::max(segments[0].y(), segments[1].y()), 50.0f, 1e-4);  // standing on the baseline
+  EXPECT_GT(font.advance_px("WW", 21), font.advance_px("ii", 21));
+  EXPECT_THROW(StrokeFont::load("/nonexistent/font.jhf"), Error);
+}
+
+TEST(Render, PngRoundTripAndAtomicWrite) {
+  Renderer r(kWidth, kHeight);
+  r.set_robot(make_bar_robot());
+  FrameState s;
+  s.link_poses = bar_poses(1.0);
+  r.draw(s);
+  const std::string path = out_dir() + "/bar.png";
+  r.save_png(path);
+  const RgbImage image = read_png_rgb(path);
+  EXPECT_EQ(image.width, kWidth);
+  EXPECT_EQ(image.height, kHeight);
+  EXPECT_EQ(image.rgb, rgb_of(r));
+  for (const auto& entry : fs::directory_iterator(out_dir()))  // no temporaries left behind
+    EXPECT_EQ(entry.path().string().find(".tmp"), std::string::npos) << entry.path();
+  EXPECT_THROW(read_png_rgb(out_dir() + "/missing.png"), Error);
+  EXPECT_THROW(r.save_png("/proc/not/writable.png"), Error);
+}
+
+TEST(Render, BadInputGivesClearErrors) {
+  EXPECT_THROW(Renderer(0, 10), Error);
+  Renderer r(64, 48);
+  r.set_robot(make_bar_robot());
+  FrameState s;
+  s.link_poses = {Eigen::Isometry3d::Identity()};  // one pose for two links
+  try {
+    r.draw(s);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("1 link poses, the robot has 2"), std::string::npos) << e.what();
+  }
+  s.link_poses.clear();
+  s.hand_trail.points_m = {{0, 0, 0}, {1, 0, 0}};
+  s.hand_trail.predicted = {0};
+  EXPECT_THROW(r.draw(s), Error);
+  RobotModel missing = make_bar_robot();
+  missing.links[1].visuals[0].type = Geometry::Type::Mesh;
+  missing.links[1].visuals[0].mesh_path = "/nonexistent/link.dae";
+  try {
+    r.set_robot(missing);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/link.dae"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Render, UnitPrimitivesAreClosedAndCentred) {
+  for (const TriangleMesh& m : {make_unit_box(), make_unit_cylinder(), make_unit_sphere()}) {
+    EXPECT_NEAR(m.bounds_lo().minCoeff(), -1.0f, 0.51f);
+    EXPECT_NEAR((m.bounds_lo() + m.bounds_hi()).norm(), 0.0f, 1e-5f);
+    EXPECT_EQ(m.indices.size() % 3, 0u);
+    for (uint32_t i : m.indices) ASSERT_LT(i, m.num_vertices());
+  }
+  EXPECT_EQ(make_unit_box().num_triangles(), 12u);
+  EXPECT_NEAR(make_unit_cylinder().bounds_hi().z(), 0.5f, 1e-6f);
+}
+
+TEST(Render, ProjectMeshesLoadWithoutFileColours) {
+  const fs::path dir = fs::path(ISC3_SOURCE_DIR) / "assets/panda/meshes/visual";
+  if (!fs::exists(dir / "link1.obj")) GTEST_SKIP() << "project meshes not present";
+  const TriangleMesh m = load_mesh_file((dir / "link1.obj").string());
+  EXPECT_GT(m.num_triangles(), 20u);
+  EXPECT_TRUE(m.colors.empty());  // OBJ without materials: the URDF's rgba is used
+}
+
+TEST(Render, OfficialColladaMeshesApplyNodeTransformsAndMaterials) {
+  const fs::path dir = fs::path(kOfficialMeshes) / "visual";
+  if (!fs::exists(dir / "link0.dae")) GTEST_SKIP() << "official meshes absent at " << kOfficialMeshes;
+  // link0 (the base) stands on z = 0 and is about 0.14 m tall in the robot's Z-up frame.
+  const TriangleMesh base = load_mesh_file((dir / "link0.dae").string());
+  EXPECT_GT(base.num_triangles(), 1000u);
+  EXPECT_FALSE(base.colors.empty());
+  EXPECT_NEAR(base.bounds_lo().z(), 0.0f, 0.01f);
+  EXPECT_GT(base.bounds_hi().z(), 0.12f);
+  EXPECT_LT(base.bounds_hi().z(), 0.2f);
+  // link1 hangs below its joint frame: from about -0.19 m to +0.06 m in z (joint 1 sits 0.333 m above the base).
+  const TriangleMesh l1 = load_mesh_file((dir / "link1.dae").string());
+  EXPECT_LT(l1.bounds_lo().z(), -0.15f);
+  EXPECT_GT(l1.bounds_hi().z(), 0.0f);
+  EXPECT_LT(l1.bounds_hi().z(), 0.08f);
+}
+
+TEST(Render, VideoWriterProducesAnMp4) {
+  const std::string path = out_dir() + "/bar.mp4";
+  fs::remove(path);
+  Renderer r(kWidth, kHeight);
+  r.set_robot(make_bar_robot());
+  VideoWriter video(path, kWidth, kHeight, 30);
+  FrameState s;
+  for (int i = 0; i < 15; ++i) {
+    s.link_poses = bar_poses(0.1 * i);
+    r.draw(s);
+    video.add_frame_rgba(r.rgba_bottom_up());
+    EXPECT_FALSE(fs::exists(path)) << "the file appears only when finished";
+  }
+  video.finish();
+  EXPECT_EQ(video.frames(), 15);
+  ASSERT_TRUE(fs::exists(path));
+  EXPECT_FALSE(fs::exists(path + ".partial"));
+  std::ifstream in(path, std::ios::binary);
+  char head[12] = {0};
+  in.read(head, sizeof head);
+  EXPECT_EQ(std::string(head + 4, 4), "ftyp");
+  EXPECT_GT(fs::file_size(path), 1000u);
+}
+
+TEST(Render, VideoWriterReportsFfmpegFailures) {
+  const std::string dir = out_dir();
+  EXPECT_THROW(VideoWriter(dir + "/odd.mp4", 321, 240, 30), Error);
+  EXPECT_THROW(VideoWriter(dir + "/zero.mp4", 320, 240, 0), Error);
+  VideoOptions missing;
+  missing.ffmpeg = "/nonexistent/ffmpeg";
+  try {
+    VideoWriter v(dir + "/x.mp4", 320, 240, 30, missing);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot start"), std::string::npos) << e.what();
+  }
+  VideoOptions bad_preset;
+  bad_preset.preset = "no-such-preset";
+  const std::string path = dir + "/bad.mp4";
+  fs::remove(path);
+  try {
+    VideoWriter v(path, 320, 240, 30, bad_preset);
+    std::vector<uint8_t> frame(320 * 240 * 4, 128);
+    for (int i = 0; i < 5; ++i) v.add_frame_rgba(frame.data());
+    v.finish();
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("ffmpeg"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(path));
+  EXPECT_FALSE(fs::exists(path + ".partial"));
+}

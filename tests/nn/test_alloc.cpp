@@ -1,0 +1,144 @@
+// The batch-1 inference paths allocate nothing. Counted in this test binary by a replaced global
+// operator new and by interposing malloc & co. (Eigen allocates with malloc, not operator new), both
+// forwarding to glibc's allocator.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "core/nn/nn.hpp"
+#include "core/rng.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+
+extern "C" {
+void* __libc_malloc(size_t);
+void* __libc_calloc(size_t, size_t);
+void* __libc_realloc(void*, size_t);
+void* __libc_memalign(size_t, size_t);
+void __libc_free(void*);
+
+void* malloc(size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
+void* calloc(size_t n, size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, n);
+}
+void* aligned_alloc(size_t alignment, size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_memalign(alignment, n);
+}
+int posix_memalign(void** out, size_t alignment, size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  *out = __libc_memalign(alignment, n);
+  return *out ? 0 : ENOMEM;
+}
+void free(void* p) { __libc_free(p); }
+}
+
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = __libc_malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = __libc_malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { __libc_free(p); }
+void operator delete[](void* p) noexcept { __libc_free(p); }
+void operator delete(void* p, std::size_t) noexcept { __libc_free(p); }
+void operator delete[](void* p, std::size_t) noexcept { __libc_free(p); }
+
+namespace isc3::nn {
+namespace {
+
+template <typename F>
+long allocations_during(F&& f) {
+  const long before = g_allocations.load();
+  f();
+  return g_allocations.load() - before;
+}
+
+TEST(NnAllocations, CounterSeesBothKindsOfAllocation) {
+  EXPECT_GE(allocations_during([] { delete new std::vector<int>(10); }), 2);
+  EXPECT_GE(allocations_during([] { Eigen::MatrixXf m(64, 64); m.setZero(); }), 1);
+}
+
+template <typename S>
+void check_mlp() {
+  Rng rng(1);
+  Mlp<S> mlp({6, 64, 128, 128, 64, 1}, Activation::Relu, Activation::Identity, rng);
+  VecX<S> x = VecX<S>::Random(6);
+  S sum = 0;
+  EXPECT_EQ(allocations_during([&] {
+              for (int k = 0; k < 100; ++k) {
+                x[0] = S(k) / 100;
+                sum += mlp.infer(x)[0];
+              }
+            }),
+            0);
+  EXPECT_TRUE(std::isfinite(double(sum)));
+}
+
+TEST(NnAllocations, MlpInferAllocatesNothing) {
+  check_mlp<float>();
+  check_mlp<double>();
+}
+
+template <typename S>
+void check_lstm() {
+  Rng rng(2);
+  Lstm<S> lstm(3, 64, 3, rng);
+  LstmState<S> state = lstm.zero_state();
+  VecX<S> x = VecX<S>::Random(3);
+  EXPECT_EQ(allocations_during([&] {
+              lstm.reset();
+              for (int k = 0; k < 100; ++k) {
+                lstm.step(x);
+                lstm.step(x, state);
+              }
+            }),
+            0);
+  EXPECT_TRUE(lstm.state().h.allFinite());
+}
+
+TEST(NnAllocations, LstmStepAllocatesNothing) {
+  check_lstm<float>();
+  check_lstm<double>();
+}
+
+template <typename S>
+void check_encoder_decoder() {
+  Rng rng(3);
+  EncoderDecoderConfig cfg;  // SPEC §5: 3 -> 3x64 LSTM, T = 80, M = 20
+  LstmEncoderDecoder<S> sfr(cfg, rng);
+  MatX<S> window = MatX<S>::Random(3, cfg.input_steps);
+  MatX<S> prediction(3, cfg.output_steps);
+  EXPECT_EQ(allocations_during([&] {
+              for (int k = 0; k < 5; ++k) {
+                window(0, 0) = S(k);
+                sfr.predict(window, prediction);
+              }
+            }),
+            0);
+  EXPECT_TRUE(prediction.allFinite());
+}
+
+TEST(NnAllocations, EncoderDecoderPredictAllocatesNothing) {
+  check_encoder_decoder<float>();
+  check_encoder_decoder<double>();
+}
+
+}  // namespace
+}  // namespace isc3::nn

@@ -1,0 +1,267 @@
+#include "envs/panda_drive.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+
+#include "core/error.hpp"
+#include "envs/ode_arm.hpp"
+
+namespace isc3 {
+namespace {
+
+constexpr const char* kToolLink = "panda_hand_tcp";
+
+// Franka's published joint acceleration limits (rad/s^2); URDF has no field for them.
+const double kPandaAccelLimits[7] = {15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0};
+
+// The "ready" posture of Franka's examples: the start of the home-pose search and the null-space target
+// that decides where the redundant joint sits.
+Eigen::VectorXd ready_posture() {
+  Eigen::VectorXd q(7);
+  q << 0.0, -M_PI / 4, 0.0, -3 * M_PI / 4, 0.0, M_PI / 2, M_PI / 4;
+  return q;
+}
+
+// Hand pointing down: TCP z along -z of the base, TCP x along base x.
+Eigen::Matrix3d hand_down() { return Eigen::Vector3d(1, -1, -1).asDiagonal(); }
+
+}  // namespace
+
+DriveParams DriveParams::from_config(const Config& config) {
+  DriveParams p;
+  p.slot_hz = config.time.slot_hz;
+  p.substeps = static_cast<int>(config.time.substeps);
+  p.v_max_m_s = config.control.v_max_m_s;
+  p.a_max_m_s2 = config.control.a_max_m_s2;
+  const DriveConfig& d = config.drive;
+  p.joint_bandwidth_hz = d.joint_bandwidth_hz;
+  p.joint_damping_ratio = d.joint_damping_ratio;
+  p.ik_damping = d.ik_damping;
+  p.orientation_gain_s = d.orientation_gain_s;
+  p.nullspace_gain_s = d.nullspace_gain_s;
+  p.limit_margin_rad = d.limit_margin_rad;
+  p.table = d.table;
+  return p;
+}
+
+struct PandaDrive::Impl {
+  DriveParams params;
+  ArmKinematics kin;
+  OdeArm arm;
+  Eigen::Vector3d origin_m;
+  int n = 7;
+  double slot_s = 0, h_s = 0;
+  Eigen::VectorXd q_home, kp, kd, lower, upper, dq_max, ddq_max, tau_max;
+  Eigen::Vector3d tcp_in_last;  // TCP in the last segment's frame
+  Eigen::Matrix3d hand_orientation;
+
+  // State.
+  Eigen::VectorXd q, dq, q_ref, dq_target, dq_target_prev, tau;
+  Eigen::Vector3d v_prev = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d hand = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d hand_velocity = Eigen::Vector3d::Zero();
+  DriveStats stats;
+  bool healthy = true;
+
+  // Scratch (no allocation per substep).
+  Matrix6Xd jacobian;
+  std::vector<Eigen::Isometry3d> frames;
+  Eigen::VectorXd tau_gravity, dq_ref;
+
+  Impl(const Config& config, const RobotModel& model, const DriveParams& p)
+      : params(p), kin(model, kToolLink), arm(model, kin, [&] {
+          OdeArmOptions o;
+          o.table = p.table;
+          return o;
+        }()) {
+    n = kin.dof();
+    if (n != 7) throw Error("PandaDrive: the model has " + std::to_string(n) + " movable joints, the Panda has 7");
+    if (!(p.slot_hz > 0) || p.substeps < 1) throw Error("PandaDrive: slot_hz must be > 0 and substeps >= 1");
+    slot_s = 1.0 / p.slot_hz;
+    h_s = slot_s / p.substeps;
+    origin_m = Eigen::Vector3d(config.spaces.workspace_origin_m[0], config.spaces.workspace_origin_m[1],
+                               config.spaces.workspace_origin_m[2]);
+    lower.resize(n), upper.resize(n), dq_max.resize(n), ddq_max.resize(n), tau_max.resize(n);
+    for (int i = 0; i < n; ++i) {
+      const JointModel& j = *kin.joints()[i];
+      lower[i] = j.lower, upper[i] = j.upper, dq_max[i] = j.velocity, tau_max[i] = j.effort;
+      ddq_max[i] = kPandaAccelLimits[i];
+      if (!(dq_max[i] > 0) || !(tau_max[i] > 0))
+        throw Error("PandaDrive: joint '" + j.name + "' needs positive velocity and effort limits");
+    }
+    const Eigen::Isometry3d tool0 = kin.forward(Eigen::VectorXd::Zero(n), &frames);
+    tcp_in_last = frames[n - 1].inverse() * tool0.translation();
+    hand_orientation = hand_down();
+
+    // Home: TCP on the workspace origin, pointing down, the redundancy resolved towards "ready".
+    Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+    target.linear() = hand_orientation;
+    target.translation() = origin_m;
+    const auto ik = kin.solve_pose(target, ready_posture(), ready_posture(), p.limit_margin_rad, 2000, 1e-9);
+    if (!ik.converged)
+      throw Error("PandaDrive: the workspace origin (" + std::to_string(origin_m.x()) + ", " +
+                  std::to_string(origin_m.y()) + ", " + std::to_string(origin_m.z()) +
+                  ") m (spaces.workspace_origin_m) is out of reach with the hand pointing down (IK residual " +
+                  std::to_string(ik.position_error_m * 1e3) + " mm)");
+    q_home = ik.q;
+
+    // Joint PD gains from the joint-space inertia at home: each joint loop gets the same natural
+    // frequency and damping ratio (the diagonal of M stands in for the coupled inertia).
+    const Eigen::MatrixXd m = kin.mass_matrix(q_home);
+    const double w = 2 * M_PI * p.joint_bandwidth_hz;
+    kp.resize(n), kd.resize(n);
+    for (int i = 0; i < n; ++i) {
+      kp[i] = m(i, i) * w * w;
+      kd[i] = 2 * p.joint_damping_ratio * m(i, i) * w;
+    }
+    reset(q_home);
+  }
+
+  void reset(const Eigen::VectorXd& q0) {
+    if (q0.size() != n) throw Error("PandaDrive::reset: q needs 7 entries");
+    for (int i = 0; i < n; ++i)
+      if (!(q0[i] >= lower[i] && q0[i] <= upper[i]))
+        throw Error("PandaDrive::reset: q[" + std::to_string(i) + "] = " + std::to_string(q0[i]) + " is outside [" +
+                    std::to_string(lower[i]) + ", " + std::to_string(upper[i]) + "]");
+    arm.set_state(q0, Eigen::VectorXd::Zero(n));
+    arm.read_state(q, dq);
+    q_ref = q0;
+    dq_target = Eigen::VectorXd::Zero(n);
+    dq_target_prev = Eigen::VectorXd::Zero(n);
+    tau = Eigen::VectorXd::Zero(n);
+    v_prev.setZero();
+    stats = DriveStats{};
+    healthy = true;
+    update_hand();
+  }
+
+  void update_hand() {
+    hand = kin.forward_and_jacobian(q, jacobian);
+    hand_velocity = jacobian.topRows<3>() * dq;
+  }
+
+  // Hand velocity -> joint velocity targets within the limits.
+  void solve_ik(const Eigen::Vector3d& v) {
+    Vector6d twist;
+    twist << v, params.orientation_gain_s * ArmKinematics::rotation_error(hand_orientation, hand.linear());
+    Eigen::Matrix<double, 6, 6> a = jacobian * jacobian.transpose();
+    a.diagonal().array() += params.ik_damping * params.ik_damping;
+    const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(a);
+    Eigen::VectorXd dq_new = jacobian.transpose() * llt.solve(twist);
+    const Eigen::VectorXd pull = params.nullspace_gain_s * (q_home - q);
+    dq_new += pull - jacobian.transpose() * llt.solve(jacobian * pull);
+
+    // Velocity limits: scale the whole vector, which keeps the hand's direction.
+    double scale = 1.0;
+    for (int i = 0; i < n; ++i)
+      scale = std::min(scale, params.velocity_fraction * dq_max[i] / std::max(std::abs(dq_new[i]), 1e-12));
+    dq_new *= scale;
+    // Acceleration limits, again as one scale on the change.
+    Eigen::VectorXd change = dq_new - dq_target;
+    double accel_scale = 1.0;
+    for (int i = 0; i < n; ++i)
+      accel_scale = std::min(accel_scale, ddq_max[i] * slot_s / std::max(std::abs(change[i]), 1e-12));
+    dq_new = dq_target + accel_scale * change;
+    // Position limits: stop each joint before it leaves the range shrunk by the margin.
+    for (int i = 0; i < n; ++i) {
+      const double lo = lower[i] + params.limit_margin_rad, hi = upper[i] - params.limit_margin_rad;
+      dq_new[i] = std::clamp(dq_new[i], std::min(0.0, (lo - q_ref[i]) / slot_s), std::max(0.0, (hi - q_ref[i]) / slot_s));
+    }
+    dq_target_prev = dq_target;
+    dq_target = dq_new;
+  }
+
+  void step_slot(const Eigen::Vector3d& v_cmd, const Eigen::Vector3d& force) {
+    if (!v_cmd.allFinite()) throw Error("PandaDrive::step_slot: the hand velocity command is not finite");
+    if (!force.allFinite()) throw Error("PandaDrive::step_slot: the disturbance force is not finite");
+    if (!healthy) return;  // a diverged simulation stays put; the caller sees healthy() == false
+    // Cartesian limits: speed, then the change of velocity per slot.
+    Eigen::Vector3d v = v_cmd;
+    if (v.norm() > params.v_max_m_s) v *= params.v_max_m_s / v.norm();
+    Eigen::Vector3d dv = v - v_prev;
+    const double dv_max = params.a_max_m_s2 * slot_s;
+    if (dv.norm() > dv_max) dv *= dv_max / dv.norm();
+    v = v_prev + dv;
+    v_prev = v;
+
+    solve_ik(v);
+    const Eigen::Vector3d& g = arm.gravity();
+    const int substeps = params.substeps;
+    for (int k = 1; k <= substeps; ++k) {
+      // The joint reference ramps from the last slot's velocity target to this one's (the smooth
+      // command a 1 kHz joint interface expects) and integrates into the position reference.
+      const double alpha = static_cast<double>(k) / substeps;
+      dq_ref = dq_target_prev + alpha * (dq_target - dq_target_prev);
+      q_ref += dq_ref * h_s;
+      for (int i = 0; i < n; ++i) {
+        q_ref[i] = std::clamp(q_ref[i], q[i] - params.max_tracking_error_rad, q[i] + params.max_tracking_error_rad);
+        q_ref[i] = std::clamp(q_ref[i], lower[i] + 0.5 * params.limit_margin_rad, upper[i] - 0.5 * params.limit_margin_rad);
+      }
+      kin.gravity_torque(q, g, tau_gravity, frames);
+      for (int i = 0; i < n; ++i) {
+        const double t = kp[i] * (q_ref[i] - q[i]) + kd[i] * (dq_ref[i] - dq[i]) + tau_gravity[i];
+        tau[i] = std::clamp(t, -tau_max[i], tau_max[i]);
+        if (tau[i] != t) ++stats.torque_saturations;
+        stats.max_torque_ratio = std::max(stats.max_torque_ratio, std::abs(tau[i]) / tau_max[i]);
+      }
+      arm.step(tau, h_s, force, tcp_in_last);
+      if (arm.contacts_last_step() > 0) ++stats.contact_substeps;
+      arm.read_state(q, dq);
+      for (int i = 0; i < n; ++i) {
+        stats.max_velocity_ratio = std::max(stats.max_velocity_ratio, std::abs(dq[i]) / dq_max[i]);
+        stats.min_limit_distance_rad = std::min(stats.min_limit_distance_rad, std::min(q[i] - lower[i], upper[i] - q[i]));
+      }
+    }
+    ++stats.slots;
+    healthy = q.allFinite() && dq.allFinite() && arm.finite() && (dq.array().abs() <= 2 * dq_max.array()).all();
+    if (healthy) update_hand();
+  }
+};
+
+PandaDrive::PandaDrive(const Config& config, const RobotModel& model)
+    : PandaDrive(config, model, DriveParams::from_config(config)) {}
+PandaDrive::PandaDrive(const Config& config, const RobotModel& model, const DriveParams& params)
+    : impl_(std::make_unique<Impl>(config, model, params)) {}
+PandaDrive::~PandaDrive() = default;
+PandaDrive::PandaDrive(PandaDrive&&) noexcept = default;
+PandaDrive& PandaDrive::operator=(PandaDrive&&) noexcept = default;
+
+void PandaDrive::reset() { impl_->reset(impl_->q_home); }
+void PandaDrive::reset(const Eigen::VectorXd& q) { impl_->reset(q); }
+void PandaDrive::reset_hand_mm(const Eigen::Vector3d& hand_mm) { impl_->reset(solve_hand_mm(hand_mm)); }
+
+Eigen::VectorXd PandaDrive::solve_hand_mm(const Eigen::Vector3d& hand_mm) const {
+  const Impl& m = *impl_;
+  if (!hand_mm.allFinite()) throw Error("PandaDrive::solve_hand_mm: the hand position is not finite");
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+  target.linear() = m.hand_orientation;
+  target.translation() = m.origin_m + hand_mm * 1e-3;
+  const auto ik = m.kin.solve_pose(target, m.q_home, m.q_home, m.params.limit_margin_rad, 2000, 1e-9);
+  if (!ik.converged)
+    throw Error("PandaDrive: the hand position (" + std::to_string(hand_mm.x()) + ", " + std::to_string(hand_mm.y()) +
+                ", " + std::to_string(hand_mm.z()) + ") mm is out of reach with the hand pointing down (IK residual " +
+                std::to_string(ik.position_error_m * 1e3) + " mm)");
+  return ik.q;
+}
+void PandaDrive::step_slot(const Eigen::Vector3d& v, const Eigen::Vector3d& f) { impl_->step_slot(v, f); }
+Eigen::Vector3d PandaDrive::hand_position_mm() const { return (impl_->hand.translation() - impl_->origin_m) * 1e3; }
+Eigen::Vector3d PandaDrive::hand_position_m() const { return impl_->hand.translation(); }
+Eigen::Vector3d PandaDrive::hand_velocity_m_s() const { return impl_->hand_velocity; }
+Eigen::Isometry3d PandaDrive::hand_pose() const { return impl_->hand; }
+Eigen::Vector3d PandaDrive::workspace_origin_m() const { return impl_->origin_m; }
+Eigen::Vector3d PandaDrive::commanded_velocity_m_s() const { return impl_->v_prev; }
+const Eigen::VectorXd& PandaDrive::q() const { return impl_->q; }
+const Eigen::VectorXd& PandaDrive::dq() const { return impl_->dq; }
+const Eigen::VectorXd& PandaDrive::torque() const { return impl_->tau; }
+const Eigen::VectorXd& PandaDrive::q_home() const { return impl_->q_home; }
+bool PandaDrive::healthy() const { return impl_->healthy; }
+const DriveStats& PandaDrive::stats() const { return impl_->stats; }
+const DriveParams& PandaDrive::params() const { return impl_->params; }
+const ArmKinematics& PandaDrive::kinematics() const { return impl_->kin; }
+const OdeArm& PandaDrive::physics() const { return impl_->arm; }
+OdeArm& PandaDrive::physics() { return impl_->arm; }
+double PandaDrive::slot_s() const { return impl_->slot_s; }
+
+}  // namespace isc3

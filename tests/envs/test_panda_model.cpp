@@ -1,0 +1,213 @@
+// The Panda model: URDF facts, kinematics against the DH table, Jacobian and gravity against finite
+// differences, ODE against FK.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include <Eigen/Eigenvalues>
+#include <gtest/gtest.h>
+
+#include "core/error.hpp"
+#include "core/robot/robot_model.hpp"
+#include "envs/kinematics.hpp"
+#include "envs/ode_arm.hpp"
+#include "envs/panda_drive.hpp"
+
+namespace isc3 {
+namespace {
+
+const std::string kUrdf = std::string(ISC3_SOURCE_DIR) + "/assets/panda/panda.urdf";
+const std::string kOfficialMeshes = std::string(ISC3_SOURCE_DIR) + "/../shared/assets/franka-meshes";
+
+const RobotModel& panda() {
+  static const RobotModel model = RobotModel::load_urdf(kUrdf);
+  return model;
+}
+
+// Franka's modified DH table, written out independently of the URDF.
+Eigen::Matrix4d dh_product(const Eigen::VectorXd& q) {
+  const double a[8] = {0, 0, 0, 0.0825, -0.0825, 0, 0.088, 0};
+  const double d[8] = {0.333, 0, 0.316, 0, 0.384, 0, 0, 0.107};
+  const double alpha[8] = {0, -M_PI / 2, M_PI / 2, M_PI / 2, -M_PI / 2, M_PI / 2, M_PI / 2, 0};
+  Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
+  for (int i = 0; i < 8; ++i) {
+    const double th = i < 7 ? q[i] : 0.0;
+    const double ca = std::cos(alpha[i]), sa = std::sin(alpha[i]), ct = std::cos(th), st = std::sin(th);
+    Eigen::Matrix4d row;  // RotX(alpha) TransX(a) RotZ(theta) TransZ(d), Craig's convention
+    row << ct, -st, 0, a[i],
+           st * ca, ct * ca, -sa, -d[i] * sa,
+           st * sa, ct * sa, ca, d[i] * ca,
+           0, 0, 0, 1;
+    t = t * row;
+  }
+  Eigen::Matrix4d hand = Eigen::Matrix4d::Identity();  // -45 degrees about z, TCP 0.1034 m along z
+  hand.topLeftCorner<3, 3>() = Eigen::AngleAxisd(-M_PI / 4, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  Eigen::Matrix4d tcp = Eigen::Matrix4d::Identity();
+  tcp(2, 3) = 0.1034;
+  return t * hand * tcp;
+}
+
+Eigen::VectorXd random_q(uint64_t& state) {
+  const RobotModel& m = panda();
+  Eigen::VectorXd q(7);
+  for (int i = 0; i < 7; ++i) {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    const double u = static_cast<double>(state >> 11) / 9007199254740992.0;
+    const JointModel& j = m.joints[m.links[m.link_index("panda_link" + std::to_string(i + 1))].parent_joint];
+    q[i] = j.lower + u * (j.upper - j.lower);
+  }
+  return q;
+}
+
+TEST(PandaModel, UrdfHasTheFrankaFacts) {
+  const RobotModel& m = panda();
+  ASSERT_EQ(m.num_q(), 7);
+  EXPECT_EQ(m.links[0].name, "panda_link0");
+  const double tau_max[7] = {87, 87, 87, 87, 12, 12, 12};
+  const double dq_max[7] = {2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61};
+  const double q_hi[7] = {2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973};
+  double total_mass = 0;
+  for (const auto& l : m.links) total_mass += l.mass;
+  for (const JointModel& j : m.joints) {
+    if (j.q_index < 0) continue;
+    EXPECT_EQ(j.type, JointModel::Type::Revolute);
+    EXPECT_DOUBLE_EQ(j.effort, tau_max[j.q_index]) << j.name;
+    EXPECT_DOUBLE_EQ(j.velocity, dq_max[j.q_index]) << j.name;
+    EXPECT_DOUBLE_EQ(j.upper, q_hi[j.q_index]) << j.name;
+  }
+  // Gaz et al.: link1 4.970684 kg; links 0-7 + hand + fingers.
+  EXPECT_DOUBLE_EQ(m.links[m.link_index("panda_link1")].mass, 4.970684);
+  EXPECT_NEAR(total_mass, 0.629769 + 4.970684 + 0.646926 + 3.228604 + 3.587895 + 1.225946 + 1.666555 + 0.735522 +
+                              0.73 + 2 * 0.015, 1e-9);
+  for (const auto& l : m.links)
+    for (const auto& v : l.visuals) {
+      ASSERT_EQ(v.type, Geometry::Type::Mesh);
+      EXPECT_TRUE(std::filesystem::path(v.mesh_path).is_absolute()) << v.mesh_path;
+      EXPECT_TRUE(std::filesystem::exists(v.mesh_path)) << v.mesh_path;
+    }
+  EXPECT_GE(m.links[m.link_index("panda_link5")].collisions.size(), 2u);
+}
+
+TEST(PandaModel, OfficialMeshDirectoryReplacesTheVisuals) {
+  if (!std::filesystem::is_directory(kOfficialMeshes)) GTEST_SKIP() << "no official meshes at " << kOfficialMeshes;
+  const RobotModel m = RobotModel::load_urdf(kUrdf, kOfficialMeshes);
+  int dae = 0;
+  for (const auto& l : m.links)
+    for (const auto& v : l.visuals) {
+      EXPECT_TRUE(std::filesystem::exists(v.mesh_path));
+      dae += v.mesh_path.size() > 4 && v.mesh_path.substr(v.mesh_path.size() - 4) == ".dae";
+    }
+  EXPECT_EQ(dae, 11);  // links 0-7, hand, two fingers
+}
+
+TEST(PandaModel, BadInputGivesClearErrors) {
+  EXPECT_THROW(RobotModel::load_urdf("/nonexistent/panda.urdf"), Error);
+  EXPECT_THROW(RobotModel::from_urdf_string("<robot name='x'><link name='a'/>", "/tmp"), Error);
+  EXPECT_THROW(RobotModel::load_urdf(kUrdf, "/nonexistent-mesh-dir"), Error);
+  try {
+    RobotModel::from_urdf_string(
+        "<robot name='x'><link name='a'><visual><geometry><mesh filename='missing.obj'/></geometry></visual></link></robot>",
+        "/tmp");
+    FAIL() << "no error for a missing mesh";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("missing.obj"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ArmKinematics(panda(), "no_such_link"), Error);
+}
+
+TEST(PandaModel, ForwardKinematicsEqualsTheDhProduct) {
+  const ArmKinematics kin(panda(), "panda_hand_tcp");
+  uint64_t state = 7;
+  std::vector<Eigen::VectorXd> qs = {Eigen::VectorXd::Zero(7)};
+  Eigen::VectorXd ready(7);
+  ready << 0, -M_PI / 4, 0, -3 * M_PI / 4, 0, M_PI / 2, M_PI / 4;
+  qs.push_back(ready);
+  for (int k = 0; k < 20; ++k) qs.push_back(random_q(state));
+  double worst = 0;
+  for (const auto& q : qs) {
+    const Eigen::Matrix4d expected = dh_product(q);
+    const Eigen::Matrix4d fk = kin.forward(q).matrix();
+    const Eigen::Matrix4d from_model = panda().link_poses(q)[panda().link_index("panda_hand_tcp")].matrix();
+    worst = std::max({worst, (fk - expected).cwiseAbs().maxCoeff(), (from_model - expected).cwiseAbs().maxCoeff()});
+  }
+  std::printf("FK vs DH product: max |difference| %.3g over %zu poses\n", worst, qs.size());
+  EXPECT_LT(worst, 1e-9);
+  // The ready pose: TCP pointing down with its x along the base x, at (0.307, 0, 0.487) m.
+  const Eigen::Isometry3d t = kin.forward(ready);
+  EXPECT_NEAR(t.translation().x(), 0.3069, 1e-3);
+  EXPECT_NEAR(t.translation().z(), 0.4867, 1e-3);
+  EXPECT_NEAR((t.linear() - Eigen::Matrix3d(Eigen::Vector3d(1, -1, -1).asDiagonal())).norm(), 0, 1e-9);
+}
+
+TEST(PandaModel, JacobianMatchesFiniteDifferences) {
+  const ArmKinematics kin(panda(), "panda_hand_tcp");
+  uint64_t state = 11;
+  double worst = 0;
+  for (int k = 0; k < 20; ++k) {
+    const Eigen::VectorXd q = random_q(state);
+    const Matrix6Xd j = kin.jacobian(q);
+    const double eps = 1e-6;
+    for (int i = 0; i < 7; ++i) {
+      Eigen::VectorXd qp = q, qm = q;
+      qp[i] += eps;
+      qm[i] -= eps;
+      const Eigen::Isometry3d tp = kin.forward(qp), tm = kin.forward(qm);
+      Vector6d fd;
+      fd << (tp.translation() - tm.translation()) / (2 * eps), ArmKinematics::rotation_error(tp.linear(), tm.linear()) / (2 * eps);
+      worst = std::max(worst, (fd - j.col(i)).cwiseAbs().maxCoeff());
+    }
+  }
+  std::printf("Jacobian vs central differences: max |difference| %.3g\n", worst);
+  EXPECT_LT(worst, 1e-6);
+}
+
+TEST(PandaModel, GravityTorqueIsTheGradientOfPotentialEnergy) {
+  const ArmKinematics kin(panda(), "panda_hand_tcp");
+  const Eigen::Vector3d g(0, 0, -9.81);
+  auto potential = [&](const Eigen::VectorXd& q) {
+    std::vector<Eigen::Isometry3d> frames;
+    kin.forward(q, &frames);
+    double v = 0;
+    for (int i = 0; i < 7; ++i) v -= kin.segments()[i].mass * g.dot(frames[i] * kin.segments()[i].com);
+    return v;
+  };
+  uint64_t state = 5;
+  double worst = 0;
+  for (int k = 0; k < 10; ++k) {
+    const Eigen::VectorXd q = random_q(state);
+    const Eigen::VectorXd tau = kin.gravity_torque(q, g);
+    for (int i = 0; i < 7; ++i) {
+      Eigen::VectorXd qp = q, qm = q;
+      qp[i] += 1e-6;
+      qm[i] -= 1e-6;
+      worst = std::max(worst, std::abs((potential(qp) - potential(qm)) / 2e-6 - tau[i]));
+    }
+    const Eigen::MatrixXd m = kin.mass_matrix(q);
+    EXPECT_LT((m - m.transpose()).norm(), 1e-12);
+    EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(m).eigenvalues().minCoeff(), 0);
+  }
+  EXPECT_LT(worst, 1e-6);
+  double total = 0;
+  for (const auto& s : kin.segments()) total += s.mass;
+  EXPECT_NEAR(total, 4.970684 + 0.646926 + 3.228604 + 3.587895 + 1.225946 + 1.666555 + 0.735522 + 0.73 + 0.03, 1e-9);
+}
+
+TEST(PandaModel, OdeBodiesEqualForwardKinematicsAfterSettling) {
+  Config cfg;
+  PandaDrive drive(cfg, panda());
+  for (int s = 0; s < 120; ++s) drive.step_slot(Eigen::Vector3d::Zero());
+  std::vector<Eigen::Isometry3d> frames;
+  drive.kinematics().forward(drive.q(), &frames);
+  double worst_mm = 0, worst_rot = 0;
+  for (int i = 0; i < 7; ++i) {
+    const Eigen::Isometry3d ode = drive.physics().segment_frame(i);
+    worst_mm = std::max(worst_mm, (ode.translation() - frames[i].translation()).norm() * 1e3);
+    worst_rot = std::max(worst_rot, ArmKinematics::rotation_error(ode.linear(), frames[i].linear()).norm());
+  }
+  std::printf("ODE body frames vs FK(q from ODE joints) after 1 s: %.3g mm, %.3g rad\n", worst_mm, worst_rot);
+  EXPECT_LT(worst_mm, 0.5);
+  EXPECT_LT(worst_rot, 1e-3);
+}
+
+}  // namespace
+}  // namespace isc3

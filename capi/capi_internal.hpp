@@ -34,3 +34,16 @@ isc3_status guard(const char* fn, F&& f) noexcept {
 }
 
 }  // namespace isc3::capi
+
+namespace isc3::capi {
+// Exception kinds that map to their own status codes (everything else: ISC3_ERR_INVALID_ARGUMENT).
+struct ConfigError : isc3::Error {
+  using Error::Error;
+};
+struct StateError : isc3::Error {
+  using Error::Error;
+};
+struct AbiMismatch : isc3::Error {
+  using Error::Error;
+};
+}  // namespace isc3::capi

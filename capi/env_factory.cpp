@@ -1,0 +1,95 @@
+#include "capi/env_factory.hpp"
+
+#include <cmath>
+#include <cstring>
+
+#include "capi/capi_internal.hpp"
+#include "core/signal.hpp"
+
+namespace isc3 {
+
+EnvSetup setup_from_config(const Config& cfg) {
+  EnvSetup s;
+  s.cfg = cfg;
+  try {
+    s.cfg.validate();
+    s.source = std::make_shared<TrajectorySource>(s.cfg, s.cfg.env.trajectories);
+  } catch (const Error& e) {
+    throw capi::ConfigError(e.what());
+  }
+  return s;
+}
+
+EnvSetup setup_from_def(const isc3_env_def& def) {
+  Config cfg;
+  try {
+    if (def.config_path && *def.config_path) cfg = Config::from_file(def.config_path);
+    if (def.config_toml) {
+      // TOML text applies on top of the file: parse the file's resolved form with the text appended
+      // would duplicate keys, so a text with a file is merged key by key through a second parse.
+      if (def.config_path && *def.config_path)
+        throw Error("give config_path or config_toml, not both");
+      cfg = Config::from_toml(def.config_toml, "config_toml");
+    }
+    if (def.psnr_db > -1000) {
+      if (!std::isfinite(def.psnr_db) || def.psnr_db < -20 || def.psnr_db > 120)
+        throw Error("def.psnr_db = " + std::to_string(def.psnr_db) + " is out of range [-20, 120]");
+      cfg.env.psnr_mode = "fixed";
+      cfg.channel.psnr_db = def.psnr_db;
+    }
+    if (def.episode_slots < 0 || def.episode_slots > 100000000)
+      throw Error("def.episode_slots = " + std::to_string(def.episode_slots) + " is out of range [0, 1e8]");
+    if (def.episode_slots > 0) cfg.episode.length_slots = def.episode_slots;
+  } catch (const capi::ConfigError&) {
+    throw;
+  } catch (const Error& e) {
+    throw capi::ConfigError(e.what());
+  }
+  return setup_from_config(cfg);
+}
+
+std::unique_ptr<TeleopEnv> make_env(const EnvSetup& setup, int) {
+  auto env = std::make_unique<TeleopEnv>(setup.cfg, setup.source);
+  const EnvConfig& ec = setup.cfg.env;
+  if (ec.update_policy == "model" || ec.gain_policy == "model" || !ec.sfe_model.empty() || !ec.sfr_model.empty())
+    throw capi::ConfigError(
+        "env: trained model files and model policies are not available in this build yet "
+        "(sfe_model, sfr_model, update_policy = \"model\", gain_policy = \"model\")");
+  return env;
+}
+
+namespace {
+void set_space(isc3_space_spec* s, const char* name, isc3_dtype dtype, int discrete, int64_t n, int64_t dim,
+               const double* lo, const double* hi) {
+  std::memset(s, 0, sizeof *s);
+  std::strncpy(s->name, name, sizeof s->name - 1);
+  s->dtype = dtype;
+  s->discrete = discrete;
+  s->n = n;
+  s->ndim = 1;
+  s->shape[0] = dim;
+  for (int64_t j = 0; j < dim; ++j) {
+    s->low[j] = lo[j];
+    s->high[j] = hi[j];
+  }
+}
+}  // namespace
+
+void fill_specs(const Config& cfg, int agent, isc3_space_spec* obs, isc3_space_spec* act) {
+  const double inf = 1e300;
+  const double range_sq = panda_range_sq_mm2(cfg.spaces);
+  const double s2_hi = sigma2_from_psnr(-20.0, range_sq);  // the lowest PSNR the config accepts
+  if (agent == ISC3_AGENT_UPDATE) {
+    const double lo[3] = {-inf, 0.0, 0.0}, hi[3] = {inf, inf, s2_hi};
+    if (obs) set_space(obs, "update.observation", ISC3_FLOAT32, 0, 0, 3, lo, hi);
+    const double alo[1] = {0}, ahi[1] = {1};
+    if (act) set_space(act, "update.action", ISC3_INT32, 1, 2, 1, alo, ahi);
+  } else {
+    const double lo[5] = {-inf, -inf, -inf, 0.0, 0.0}, hi[5] = {inf, inf, inf, 1.0, s2_hi};
+    if (obs) set_space(obs, "gain.observation", ISC3_FLOAT32, 0, 0, 5, lo, hi);
+    const double alo[1] = {-1}, ahi[1] = {1};
+    if (act) set_space(act, "gain.action", ISC3_FLOAT32, 0, 0, 1, alo, ahi);
+  }
+}
+
+}  // namespace isc3

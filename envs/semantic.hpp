@@ -1,0 +1,56 @@
+#pragma once
+// The semantic modules the environment hosts (paper §II.C): the SFE at the Tx computes m_i, the
+// SFR at the Rx predicts the next velocity when nothing arrives. agents/ implements the learned
+// ones (MINE, LSTM encoder-decoder); the env does not depend on agents. Velocities are Panda-space
+// mm per slot. Each env instance owns its modules (clone() for vector envs).
+#include <memory>
+#include <string>
+
+#include <Eigen/Core>
+
+namespace isc3 {
+
+class FeatureExtractor {
+ public:
+  virtual ~FeatureExtractor() = default;
+  // m_i = I(V̂_i, V_t): the statistic on (current velocity, velocity at the last transmitted slot).
+  virtual double statistic(const Eigen::Vector3d& v_now_mm, const Eigen::Vector3d& v_sent_mm) = 0;
+  virtual std::unique_ptr<FeatureExtractor> clone() const = 0;
+  virtual std::string name() const = 0;
+};
+
+class Reconstructor {
+ public:
+  virtual ~Reconstructor() = default;
+  virtual void reset() = 0;
+  // The reconstructed velocity x̃_i - x̃_{i-1} of the slot just finished.
+  virtual void push(const Eigen::Vector3d& v_mm) = 0;
+  // y_1: the predicted velocity of the next slot from what was pushed so far.
+  virtual Eigen::Vector3d predict() = 0;
+  virtual std::unique_ptr<Reconstructor> clone() const = 0;
+  virtual std::string name() const = 0;
+};
+
+// Fallback SFE: m = -||V̂_i - V_t|| / scale (a larger change, a lower statistic), scale in mm/slot.
+class DistanceExtractor final : public FeatureExtractor {
+ public:
+  explicit DistanceExtractor(double scale_mm = 5.0) : scale_(scale_mm) {}
+  double statistic(const Eigen::Vector3d& v, const Eigen::Vector3d& vt) override { return -(v - vt).norm() / scale_; }
+  std::unique_ptr<FeatureExtractor> clone() const override { return std::make_unique<DistanceExtractor>(*this); }
+  std::string name() const override { return "distance"; }
+
+ private:
+  double scale_;
+};
+
+// Fallback SFR: hold the last value (y_1 = 0).
+class HoldReconstructor final : public Reconstructor {
+ public:
+  void reset() override {}
+  void push(const Eigen::Vector3d&) override {}
+  Eigen::Vector3d predict() override { return Eigen::Vector3d::Zero(); }
+  std::unique_ptr<Reconstructor> clone() const override { return std::make_unique<HoldReconstructor>(); }
+  std::string name() const override { return "hold"; }
+};
+
+}  // namespace isc3

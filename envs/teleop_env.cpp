@@ -1,0 +1,256 @@
+#include "envs/teleop_env.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/synth_operator.hpp"
+
+namespace isc3 {
+
+// ---------------------------------------------------------------- trajectory source
+
+TrajectorySource::TrajectorySource(const Config& cfg, const std::string& spec) : cfg_(cfg) {
+  if (spec.empty() || spec == "synthetic") {
+    synthetic_ = true;
+    return;
+  }
+  synthetic_ = false;
+  namespace fs = std::filesystem;
+  std::vector<std::string> paths;
+  if (fs::is_directory(spec)) {
+    for (const auto& e : fs::recursive_directory_iterator(spec))
+      if (e.is_regular_file() && e.path().extension() == ".csv") paths.push_back(e.path().string());
+    std::sort(paths.begin(), paths.end());
+    if (paths.empty()) throw Error(spec + ": no .csv trajectory files in this directory");
+  } else if (fs::is_regular_file(spec)) {
+    paths.push_back(spec);
+  } else {
+    throw Error("env.trajectories = \"" + spec + "\": not \"synthetic\", a CSV file or a directory");
+  }
+  for (const auto& p : paths) {
+    Trajectory t = read_trajectory_csv(p);
+    if (t.size() >= 2) {
+      const double rate = double(t.size() - 1) / t.duration_s();
+      if (std::abs(rate - cfg.time.slot_hz) > 1e-3 * cfg.time.slot_hz) t = resample(t, cfg.time.slot_hz);
+    }
+    if (t.size() < 2) throw Error(p + ": trajectory has fewer than 2 samples");
+    files_.push_back(std::move(t));
+  }
+}
+
+Trajectory TrajectorySource::segment(Rng& rng, long n) const {
+  if (synthetic_) {
+    const OperatorKind kind = parse_operator_kind(cfg_.op.kind);
+    return synthesize_trajectory(cfg_, kind, n, rng.next_u64(), 0).recorded;
+  }
+  const Trajectory& t = files_[rng.below(files_.size())];
+  const long len = static_cast<long>(t.size());
+  if (len <= n) return t;
+  const long start = static_cast<long>(rng.below(static_cast<uint64_t>(len - n + 1)));
+  Trajectory s;
+  s.reserve(static_cast<size_t>(n));
+  for (long i = start; i < start + n; ++i) s.push(t.t_s[size_t(i)], t.pos_mm[size_t(i)]);
+  return s;
+}
+
+// ---------------------------------------------------------------- environment
+
+TeleopEnv::TeleopEnv(const Config& cfg, std::shared_ptr<const TrajectorySource> source, std::unique_ptr<Plant> plant)
+    : cfg_(cfg),
+      source_(source ? std::move(source) : std::make_shared<TrajectorySource>(cfg, cfg.env.trajectories)),
+      plant_(plant ? std::move(plant) : make_panda_plant(cfg)),
+      sfe_(std::make_unique<DistanceExtractor>(cfg.sfe.velocity_scale_mm)),
+      sfr_(std::make_unique<HoldReconstructor>()),
+      map_(cfg.spaces),
+      reward_(cfg.reward) {
+  cfg_.validate();
+  if (cfg.env.update_policy == "always") update_policy_ = std::make_unique<AlwaysSend>();
+  else if (cfg.env.update_policy == "every_s") update_policy_ = std::make_unique<EverySSend>(cfg.env.every_s);
+  if (cfg.env.gain_policy == "fixed") gain_policy_ = std::make_unique<FixedGain>(cfg.control.fixed_gain, cfg.control.k_max);
+  // "model" policies and model-backed SFE/SFR are loaded by the factory in capi/ (agents/ implements them).
+}
+
+TeleopEnv::~TeleopEnv() = default;
+
+UpdateObs TeleopEnv::reset(uint64_t seed, std::optional<double> psnr_db, std::optional<Trajectory> trajectory) {
+  Rng ep = Rng::stream(seed, "episode");
+  sense_rng_ = Rng::stream(seed, "sensing");
+  disturb_rng_ = Rng::stream(seed, "disturbance");
+
+  if (psnr_db) psnr_db_ = *psnr_db;
+  else if (cfg_.env.psnr_mode == "fixed") psnr_db_ = cfg_.channel.psnr_db;
+  else psnr_db_ = ep.uniform(cfg_.channel.train_psnr_lo_db, cfg_.channel.train_psnr_hi_db);
+  if (!std::isfinite(psnr_db_)) throw Error("reset: psnr_db must be finite");
+  sigma2_ = sigma2_from_psnr(psnr_db_, panda_range_sq_mm2(cfg_.spaces));
+  const double sigma_c = std::sqrt(channel_sigma2(sigma2_, cfg_.sensing.sigma_s_mm));
+  channel_.emplace(cfg_.channel, sigma_c, Rng::stream(seed, "channel"));
+
+  traj_ = trajectory ? std::move(*trajectory) : source_->segment(ep, cfg_.episode.length_slots);
+  if (static_cast<long>(traj_.size()) <= cfg_.episode.warmup_slots)
+    throw Error("reset: the trajectory has " + std::to_string(traj_.size()) + " slots, not more than the warm-up (" +
+                std::to_string(cfg_.episode.warmup_slots) + ")");
+
+  sfr_->reset();
+  if (update_policy_) update_policy_->reset();
+  if (gain_policy_) gain_policy_->reset();
+  dc_ = DutyCycle{};
+  errors_.clear();
+  errors_all_.clear();
+  errors_.reserve(traj_.size());
+  errors_all_.reserve(traj_.size());
+  ret_update_ = ret_gain_ = 0;
+  slot_ = 0;
+  tau_slots_ = 0;
+  v_sent_.setZero();
+  v_rx_.setZero();
+
+  x_b_ = map_.map(to_vec(traj_.pos_mm[0]));
+  x_hat_b_ = map_.map(sense(to_vec(traj_.pos_mm[0]), cfg_.sensing.sigma_s_mm, sense_rng_));
+  x_hat_b_prev_ = x_hat_b_;
+  Vec3 start = cfg_.env.start_at_target ? x_b_ : Vec3::Zero();
+  start = start.cwiseMax(map_.panda_lo()).cwiseMin(map_.panda_hi());
+  plant_->reset(start);
+  x_tilde_ = plant_->hand_mm();
+  prepare_update_obs();
+  return update_obs_;
+}
+
+void TeleopEnv::prepare_update_obs() {
+  const Vec3 v_now = x_hat_b_ - x_hat_b_prev_;
+  const double m = sfe_->statistic(v_now, v_sent_);
+  update_obs_ << m, double(tau_slots_), sigma2_;
+  phase_ = Phase::Update;
+}
+
+GainObs TeleopEnv::act_update(int a) {
+  if (phase_ != Phase::Update)
+    throw Error(phase_ == Phase::Gain ? "act_update: the gain action of this slot is due first (act_gain)"
+                                      : "act_update: call reset() first");
+  if (a != 0 && a != 1) throw Error("act_update: update action must be 0 or 1, got " + std::to_string(a));
+  const bool warmup = slot_ < cfg_.episode.warmup_slots;
+  a_ = warmup ? 1 : a;
+  const auto packet = channel_->step(a_ == 1, x_hat_b_);
+  if (a_) v_sent_ = x_hat_b_ - x_hat_b_prev_;
+  delivered_ = packet.has_value();
+  const Vec3 x_tilde_prev = x_tilde_;
+  x_tilde_ = delivered_ ? packet->value_mm : Vec3(x_tilde_ + sfr_->predict());
+  sfr_->push(x_tilde_ - x_tilde_prev);
+  if (cfg_.control.feedforward) v_rx_ = sfr_->predict();
+  gain_obs_ << x_tilde_ - plant_->hand_mm(), delivered_ ? 1.0 : 0.0, sigma2_;
+  phase_ = Phase::Gain;
+  return gain_obs_;
+}
+
+SlotInfo TeleopEnv::act_gain(double k) {
+  if (phase_ != Phase::Gain)
+    throw Error(phase_ == Phase::Update ? "act_gain: the update action of this slot is due first (act_update)"
+                                        : "act_gain: call reset() first");
+  if (!std::isfinite(k)) throw Error("act_gain: gain action must be finite");
+  k = std::clamp(k, -1.0, 1.0);
+  const double K = cfg_.control.k_max * (1.0 + k) / 2.0;
+  const double dt = cfg_.dt();
+
+  // Controller (SPEC §3.7): v = K (x̃ - x̄) [+ V̂_rx / dt]. The drive system limits it to the
+  // Panda's Cartesian limits (1.7 m/s, 13 m/s^2).
+  Vec3 v_mm_s = K * (x_tilde_ - plant_->hand_mm());
+  if (cfg_.control.feedforward) v_mm_s += v_rx_ / dt;
+  const Vec3 v = v_mm_s / 1000.0;
+
+  Vec3 force = Vec3::Zero();
+  if (cfg_.channel.disturbance) {
+    const double sd = cfg_.channel.disturbance_n_per_mm * std::sqrt(sigma2_);
+    force = sd * Vec3(disturb_rng_.normal(), disturb_rng_.normal(), disturb_rng_.normal());
+  }
+  plant_->step_slot(v, force);
+
+  SlotInfo info;
+  info.slot = slot_;
+  info.a = a_;
+  info.delivered = delivered_;
+  info.warmup = slot_ < cfg_.episode.warmup_slots;
+  info.gain_K = K;
+  info.sigma2_mm2 = sigma2_;
+  info.psnr_db = psnr_db_;
+  info.x_b = x_b_;
+  info.x_hat_b = x_hat_b_;
+  info.x_tilde = x_tilde_;
+
+  if (!plant_->healthy()) {
+    // A numeric fault in the physics: never hand NaN to the caller; end the episode.
+    info.fault = true;
+    info.truncated = true;
+    info.x_bar = x_tilde_;
+    info.dc = dc_.dc();
+    phase_ = Phase::Done;
+    return info;
+  }
+  info.x_bar = plant_->hand_mm();
+  info.e_mm = (info.x_bar - x_hat_b_).norm();
+  info.v = huber(info.e_mm, cfg_.reward.delta_l_mm);
+  info.reward_update = reward_(a_, info.e_mm);
+  info.reward_gain = -info.v;
+  dc_.add(a_, info.warmup);
+  info.dc = dc_.dc();
+  errors_all_.push_back(info.e_mm);
+  if (!info.warmup) errors_.push_back(info.e_mm);
+  ret_update_ += info.reward_update;
+  ret_gain_ += info.reward_gain;
+
+  tau_slots_ = a_ ? 0 : tau_slots_ + 1;
+  ++slot_;
+  if (slot_ >= static_cast<long>(traj_.size())) info.terminated = true;
+  else if (cfg_.episode.max_steps > 0 && slot_ >= cfg_.episode.max_steps) info.truncated = true;
+  if (info.terminated || info.truncated) {
+    phase_ = Phase::Done;
+    return info;
+  }
+  x_hat_b_prev_ = x_hat_b_;
+  x_b_ = map_.map(to_vec(traj_.pos_mm[size_t(slot_)]));
+  x_hat_b_ = map_.map(sense(to_vec(traj_.pos_mm[size_t(slot_)]), cfg_.sensing.sigma_s_mm, sense_rng_));
+  prepare_update_obs();
+  return info;
+}
+
+SlotInfo TeleopEnv::step(int a, double k) {
+  act_update(a);
+  return act_gain(k);
+}
+
+SlotInfo TeleopEnv::step_auto(std::optional<int> a, std::optional<double> k) {
+  int ua;
+  if (update_policy_) ua = update_policy_->act(update_obs_, slot_);
+  else if (a) ua = *a;
+  else throw Error("step: the update agent is external and no update action was given");
+  const GainObs g = act_update(ua);
+  double gk;
+  if (gain_policy_) gk = gain_policy_->act(g);
+  else if (k) gk = *k;
+  else throw Error("step: the gain agent is external and no gain action was given");
+  return act_gain(gk);
+}
+
+EpisodeSummary TeleopEnv::summary() const {
+  EpisodeSummary s;
+  s.slots = dc_.slots;
+  s.dc = dc_.dc();
+  s.dc_after_warmup = dc_.dc_after_warmup();
+  s.error = error_stats(errors_);
+  s.error_all = error_stats(errors_all_);
+  s.return_update = ret_update_;
+  s.return_gain = ret_gain_;
+  s.psnr_db = psnr_db_;
+  return s;
+}
+
+std::string TeleopEnv::describe() const {
+  std::ostringstream o;
+  o << "sfe=" << sfe_->name() << " sfr=" << sfr_->name()
+    << " update=" << (update_policy_ ? update_policy_->name() : "external")
+    << " gain=" << (gain_policy_ ? gain_policy_->name() : "external");
+  return o.str();
+}
+
+}  // namespace isc3

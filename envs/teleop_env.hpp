@@ -1,0 +1,142 @@
+#pragma once
+// The ISC3 teleoperation environment (SPEC §3): one episode follows one operator trajectory
+// segment; each slot the update agent (Tx) decides whether to send, then the gain agent (Rx)
+// sets the control gain, then the Panda moves for one slot.
+//
+// A slot has two phases, because the gain agent observes the outcome of the update decision:
+//   reset()            -> update observation of slot 0
+//   act_update(a)      -> gain observation of this slot   (channel, SFR selector)
+//   act_gain(k)        -> SlotResult (rewards, flags, info) and the next update observation
+// step(a, k) does both phases. The first warmup_slots slots force a_i = 1 (SPEC §3.3).
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/config.hpp"
+#include "core/rng.hpp"
+#include "core/signal.hpp"
+#include "core/trajectory.hpp"
+#include "envs/plant.hpp"
+#include "envs/policies.hpp"
+#include "envs/semantic.hpp"
+
+namespace isc3 {
+
+// What happened in one slot. Positions in Panda-space mm.
+struct SlotInfo {
+  long slot = 0;              // index in the episode
+  int a = 0;                  // the Tx's applied decision (forced to 1 in warm-up)
+  bool delivered = false;     // a packet reached the Rx in this slot
+  bool warmup = false;
+  double e_mm = 0;            // ||x̄ - x̂_b|| after the slot's motion
+  double v = 0;               // Huber(e)
+  double reward_update = 0;   // r_i
+  double reward_gain = 0;     // -v_i
+  double gain_K = 0;          // s^-1
+  double sigma2_mm2 = 0, psnr_db = 0;
+  double dc = 0;              // duty cycle so far (warm-up included)
+  Vec3 x_b = Vec3::Zero();        // noise-free target x_b,i (mapped pen position)
+  Vec3 x_hat_b = Vec3::Zero();    // sensed target x̂_b,i
+  Vec3 x_tilde = Vec3::Zero();    // the Rx's reconstruction x̃_i
+  Vec3 x_bar = Vec3::Zero();      // the hand after the slot
+  bool terminated = false;    // end of the trajectory segment
+  bool truncated = false;     // step limit or physics fault
+  bool fault = false;         // the physics produced NaN/Inf; the episode was cut
+};
+
+struct EpisodeSummary {
+  long slots = 0;
+  double dc = 0, dc_after_warmup = 0;
+  ErrorStats error;          // over slots after warm-up
+  ErrorStats error_all;      // over all slots
+  double return_update = 0, return_gain = 0;
+  double psnr_db = 0;
+};
+
+// Where episodes come from: operator trajectories in Touch mm at the slot rate.
+class TrajectorySource {
+ public:
+  // "synthetic": each episode synthesizes a fresh trajectory (operator kind from [operator]).
+  // Otherwise a CSV file or a directory of CSV files, resampled to the slot rate at load.
+  TrajectorySource(const Config& cfg, const std::string& spec);
+  // A segment of n slots (the whole trajectory if shorter) drawn with rng.
+  Trajectory segment(Rng& rng, long n) const;
+  bool synthetic() const { return synthetic_; }
+  size_t num_files() const { return files_.size(); }
+
+ private:
+  Config cfg_;
+  bool synthetic_ = true;
+  std::vector<Trajectory> files_;
+};
+
+class TeleopEnv {
+ public:
+  explicit TeleopEnv(const Config& cfg, std::shared_ptr<const TrajectorySource> source = nullptr,
+                     std::unique_ptr<Plant> plant = nullptr);
+  ~TeleopEnv();
+
+  void set_extractor(std::unique_ptr<FeatureExtractor> f) { sfe_ = std::move(f); }
+  void set_reconstructor(std::unique_ptr<Reconstructor> r) { sfr_ = std::move(r); }
+  void set_update_policy(std::unique_ptr<UpdatePolicy> p) { update_policy_ = std::move(p); }  // null: external
+  void set_gain_policy(std::unique_ptr<GainPolicy> p) { gain_policy_ = std::move(p); }        // null: external
+  UpdatePolicy* update_policy() const { return update_policy_.get(); }
+  GainPolicy* gain_policy() const { return gain_policy_.get(); }
+
+  // New episode. psnr_db overrides the config's PSNR mode; trajectory overrides the source.
+  UpdateObs reset(uint64_t seed, std::optional<double> psnr_db = std::nullopt,
+                  std::optional<Trajectory> trajectory = std::nullopt);
+  GainObs act_update(int a);
+  SlotInfo act_gain(double k);
+  SlotInfo step(int a, double k);
+  // Plays the built-in policies for the agents that have one; the other actions come from a / k.
+  SlotInfo step_auto(std::optional<int> a = std::nullopt, std::optional<double> k = std::nullopt);
+
+  const UpdateObs& update_obs() const { return update_obs_; }
+  const GainObs& gain_obs() const { return gain_obs_; }
+  bool needs_reset() const { return phase_ == Phase::Done || phase_ == Phase::Fresh; }
+  bool awaiting_gain() const { return phase_ == Phase::Gain; }
+  long slot() const { return slot_; }
+  long episode_slots() const { return static_cast<long>(traj_.size()); }
+  EpisodeSummary summary() const;
+  const Config& config() const { return cfg_; }
+  const Plant& plant() const { return *plant_; }
+  const Trajectory& trajectory() const { return traj_; }
+  double sigma2_mm2() const { return sigma2_; }
+  std::string describe() const;  // modules and policies in use
+
+ private:
+  enum class Phase { Fresh, Update, Gain, Done };
+  void prepare_update_obs();
+
+  Config cfg_;
+  std::shared_ptr<const TrajectorySource> source_;
+  std::unique_ptr<Plant> plant_;
+  std::unique_ptr<FeatureExtractor> sfe_;
+  std::unique_ptr<Reconstructor> sfr_;
+  std::unique_ptr<UpdatePolicy> update_policy_;
+  std::unique_ptr<GainPolicy> gain_policy_;
+  TouchToPanda map_;
+  UpdateReward reward_;
+  std::optional<Channel> channel_;
+  Rng sense_rng_, disturb_rng_;
+
+  Phase phase_ = Phase::Fresh;
+  Trajectory traj_;
+  long slot_ = 0;
+  double psnr_db_ = 0, sigma2_ = 0;
+  Vec3 x_hat_b_prev_ = Vec3::Zero(), x_hat_b_ = Vec3::Zero(), x_b_ = Vec3::Zero();
+  Vec3 v_sent_ = Vec3::Zero(), x_tilde_ = Vec3::Zero();
+  Vec3 v_rx_ = Vec3::Zero();
+  long tau_slots_ = 0;
+  int a_ = 0;
+  bool delivered_ = false;
+  UpdateObs update_obs_ = UpdateObs::Zero();
+  GainObs gain_obs_ = GainObs::Zero();
+  DutyCycle dc_;
+  std::vector<double> errors_, errors_all_;
+  double ret_update_ = 0, ret_gain_ = 0;
+};
+
+}  // namespace isc3

@@ -37,7 +37,7 @@ constexpr double kSubmovementMin_s = 0.1;     // shortest submovement
 constexpr double kSubmovementMaxLo_s = 0.3;   // the longest allowed submovement is drawn from
 constexpr double kSubmovementMaxHi_s = 0.5;   //   [0.3, 0.5] s per path piece
 constexpr double kCornerTurn_rad = 65.0 * kPi / 180.0;  // sharper turns end a submovement at rest
-constexpr double kPowerLawRadius_mm = 40.0;   // kappa_0 = 1/40 mm: below this curvature speed saturates
+constexpr double kPowerLawRadius_mm = 25.0;   // kappa_0 = 1/25 mm: below this curvature speed saturates
 constexpr double kMaxCurvature_per_mm = 2.0;  // radius >= 0.5 mm when weighting time
 constexpr double kDenseSpacing_mm = 0.25;     // path resolution for curvature and lookup
 constexpr double kDriftMaxAmplitude_mm = 20.0;
@@ -82,10 +82,13 @@ class TimedPiece {
       ell_[i] = ell_[i - 1] + std::cbrt((kap + kappa0) / kappa0) * (s_[i] - s_[i - 1]);
     }
     ell_total_ = ell_.back();
-    // Time budget: the piece's mean speed; the weight only moves time from straight parts to curves.
-    const double total_s = s_.back() / mean_speed_mm_s;
-    count_ = 1;
+    // Time budget: the mean speed holds on straight parts (kappa << kappa_0); curves take longer,
+    // so the power law acts across pieces too (a small circle is drawn slower than a large one).
+    const double total_s = ell_total_ / mean_speed_mm_s;
+    // The fewest submovements that keep each one <= max_sub_s: T = ((n - 1)(1 - overlap) + 1) D.
     auto sub_duration = [&](int n) { return total_s / ((n - 1) * (1 - overlap) + 1); };
+    count_ = std::max(1, static_cast<int>(std::ceil((total_s / max_sub_s - 1) / (1 - overlap) + 1 - 1e-9)));
+    while (count_ > 1 && sub_duration(count_ - 1) <= max_sub_s) --count_;
     while (sub_duration(count_) > max_sub_s) ++count_;
     duration_sub_s_ = std::max(kSubmovementMin_s, sub_duration(count_));
     spacing_s_ = (1 - overlap) * duration_sub_s_;
@@ -624,6 +627,21 @@ const char* operator_kind_name(OperatorKind kind) {
     case OperatorKind::gestures: return "gestures";
     default: return "mixed";
   }
+}
+
+Trajectory draw_path(const std::vector<Vec3d>& pts, double mean_speed_mm_s, double dt_s, double max_submovement_s,
+                     double overlap) {
+  if (pts.size() < 2) throw Error("draw_path: needs at least 2 points, got " + std::to_string(pts.size()));
+  if (!(mean_speed_mm_s > 0) || !(dt_s > 0) || !(max_submovement_s >= kSubmovementMin_s) || !(overlap >= 0 && overlap < 1))
+    throw Error("draw_path: needs speed > 0, dt > 0, max submovement >= 0.1 s and overlap in [0, 1)");
+  const TimedPiece timed(chaikin(pts, 3), mean_speed_mm_s, max_submovement_s, overlap);
+  Trajectory out;
+  for (int64_t k = 0;; ++k) {
+    const double t = static_cast<double>(k) * dt_s;
+    out.push(t, timed.at(t));
+    if (t >= timed.duration_s()) break;
+  }
+  return out;
 }
 
 SynthTrajectory synthesize_trajectory(const Config& cfg, OperatorKind kind, int64_t samples, uint64_t seed,

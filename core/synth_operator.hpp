@@ -40,6 +40,13 @@ struct SynthTrajectory {
   double tremor_rms_mm = 0;      // its RMS per axis
 };
 
+// The operator's timing model on a given polyline (no tremor, no drift, no corner splitting): the
+// path smoothed by corner cutting and followed by overlapping minimum-jerk submovements in
+// curvature-weighted arc length, sampled every dt_s from t = 0 to the end (which it reaches at rest).
+// mean_speed_mm_s is the speed on straight parts; curves are slower (two-thirds power law).
+Trajectory draw_path(const std::vector<Vec3d>& pts, double mean_speed_mm_s, double dt_s,
+                     double max_submovement_s = 0.4, double overlap = 0.3);
+
 // One trajectory of `samples` samples at cfg.time.slot_hz, drawn from Rng::stream(seed, "operator",
 // index). Same (cfg, kind, samples, seed, index), same result, on any platform.
 SynthTrajectory synthesize_trajectory(const Config& cfg, OperatorKind kind, int64_t samples, uint64_t seed,

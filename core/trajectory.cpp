@@ -162,8 +162,14 @@ double median_rate_hz(const Trajectory& tr) {
   if (tr.size() < 2) return 0;
   std::vector<double> dt(tr.size() - 1);
   for (size_t i = 1; i < tr.size(); ++i) dt[i - 1] = tr.t_s[i] - tr.t_s[i - 1];
-  std::nth_element(dt.begin(), dt.begin() + static_cast<long>(dt.size() / 2), dt.end());
-  return 1.0 / dt[dt.size() / 2];
+  std::vector<double> sorted = dt;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+  const double median_dt = sorted[sorted.size() / 2];
+  // On a steady clock the mean over the whole file is exact where single steps carry the CSV's
+  // microsecond rounding.
+  for (double d : dt)
+    if (std::abs(d - median_dt) > 0.01 * median_dt) return 1.0 / median_dt;
+  return static_cast<double>(tr.size() - 1) / (tr.t_s.back() - tr.t_s.front());
 }
 
 // A trajectory on a uniform grid (resampled to its median rate when the times jitter by > 0.1 %).

@@ -221,7 +221,7 @@ isc3_status isc3_env_step_update(isc3_env_id id, int32_t a, float* gain_obs) {
     if (e.needs_reset()) throw StateError("the episode has ended or not started: call isc3_env_reset");
     if (e.awaiting_gain()) throw StateError("this slot's update action was given already: call isc3_env_step_gain");
     int ai = a;
-    if (e.update_policy()) ai = e.update_policy()->act(e.update_obs(), e.slot());
+    if (e.update_policy()) ai = *e.builtin_update_action();
     else need(a == 0 || a == 1, "update action a = " + std::to_string(a) + " is not 0 or 1");
     const GainObs g = e.act_update(ai);
     if (gain_obs) write_gain_obs(g, gain_obs);

@@ -115,7 +115,7 @@ struct OperatorConfig {
 };
 
 struct DriveConfig {            // the Panda's drive system G (docs/panda.md)
-  double joint_bandwidth_hz = 6.0;    // natural frequency of the joint PD loops
+  double joint_bandwidth_hz = 10.0;   // natural frequency of the joint PD loops
   double joint_damping_ratio = 1.0;
   double ik_damping = 0.02;           // damped-least-squares lambda
   double orientation_gain_s = 10.0;   // 1/s, holds the hand pointing down

@@ -53,7 +53,8 @@ struct PandaDrive::Impl {
   Eigen::Vector3d origin_m;
   int n = 7;
   double slot_s = 0, h_s = 0;
-  Eigen::VectorXd q_home, kp, kd, lower, upper, dq_max, ddq_max, tau_max;
+  double kp_s2 = 0, kd_s = 0;
+  Eigen::VectorXd q_home, lower, upper, dq_max, ddq_max, tau_max;
   Eigen::Vector3d tcp_in_last;  // TCP in the last segment's frame
   Eigen::Matrix3d hand_orientation;
 
@@ -68,7 +69,8 @@ struct PandaDrive::Impl {
   // Scratch (no allocation per substep).
   Matrix6Xd jacobian;
   std::vector<Eigen::Isometry3d> frames;
-  Eigen::VectorXd tau_gravity, dq_ref;
+  Eigen::VectorXd tau_gravity, dq_ref, accel_ref;
+  Eigen::MatrixXd inertia;
 
   Impl(const Config& config, const RobotModel& model, const DriveParams& p)
       : params(p), kin(model, kToolLink), arm(model, kin, [&] {
@@ -107,15 +109,13 @@ struct PandaDrive::Impl {
                   std::to_string(ik.position_error_m * 1e3) + " mm)");
     q_home = ik.q;
 
-    // Joint PD gains from the joint-space inertia at home: each joint loop gets the same natural
-    // frequency and damping ratio (the diagonal of M stands in for the coupled inertia).
-    const Eigen::MatrixXd m = kin.mass_matrix(q_home);
+    // Joint PD in acceleration units, scaled by the joint-space inertia M(q) (updated once per slot):
+    // tau = M(q) (w^2 (q_ref - q) + 2 zeta w (dq_ref - dq)) + g(q). Every mode of the coupled chain then
+    // gets the same natural frequency; diagonal gains would make the light mode of nearly aligned
+    // joints 1 and 3 (q2 near 0 at home) unstable at the physics step.
     const double w = 2 * M_PI * p.joint_bandwidth_hz;
-    kp.resize(n), kd.resize(n);
-    for (int i = 0; i < n; ++i) {
-      kp[i] = m(i, i) * w * w;
-      kd[i] = 2 * p.joint_damping_ratio * m(i, i) * w;
-    }
+    kp_s2 = w * w;
+    kd_s = 2 * p.joint_damping_ratio * w;
     reset(q_home);
   }
 
@@ -187,6 +187,7 @@ struct PandaDrive::Impl {
     v_prev = v;
 
     solve_ik(v);
+    inertia = kin.mass_matrix(q);
     const Eigen::Vector3d& g = arm.gravity();
     const int substeps = params.substeps;
     for (int k = 1; k <= substeps; ++k) {
@@ -200,8 +201,10 @@ struct PandaDrive::Impl {
         q_ref[i] = std::clamp(q_ref[i], lower[i] + 0.5 * params.limit_margin_rad, upper[i] - 0.5 * params.limit_margin_rad);
       }
       kin.gravity_torque(q, g, tau_gravity, frames);
+      accel_ref = kp_s2 * (q_ref - q) + kd_s * (dq_ref - dq);
+      tau_gravity.noalias() += inertia * accel_ref;
       for (int i = 0; i < n; ++i) {
-        const double t = kp[i] * (q_ref[i] - q[i]) + kd[i] * (dq_ref[i] - dq[i]) + tau_gravity[i];
+        const double t = tau_gravity[i];
         tau[i] = std::clamp(t, -tau_max[i], tau_max[i]);
         if (tau[i] != t) ++stats.torque_saturations;
         stats.max_torque_ratio = std::max(stats.max_torque_ratio, std::abs(tau[i]) / tau_max[i]);

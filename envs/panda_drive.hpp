@@ -31,7 +31,7 @@ struct DriveParams {
   int substeps = 10;                    // physics steps (and joint-controller updates) per slot
   double v_max_m_s = 1.7;               // Cartesian limits of the hand
   double a_max_m_s2 = 13.0;
-  double joint_bandwidth_hz = 6.0;      // natural frequency of the joint PD loops
+  double joint_bandwidth_hz = 10.0;     // natural frequency of the joint PD loops
   double joint_damping_ratio = 1.0;
   double ik_damping = 0.02;             // lambda of the damped least squares (m, rad)
   double orientation_gain_s = 10.0;     // 1/s, turns the hand's orientation error into angular velocity

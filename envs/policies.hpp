@@ -13,12 +13,27 @@ using UpdateObs = Eigen::Vector3d;
 // Observation of the gain agent (Rx): [Δx_i = x̃_i - x̄_i (3, mm), a_i as seen by the Rx, σ² (mm²)].
 using GainObs = Eigen::Matrix<double, 5, 1>;
 
+// What the transmitter knows in a slot beyond the observation (for classic triggers: deadband,
+// send-on-delta, a Tx mirroring the Rx's predictor). Panda-space mm.
+struct TxView {
+  long slot = 0;                    // index in the episode
+  bool warmup = false;              // the env forces a = 1 in warm-up slots
+  Eigen::Vector3d x_hat_b_mm = Eigen::Vector3d::Zero();   // sensed target now
+  Eigen::Vector3d v_now_mm = Eigen::Vector3d::Zero();     // V̂_i (mm per slot)
+  Eigen::Vector3d last_sent_mm = Eigen::Vector3d::Zero(); // x̂_b at the last transmission
+  Eigen::Vector3d v_sent_mm = Eigen::Vector3d::Zero();    // V̂ at the last transmission
+  double sigma2_mm2 = 0;
+};
+
 class UpdatePolicy {
  public:
   virtual ~UpdatePolicy() = default;
   virtual void reset() {}
-  // slot: index in the episode (warm-up slots are forced to 1 by the env regardless).
-  virtual int act(const UpdateObs& obs, long slot) = 0;
+  // Called once per slot, in order (warm-up slots too; the env applies a = 1 there regardless).
+  // Stateful policies may learn from the decision via observe_sent().
+  virtual int act(const UpdateObs& obs, const TxView& tx) = 0;
+  // The decision the env applied in this slot (after the warm-up override).
+  virtual void observe_sent(int /*a*/, const TxView& /*tx*/) {}
   virtual std::unique_ptr<UpdatePolicy> clone() const = 0;
   virtual std::string name() const = 0;
 };
@@ -34,7 +49,7 @@ class GainPolicy {
 
 class AlwaysSend final : public UpdatePolicy {
  public:
-  int act(const UpdateObs&, long) override { return 1; }
+  int act(const UpdateObs&, const TxView&) override { return 1; }
   std::unique_ptr<UpdatePolicy> clone() const override { return std::make_unique<AlwaysSend>(); }
   std::string name() const override { return "always"; }
 };
@@ -43,7 +58,7 @@ class AlwaysSend final : public UpdatePolicy {
 class EverySSend final : public UpdatePolicy {
  public:
   explicit EverySSend(long s) : s_(s < 1 ? 1 : s) {}
-  int act(const UpdateObs&, long slot) override { return slot % s_ == 0 ? 1 : 0; }
+  int act(const UpdateObs&, const TxView& tx) override { return tx.slot % s_ == 0 ? 1 : 0; }
   std::unique_ptr<UpdatePolicy> clone() const override { return std::make_unique<EverySSend>(s_); }
   std::string name() const override { return "every_" + std::to_string(s_); }
 

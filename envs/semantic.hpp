@@ -4,6 +4,7 @@
 // ones (MINE, LSTM encoder-decoder); the env does not depend on agents. Velocities are Panda-space
 // mm per slot. Each env instance owns its modules (clone() for vector envs).
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <Eigen/Core>
@@ -51,6 +52,49 @@ class HoldReconstructor final : public Reconstructor {
   Eigen::Vector3d predict() override { return Eigen::Vector3d::Zero(); }
   std::unique_ptr<Reconstructor> clone() const override { return std::make_unique<HoldReconstructor>(); }
   std::string name() const override { return "hold"; }
+};
+
+// The receiver side of a slot: turns what arrived (or nothing) into the reconstruction x̃_i.
+// The paper's selector (SelectorReceiver) uses a Reconstructor; baselines (a Kalman filter at the
+// Rx, ...) implement Receiver directly.
+class Receiver {
+ public:
+  virtual ~Receiver() = default;
+  // New episode; x0_mm is the reconstruction before any packet (the hand's start).
+  virtual void reset(const Eigen::Vector3d& x0_mm) = 0;
+  // One slot: received_mm is the packet that arrived in this slot, if any; returns x̃_i (mm).
+  virtual Eigen::Vector3d step(const std::optional<Eigen::Vector3d>& received_mm, double sigma2_mm2) = 0;
+  // The current velocity estimate (mm per slot), for the feed-forward controller variant.
+  virtual Eigen::Vector3d velocity_mm() const = 0;
+  virtual std::unique_ptr<Receiver> clone() const = 0;
+  virtual std::string name() const = 0;
+};
+
+// Paper eq. (decoder): x̃_i = x_r if a packet arrived, else x̃_{i-1} + y_1 from the reconstructor,
+// which sees every reconstructed velocity x̃_i - x̃_{i-1}.
+class SelectorReceiver final : public Receiver {
+ public:
+  explicit SelectorReceiver(std::unique_ptr<Reconstructor> r) : r_(std::move(r)) {}
+  void reset(const Eigen::Vector3d& x0) override {
+    r_->reset();
+    x_ = x0;
+    v_.setZero();
+  }
+  Eigen::Vector3d step(const std::optional<Eigen::Vector3d>& rx, double) override {
+    const Eigen::Vector3d prev = x_;
+    x_ = rx ? *rx : Eigen::Vector3d(x_ + r_->predict());
+    r_->push(x_ - prev);
+    v_ = r_->predict();
+    return x_;
+  }
+  Eigen::Vector3d velocity_mm() const override { return v_; }
+  std::unique_ptr<Receiver> clone() const override { return std::make_unique<SelectorReceiver>(r_->clone()); }
+  std::string name() const override { return "selector(" + r_->name() + ")"; }
+  Reconstructor& reconstructor() { return *r_; }
+
+ private:
+  std::unique_ptr<Reconstructor> r_;
+  Eigen::Vector3d x_ = Eigen::Vector3d::Zero(), v_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace isc3

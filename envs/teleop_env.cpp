@@ -63,7 +63,7 @@ TeleopEnv::TeleopEnv(const Config& cfg, std::shared_ptr<const TrajectorySource> 
       source_(source ? std::move(source) : std::make_shared<TrajectorySource>(cfg, cfg.env.trajectories)),
       plant_(plant ? std::move(plant) : make_panda_plant(cfg)),
       sfe_(std::make_unique<DistanceExtractor>(cfg.sfe.velocity_scale_mm)),
-      sfr_(std::make_unique<HoldReconstructor>()),
+      rx_(std::make_unique<SelectorReceiver>(std::make_unique<HoldReconstructor>())),
       map_(cfg.spaces),
       reward_(cfg.reward) {
   cfg_.validate();
@@ -93,7 +93,6 @@ UpdateObs TeleopEnv::reset(uint64_t seed, std::optional<double> psnr_db, std::op
     throw Error("reset: the trajectory has " + std::to_string(traj_.size()) + " slots, not more than the warm-up (" +
                 std::to_string(cfg_.episode.warmup_slots) + ")");
 
-  sfr_->reset();
   if (update_policy_) update_policy_->reset();
   if (gain_policy_) gain_policy_->reset();
   dc_ = DutyCycle{};
@@ -114,6 +113,8 @@ UpdateObs TeleopEnv::reset(uint64_t seed, std::optional<double> psnr_db, std::op
   start = start.cwiseMax(map_.panda_lo()).cwiseMin(map_.panda_hi());
   plant_->reset(start);
   x_tilde_ = plant_->hand_mm();
+  rx_->reset(x_tilde_);
+  last_sent_ = x_hat_b_;
   prepare_update_obs();
   return update_obs_;
 }
@@ -122,6 +123,13 @@ void TeleopEnv::prepare_update_obs() {
   const Vec3 v_now = x_hat_b_ - x_hat_b_prev_;
   const double m = sfe_->statistic(v_now, v_sent_);
   update_obs_ << m, double(tau_slots_), sigma2_;
+  tx_.slot = slot_;
+  tx_.warmup = slot_ < cfg_.episode.warmup_slots;
+  tx_.x_hat_b_mm = x_hat_b_;
+  tx_.v_now_mm = v_now;
+  tx_.last_sent_mm = last_sent_;
+  tx_.v_sent_mm = v_sent_;
+  tx_.sigma2_mm2 = sigma2_;
   phase_ = Phase::Update;
 }
 
@@ -133,12 +141,14 @@ GainObs TeleopEnv::act_update(int a) {
   const bool warmup = slot_ < cfg_.episode.warmup_slots;
   a_ = warmup ? 1 : a;
   const auto packet = channel_->step(a_ == 1, x_hat_b_);
-  if (a_) v_sent_ = x_hat_b_ - x_hat_b_prev_;
+  if (update_policy_) update_policy_->observe_sent(a_, tx_);
+  if (a_) {
+    v_sent_ = x_hat_b_ - x_hat_b_prev_;
+    last_sent_ = x_hat_b_;
+  }
   delivered_ = packet.has_value();
-  const Vec3 x_tilde_prev = x_tilde_;
-  x_tilde_ = delivered_ ? packet->value_mm : Vec3(x_tilde_ + sfr_->predict());
-  sfr_->push(x_tilde_ - x_tilde_prev);
-  if (cfg_.control.feedforward) v_rx_ = sfr_->predict();
+  x_tilde_ = rx_->step(packet ? std::optional<Vec3>(packet->value_mm) : std::nullopt, sigma2_);
+  v_rx_ = rx_->velocity_mm();
   gain_obs_ << x_tilde_ - plant_->hand_mm(), delivered_ ? 1.0 : 0.0, sigma2_;
   phase_ = Phase::Gain;
   return gain_obs_;
@@ -221,7 +231,7 @@ SlotInfo TeleopEnv::step(int a, double k) {
 
 SlotInfo TeleopEnv::step_auto(std::optional<int> a, std::optional<double> k) {
   int ua;
-  if (update_policy_) ua = update_policy_->act(update_obs_, slot_);
+  if (update_policy_) ua = update_policy_->act(update_obs_, tx_);
   else if (a) ua = *a;
   else throw Error("step: the update agent is external and no update action was given");
   const GainObs g = act_update(ua);
@@ -230,6 +240,11 @@ SlotInfo TeleopEnv::step_auto(std::optional<int> a, std::optional<double> k) {
   else if (k) gk = *k;
   else throw Error("step: the gain agent is external and no gain action was given");
   return act_gain(gk);
+}
+
+std::optional<int> TeleopEnv::builtin_update_action() {
+  if (!update_policy_) return std::nullopt;
+  return update_policy_->act(update_obs_, tx_);
 }
 
 EpisodeSummary TeleopEnv::summary() const {
@@ -247,7 +262,7 @@ EpisodeSummary TeleopEnv::summary() const {
 
 std::string TeleopEnv::describe() const {
   std::ostringstream o;
-  o << "sfe=" << sfe_->name() << " sfr=" << sfr_->name()
+  o << "sfe=" << sfe_->name() << " rx=" << rx_->name()
     << " update=" << (update_policy_ ? update_policy_->name() : "external")
     << " gain=" << (gain_policy_ ? gain_policy_->name() : "external");
   return o.str();

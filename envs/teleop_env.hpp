@@ -78,7 +78,9 @@ class TeleopEnv {
   ~TeleopEnv();
 
   void set_extractor(std::unique_ptr<FeatureExtractor> f) { sfe_ = std::move(f); }
-  void set_reconstructor(std::unique_ptr<Reconstructor> r) { sfr_ = std::move(r); }
+  // The paper's selector with this reconstructor (SFR) at the Rx.
+  void set_reconstructor(std::unique_ptr<Reconstructor> r) { rx_ = std::make_unique<SelectorReceiver>(std::move(r)); }
+  void set_receiver(std::unique_ptr<Receiver> rx) { rx_ = std::move(rx); }
   void set_update_policy(std::unique_ptr<UpdatePolicy> p) { update_policy_ = std::move(p); }  // null: external
   void set_gain_policy(std::unique_ptr<GainPolicy> p) { gain_policy_ = std::move(p); }        // null: external
   UpdatePolicy* update_policy() const { return update_policy_.get(); }
@@ -95,6 +97,9 @@ class TeleopEnv {
 
   const UpdateObs& update_obs() const { return update_obs_; }
   const GainObs& gain_obs() const { return gain_obs_; }
+  const TxView& tx_view() const { return tx_; }
+  // The update action the built-in policy (if any) takes now; external: nullopt.
+  std::optional<int> builtin_update_action();
   bool needs_reset() const { return phase_ == Phase::Done || phase_ == Phase::Fresh; }
   bool awaiting_gain() const { return phase_ == Phase::Gain; }
   long slot() const { return slot_; }
@@ -114,7 +119,7 @@ class TeleopEnv {
   std::shared_ptr<const TrajectorySource> source_;
   std::unique_ptr<Plant> plant_;
   std::unique_ptr<FeatureExtractor> sfe_;
-  std::unique_ptr<Reconstructor> sfr_;
+  std::unique_ptr<Receiver> rx_;
   std::unique_ptr<UpdatePolicy> update_policy_;
   std::unique_ptr<GainPolicy> gain_policy_;
   TouchToPanda map_;
@@ -128,7 +133,8 @@ class TeleopEnv {
   double psnr_db_ = 0, sigma2_ = 0;
   Vec3 x_hat_b_prev_ = Vec3::Zero(), x_hat_b_ = Vec3::Zero(), x_b_ = Vec3::Zero();
   Vec3 v_sent_ = Vec3::Zero(), x_tilde_ = Vec3::Zero();
-  Vec3 v_rx_ = Vec3::Zero();
+  Vec3 v_rx_ = Vec3::Zero(), last_sent_ = Vec3::Zero();
+  TxView tx_;
   long tau_slots_ = 0;
   int a_ = 0;
   bool delivered_ = false;

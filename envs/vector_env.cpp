@@ -105,7 +105,7 @@ void VectorEnv::step_update(const int32_t* a, float* gain_obs) {
   run_all(pool_, n, [&](int i) {
     TeleopEnv& e = *envs_[size_t(i)];
     if (!e.update_policy() && !a) throw Error("vector env: the update agent is external and no actions were given");
-    const int ai = e.update_policy() ? e.update_policy()->act(e.update_obs(), e.slot()) : a[i];
+    const int ai = e.update_policy() ? *e.builtin_update_action() : a[i];
     const GainObs g = e.act_update(ai);
     if (gain_obs) write_gain_obs(g, gain_obs + 5 * i);
   });

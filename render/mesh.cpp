@@ -3,6 +3,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <tuple>
+#include <unordered_map>
 
 #include <assimp/Importer.hpp>
 #include <assimp/config.h>
@@ -95,6 +97,78 @@ TriangleMesh load_mesh_file(const std::string& path) {
   append_node(*scene, *scene->mRootNode, aiMatrix4x4(), out, any_colour);
   if (out.indices.empty()) throw Error("mesh " + path + " has no triangles");
   if (!any_colour) out.colors.clear();
+  return out;
+}
+
+TriangleMesh simplify_by_clustering(const TriangleMesh& mesh, float cell_m) {
+  if (!(cell_m > 0)) return mesh;
+  const size_t n = mesh.num_vertices();
+  auto cell_key = [&](size_t v) {
+    const auto q = [&](int k) { return static_cast<int64_t>(std::floor(mesh.positions[3 * v + k] / cell_m)) & 0x1FFFFF; };
+    return (q(0) << 42) | (q(1) << 21) | q(2);
+  };
+  // 0..5: the normal's dominant axis and sign, so that creases of about 90 degrees stay sharp.
+  auto normal_bucket = [&](size_t v) {
+    int axis = 0;
+    for (int k = 1; k < 3; ++k)
+      if (std::abs(mesh.normals[3 * v + k]) > std::abs(mesh.normals[3 * v + axis])) axis = k;
+    return axis * 2 + (mesh.normals[3 * v + axis] < 0 ? 1 : 0);
+  };
+  std::unordered_map<int64_t, uint32_t> cells;  // cell -> cell index
+  std::vector<Eigen::Vector3d> cell_sum;
+  std::vector<int> cell_count;
+  std::vector<uint32_t> cell_of(n);
+  for (size_t v = 0; v < n; ++v) {
+    auto [it, fresh] = cells.emplace(cell_key(v), static_cast<uint32_t>(cell_sum.size()));
+    if (fresh) {
+      cell_sum.emplace_back(0, 0, 0);
+      cell_count.push_back(0);
+    }
+    cell_of[v] = it->second;
+    cell_sum[it->second] += Eigen::Vector3d(mesh.positions[3 * v], mesh.positions[3 * v + 1], mesh.positions[3 * v + 2]);
+    ++cell_count[it->second];
+  }
+  // Output vertices keyed by (cell, normal bucket, colour).
+  struct KeyHash {
+    size_t operator()(const std::tuple<uint32_t, int, uint32_t>& k) const {
+      return std::hash<uint64_t>()((uint64_t(std::get<0>(k)) << 32) ^ (uint64_t(std::get<1>(k)) << 28) ^ std::get<2>(k));
+    }
+  };
+  std::unordered_map<std::tuple<uint32_t, int, uint32_t>, uint32_t, KeyHash> out_index;
+  std::unordered_map<uint64_t, uint32_t> colour_ids;
+  auto colour_id = [&](size_t v) -> uint32_t {
+    if (mesh.colors.empty()) return 0;
+    uint64_t key = 0;
+    for (int k = 0; k < 4; ++k) key = key * 1021 + static_cast<uint64_t>(std::lround((mesh.colors[4 * v + k] + 1.0f) * 500.0f));
+    return colour_ids.emplace(key, static_cast<uint32_t>(colour_ids.size())).first->second;
+  };
+  TriangleMesh out;
+  std::vector<uint32_t> remap(n);
+  std::vector<Eigen::Vector3f> normal_sum;
+  for (size_t v = 0; v < n; ++v) {
+    const auto key = std::make_tuple(cell_of[v], normal_bucket(v), colour_id(v));
+    auto [it, fresh] = out_index.emplace(key, static_cast<uint32_t>(out.num_vertices()));
+    if (fresh) {
+      const Eigen::Vector3d p = cell_sum[cell_of[v]] / cell_count[cell_of[v]];
+      out.positions.insert(out.positions.end(), {float(p.x()), float(p.y()), float(p.z())});
+      out.normals.insert(out.normals.end(), {0, 0, 0});
+      normal_sum.emplace_back(0, 0, 0);
+      if (!mesh.colors.empty()) out.colors.insert(out.colors.end(), mesh.colors.begin() + 4 * v, mesh.colors.begin() + 4 * v + 4);
+    }
+    remap[v] = it->second;
+    normal_sum[it->second] += Eigen::Vector3f(mesh.normals[3 * v], mesh.normals[3 * v + 1], mesh.normals[3 * v + 2]);
+  }
+  for (size_t v = 0; v < normal_sum.size(); ++v) {
+    const Eigen::Vector3f nrm = normal_sum[v].norm() > 1e-12f ? normal_sum[v].normalized() : Eigen::Vector3f(0, 0, 1);
+    for (int k = 0; k < 3; ++k) out.normals[3 * v + k] = nrm[k];
+  }
+  for (size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+    const uint32_t a = remap[mesh.indices[t]], b = remap[mesh.indices[t + 1]], c = remap[mesh.indices[t + 2]];
+    // Collapsed: two corners in one cell (whatever their normal buckets).
+    const uint32_t ca = cell_of[mesh.indices[t]], cb = cell_of[mesh.indices[t + 1]], cc = cell_of[mesh.indices[t + 2]];
+    if (ca == cb || cb == cc || ca == cc) continue;
+    out.indices.insert(out.indices.end(), {a, b, c});
+  }
   return out;
 }
 

@@ -26,6 +26,12 @@ struct TriangleMesh {
 // no real material (STL). Throws isc3::Error naming the file and assimp's message.
 TriangleMesh load_mesh_file(const std::string& path);
 
+// Vertex clustering (Rossignac-Borrel): vertices in the same cell_m cube share one position (the cell's
+// mean), vertices there with similar normals (same dominant axis direction) and the same colour share
+// one vertex, and triangles that collapse are dropped. At 640x480 a pixel covers about 3 mm of the
+// robot, so 2 mm cells change no visible edge while the official meshes lose most of their triangles.
+TriangleMesh simplify_by_clustering(const TriangleMesh& mesh, float cell_m);
+
 // Unit primitives, scaled by the renderer: a cube of side 1 centred at the origin, a cylinder of radius 1
 // and length 1 along z centred at the origin (URDF convention), a sphere of radius 1.
 TriangleMesh make_unit_box();

@@ -14,7 +14,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <atomic>
 #include <map>
+#include <mutex>
 
 #include "core/error.hpp"
 #include "render/image_io.hpp"
@@ -26,6 +28,14 @@ namespace isc3 {
 namespace {
 
 using Mat4f = Eigen::Matrix4f;
+
+// Mesa tears its state down in exit handlers registered when the first context is created. A Renderer
+// still alive at that point (a static, a Python object collected late) must not call into GL any more:
+// our own handler, registered right after the first context, marks the process as exiting and the
+// destructors then leave the memory to the operating system.
+std::atomic<bool> g_process_exiting{false};
+std::once_flag g_exit_handler_once;
+void mark_process_exiting() { g_process_exiting = true; }
 
 const char* kMeshVertex = R"(#version 330 core
 layout(location = 0) in vec3 a_position;
@@ -361,6 +371,7 @@ Renderer::Renderer(int width, int height, const RenderOptions& options)
                             OSMESA_CONTEXT_MAJOR_VERSION, 3, OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
   m.context = OSMesaCreateContextAttribs(attributes, nullptr);
   if (!m.context) throw Error("render: OSMesaCreateContextAttribs failed (need Mesa's OSMesa with OpenGL 3.3 core)");
+  std::call_once(g_exit_handler_once, [] { std::atexit(mark_process_exiting); });
   m.buffer.assign(size_t(width) * height * 4, 0);
   m.make_current();
   const char* name = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
@@ -408,7 +419,7 @@ Renderer::Renderer(int width, int height, const RenderOptions& options)
 }
 
 Renderer::~Renderer() {
-  if (!impl_ || !impl_->context) return;
+  if (!impl_ || !impl_->context || g_process_exiting) return;
   Impl& m = *impl_;
   OSMesaMakeCurrent(m.context, m.buffer.data(), GL_UNSIGNED_BYTE, m.width, m.height);
   for (auto& [path, mesh] : m.file_meshes) m.release(mesh);
@@ -444,6 +455,8 @@ void Renderer::set_robot(const RobotModel& robot) {
             TriangleMesh loaded;
             try {
               loaded = load_mesh_file(g.mesh_path);
+              if (m.options.mesh_cell_m > 0)  // the cell in the file's units (meshes may be scaled)
+                loaded = simplify_by_clustering(loaded, float(m.options.mesh_cell_m / g.mesh_scale.cwiseAbs().maxCoeff()));
             } catch (const Error& e) {
               throw Error("render: link '" + robot.links[l].name + "': " + e.what());
             }
@@ -515,10 +528,15 @@ void Renderer::draw(const FrameState& state) {
     m.draw_mesh(m.unit_box, floor.matrix(), Eigen::Vector4f(0.80f, 0.81f, 0.83f, 1.0f), false);
   }
   if (!state.link_poses.empty()) {
+    if (o.cull_back_faces) glEnable(GL_CULL_FACE);  // halves triangle setup, which llvmpipe does on this thread
     for (const DrawItem& item : m.robot_items) {
       const Mat4f model = state.link_poses[size_t(item.link)].matrix().cast<float>() * item.local;
+      // A mirroring transform (negative scale) turns the winding inside out.
+      glFrontFace(model.topLeftCorner<3, 3>().determinant() < 0 ? GL_CW : GL_CCW);
       m.draw_mesh(*item.mesh, model, item.rgba, o.use_mesh_colours && item.mesh->has_file_colours);
     }
+    glFrontFace(GL_CCW);
+    glDisable(GL_CULL_FACE);
   }
 
   // Lines: grid, workspace box, trails.

@@ -16,8 +16,8 @@
 namespace isc3 {
 
 struct Camera {
-  Eigen::Vector3d eye_m{1.95, -1.25, 1.05};    // camera position (base frame)
-  Eigen::Vector3d target_m{0.30, 0.0, 0.36};   // the point at the image centre
+  Eigen::Vector3d eye_m{1.78, -1.02, 1.08};     // camera position (base frame)
+  Eigen::Vector3d target_m{0.32, 0.0, 0.38};   // the point at the image centre
   Eigen::Vector3d up{0, 0, 1};
   double fov_y_deg = 38.0;                     // vertical field of view
   double near_m = 0.05, far_m = 20.0;
@@ -54,6 +54,8 @@ struct RenderOptions {
   bool draw_floor = true, draw_grid = true, draw_workspace = true;
   double grid_half_extent_m = 1.0, grid_step_m = 0.1;
   bool use_mesh_colours = true;                           // file materials over the URDF rgba
+  double mesh_cell_m = 0.002;                             // simplify meshes by vertex clustering; 0: as loaded
+  bool cull_back_faces = true;                            // robot meshes are closed and wound outward
   std::array<float, 3> background{0.93f, 0.94f, 0.96f};
   std::array<float, 4> pen_rgba{0.10f, 0.35f, 0.90f, 1.0f};
   std::array<float, 4> hand_rgba{0.95f, 0.50f, 0.05f, 1.0f};

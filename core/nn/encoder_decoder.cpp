@@ -1,6 +1,7 @@
 #include "core/nn/encoder_decoder.hpp"
 
 #include "core/error.hpp"
+#include "core/nn/gemm.hpp"
 #include "core/nn/tensor_file.hpp"
 #include "core/rng.hpp"
 
@@ -64,7 +65,7 @@ const typename LstmEncoderDecoder<S>::Mat& LstmEncoderDecoder<S>::backward(const
   for (int m = M; m-- > 0;) {
     const Eigen::Index col = Eigen::Index(m) * B;
     dy_total_.middleCols(col, B) = dy.middleCols(col, B) + dprev_;
-    dh_.noalias() = W_head.transpose() * dy_total_.middleCols(col, B);
+    detail::gemm<S>(false, W_head, true, dy_total_.middleCols(col, B), false, dh_);
     const auto dx_m = decoder_.backward_step(params_, dh_);  // dL/d(decoder input at m) = dL/dy_{m-1}
     if (config_.residual)
       dprev_ = dx_m + dy_total_.middleCols(col, B);

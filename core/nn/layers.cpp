@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/nn/gemm.hpp"
 #include "core/rng.hpp"
 
 namespace isc3::nn {
@@ -59,21 +60,21 @@ Dense<S>::Dense(Parameters<S>& params, const std::string& name, int in, int out,
 
 template <typename S>
 void Dense<S>::forward(const Parameters<S>& p, const Eigen::Ref<const MatX<S>>& x, Eigen::Ref<MatX<S>> y) const {
-  y.noalias() = p.value(weight_) * x;
+  detail::gemm<S>(false, p.value(weight_), false, x, false, y);
   y.colwise() += p.value(bias_).col(0);
 }
 
 template <typename S>
 void Dense<S>::backward_params(Parameters<S>& p, const Eigen::Ref<const MatX<S>>& x,
                                const Eigen::Ref<const MatX<S>>& dy) const {
-  p.grad(weight_).noalias() += dy * x.transpose();
+  detail::gemm<S>(true, dy, false, x, true, p.grad(weight_));
   p.grad(bias_).col(0) += dy.rowwise().sum();
 }
 
 template <typename S>
 void Dense<S>::backward_input(const Parameters<S>& p, const Eigen::Ref<const MatX<S>>& dy,
                               Eigen::Ref<MatX<S>> dx) const {
-  dx.noalias() = p.value(weight_).transpose() * dy;
+  detail::gemm<S>(false, p.value(weight_), true, dy, false, dx);
 }
 
 template void activate<float>(Activation, Eigen::Ref<MatX<float>>);

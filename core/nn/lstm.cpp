@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/nn/gemm.hpp"
 #include "core/nn/tensor_file.hpp"
 #include "core/rng.hpp"
 
@@ -111,13 +112,14 @@ void LstmStack<S>::forward_sequence(const Parameters<S>& p, const Eigen::Ref<con
     Layer& L = layers_[l];
     // One product for the input projection of every step; only W_hh h_{t-1} is sequential.
     if (l == 0)
-      L.G.noalias() = p.value(L.w_ih) * L.X;
+      detail::gemm<S>(false, p.value(L.w_ih), false, L.X, false, L.G);
     else
-      L.G.noalias() = p.value(L.w_ih) * layers_[l - 1].Hs.middleCols(B, TB);
+      detail::gemm<S>(false, p.value(L.w_ih), false, layers_[l - 1].Hs.middleCols(B, TB), false, L.G);
     L.G.colwise() += L.bias;
     const auto W_hh = p.value(L.w_hh);
     for (int t = 0; t < T; ++t) {
-      L.G.middleCols(Eigen::Index(t) * B, B).noalias() += W_hh * L.Hs.middleCols(Eigen::Index(t) * B, B);
+      detail::gemm<S>(true, W_hh, false, L.Hs.middleCols(Eigen::Index(t) * B, B), false,
+                      L.G.middleCols(Eigen::Index(t) * B, B));
       cell_forward(L, t);
     }
   }
@@ -140,11 +142,11 @@ typename LstmStack<S>::ConstBlock LstmStack<S>::forward_step(const Parameters<S>
     auto g = L.G.middleCols(col, B);
     if (l == 0) {
       L.X.middleCols(col, B) = x_t;
-      g.noalias() = p.value(L.w_ih) * L.X.middleCols(col, B);
+      detail::gemm<S>(false, p.value(L.w_ih), false, L.X.middleCols(col, B), false, g);
     } else {
-      g.noalias() = p.value(L.w_ih) * layers_[l - 1].Hs.middleCols(col + B, B);
+      detail::gemm<S>(false, p.value(L.w_ih), false, layers_[l - 1].Hs.middleCols(col + B, B), false, g);
     }
-    g.noalias() += p.value(L.w_hh) * L.Hs.middleCols(col, B);
+    detail::gemm<S>(true, p.value(L.w_hh), false, L.Hs.middleCols(col, B), false, g);
     g.colwise() += L.bias;
     cell_forward(L, t);
   }
@@ -220,7 +222,7 @@ void LstmStack<S>::cell_backward(const Parameters<S>& p, Layer& L, int t,
   dz.middleRows(2 * H, H).array() = L.dc.array() * i * (S(1) - gg.square());
   dz.bottomRows(H).array() = L.dh.array() * tc * o * (S(1) - o);
   L.dc.array() *= f;
-  L.dh.noalias() = p.value(L.w_hh).transpose() * dz;
+  detail::gemm<S>(false, p.value(L.w_hh), true, dz, false, L.dh);
 }
 
 template <typename S>
@@ -239,7 +241,7 @@ typename LstmStack<S>::ConstBlock LstmStack<S>::backward_step(const Parameters<S
       const Eigen::Ref<const Mat> above = layers_[l + 1].dX.middleCols(col, B);
       cell_backward(p, L, t, &above);
     }
-    L.dX.middleCols(col, B).noalias() = p.value(L.w_ih).transpose() * L.dG.middleCols(col, B);
+    detail::gemm<S>(false, p.value(L.w_ih), true, L.dG.middleCols(col, B), false, L.dX.middleCols(col, B));
   }
   return ConstBlock(layers_[0].dX, 0, col, input_, B);
 }
@@ -248,8 +250,8 @@ template <typename S>
 void LstmStack<S>::accumulate_param_grads(Parameters<S>& p, int layer) {
   Layer& L = layers_[size_t(layer)];
   const Eigen::Index TB = Eigen::Index(steps_) * batch_;
-  p.grad(L.w_ih).noalias() += L.dG * layer_input(layer).transpose();
-  p.grad(L.w_hh).noalias() += L.dG * L.Hs.leftCols(TB).transpose();
+  detail::gemm<S>(true, L.dG, false, layer_input(layer), true, p.grad(L.w_ih));
+  detail::gemm<S>(true, L.dG, false, L.Hs.leftCols(TB), true, p.grad(L.w_hh));
   p.grad(L.b_ih).col(0) += L.dG.rowwise().sum();
   p.grad(L.b_hh).col(0) += L.dG.rowwise().sum();
 }
@@ -291,7 +293,7 @@ void LstmStack<S>::backward_sequence(Parameters<S>& p, const Eigen::Ref<const Ma
         cell_backward(p, L, t, nullptr);
       }
     }
-    L.dX.noalias() = p.value(L.w_ih).transpose() * L.dG;
+    detail::gemm<S>(false, p.value(L.w_ih), true, L.dG, false, L.dX);
   }
   back_t_ = 0;
   end_backward(p, mode);
@@ -308,10 +310,10 @@ void LstmStack<S>::step(const Parameters<S>& p, const Eigen::Ref<const Vec>& x, 
   for (size_t l = 0; l < layers_.size(); ++l) {
     const Layer& L = layers_[l];
     if (l == 0)
-      gates_.noalias() = p.value(L.w_ih) * x;
+      detail::gemm<S>(false, p.value(L.w_ih), false, x, false, gates_);
     else
-      gates_.noalias() = p.value(L.w_ih) * state.h.col(Eigen::Index(l) - 1);
-    gates_.noalias() += p.value(L.w_hh) * state.h.col(Eigen::Index(l));
+      detail::gemm<S>(false, p.value(L.w_ih), false, state.h.col(Eigen::Index(l) - 1), false, gates_);
+    detail::gemm<S>(true, p.value(L.w_hh), false, state.h.col(Eigen::Index(l)), false, gates_);
     gates_ += p.value(L.b_ih).col(0);
     gates_ += p.value(L.b_hh).col(0);
     gates_.head(2 * H) = gates_.head(2 * H).array().logistic().matrix();

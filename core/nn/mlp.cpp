@@ -1,6 +1,7 @@
 #include "core/nn/mlp.hpp"
 
 #include "core/error.hpp"
+#include "core/nn/gemm.hpp"
 #include "core/nn/tensor_file.hpp"
 #include "core/rng.hpp"
 
@@ -72,9 +73,9 @@ const typename Mlp<S>::Vec& Mlp<S>::infer(const Eigen::Ref<const Vec>& x) {
     const auto& layer = layers_[l];
     Vec& y = infer_[l + 1];
     if (l == 0)
-      y.noalias() = params_.value(layer.weight_index()) * x;
+      detail::gemm<S>(false, params_.value(layer.weight_index()), false, x, false, y);
     else
-      y.noalias() = params_.value(layer.weight_index()) * infer_[l];
+      detail::gemm<S>(false, params_.value(layer.weight_index()), false, infer_[l], false, y);
     y += params_.value(layer.bias_index()).col(0);
     activate<S>(l + 1 == L ? output_ : hidden_, y);
   }

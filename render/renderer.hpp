@@ -46,7 +46,7 @@ struct FrameState {
 };
 
 struct RenderOptions {
-  int msaa_samples = 4;                                   // 0 or 1: no anti-aliasing
+  int msaa_samples = 0;                                   // 4: smoother edges at about 2.5x the CPU per frame
   int llvmpipe_threads = 2;                               // sets LP_NUM_THREADS unless already set; 0 leaves it
   Eigen::Vector3d workspace_origin_m{0.45, 0.0, 0.10};    // Panda-space origin in the base frame
   Eigen::Vector3d workspace_lo_mm{-200, -200, 0};         // the box, relative to the origin

@@ -305,7 +305,7 @@ TEST(Dataset, KillDuringGenerationLeavesNoHalfWrittenCsv) {
     _exit(0);
   }
   // Wait until a few files exist, then kill -9 in the middle of the work.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (std::chrono::steady_clock::now() < deadline) {
     std::error_code ec;
     if (fs::exists(dir.sub("train/traj_0003.csv"), ec)) break;

@@ -1,0 +1,57 @@
+#pragma once
+// Dueling double DQN for the update agent T (SPEC §5, paper §III.C):
+//   network  FC 3-64-128-128-64 (ReLU) then a linear head 64 -> [V, A_0, A_1]
+//   dueling  Q(s, a) = V(s) + A(s, a) − ½ Σ_a' A(s, a')
+//   target   Y = r + γ (1 − d_o) Q'(s', argmax_a Q(s', a))        (double DQN: online picks, target rates)
+//   loss     mean Huber(Y − Q(s, a)) (δ = 1) or mean (Y − Q(s, a))²  (the paper's loss line drops the square)
+//   targets  θ' ← ρ θ + (1 − ρ) θ', ρ = 0.005, applied on the delayed schedule of Algorithm 3.
+#include <string>
+
+#include "agents/replay_buffer.hpp"
+#include "core/nn/adam.hpp"
+#include "core/nn/mlp.hpp"
+
+namespace isc3 {
+
+struct D3qnOptions {
+  double gamma = 0.99;
+  double lr = 1e-3;
+  double polyak_rho = 0.005;
+  bool huber = true;          // false: squared TD error
+  double huber_delta = 1.0;   // in scaled-reward units
+  double max_grad_norm = 10.0;
+};
+
+class D3qn {
+ public:
+  using Mat = Eigen::MatrixXf;
+  D3qn(const D3qnOptions& options, Rng& init_rng);
+
+  // [V, A0, A1] rows (3 x B) -> Q (2 x B) with the mean-advantage baseline.
+  static Mat dueling_combine(const Mat& head);
+  // dL/dQ (2 x B) -> dL/d[V, A0, A1] (3 x B): dV = Σ_a dQ_a, dA_j = dQ_j − ½ Σ_a dQ_a.
+  static Mat dueling_backward(const Mat& dq);
+
+  Mat q_values(const Mat& s);          // online network, 2 x B
+  Mat target_q_values(const Mat& s);   // target network, 2 x B
+  int greedy(const Eigen::Vector3f& s);
+  // Double-DQN target Y (1 x B) for a batch.
+  Eigen::RowVectorXf td_target(const Batch& b);
+  // One gradient step on the TD loss; returns the loss.
+  double update(const Batch& b);
+  void update_target() { nn::polyak_update(target_.params(), online_.params(), options_.polyak_rho); }
+
+  nn::Mlp<float>& online() { return online_; }
+  nn::Mlp<float>& target() { return target_; }
+  const D3qnOptions& options() const { return options_; }
+
+  void save_into(nn::TensorFileWriter& out, const std::string& prefix) const;  // nets + Adam state
+  void load_from(const nn::TensorFileReader& in, const std::string& prefix);
+
+ private:
+  D3qnOptions options_;
+  nn::Mlp<float> online_, target_;
+  nn::Adam<float> adam_;
+};
+
+}  // namespace isc3

@@ -1,0 +1,100 @@
+#pragma once
+// The HR-MADRL trainer: paper Algorithm 3 for the proposed method and, with the same loop, the
+// learned baselines of SPEC §7:
+//   hr-madrl  T by D3QN, F by TD3                case3  T always sends, F by TD3
+//   case5     T by D3QN, F fixed gain (15 s^-1)  case6  T by D3QN, F by SAC
+//   case7     T and F by PPO (on-policy: one episode is one rollout)
+//
+// One episode: a new env episode (seed from the master seed and the episode index; PSNR uniform in
+// the training range; a training trajectory segment), warm-up of T slots with a_i = 1, then ε-greedy
+// for T with exploration a ~ B(p_a) and Gaussian exploration noise for F. The joint transition
+// (S, A, R, S', d_o) goes into one replay buffer; after the episode, N_u updates with the delayed
+// actor/target schedule of Algorithm 3; then ε ← max(ε − ε_d, ε_min).
+//
+// Termination versus truncation when bootstrapping: the env flags the end of the trajectory segment
+// as `terminated`. The operator would go on moving, so by default that is a time limit (the last
+// transition has no observed S' and is not stored; the others bootstrap). `segment_end_is_terminal`
+// makes it a true terminal (d_o = 1: the paper's "end of an epoch"). Physics faults drop the slot.
+//
+// Checkpoints (out_dir/checkpoint.isc3nn, atomic) hold every network, target, Adam moment, the
+// replay buffer, every RNG state, ε, the noise variance, the counters and the curve so far; a run
+// killed at any moment resumes from the last checkpoint and ends exactly as an uninterrupted run.
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "agents/replay_buffer.hpp"
+#include "core/config.hpp"
+#include "envs/teleop_env.hpp"
+
+namespace isc3 {
+
+enum class Scheme { HrMadrl, Case3, Case5, Case6, Case7 };
+Scheme parse_scheme(const std::string& name);  // "hr-madrl" | "case3" | "case5" | "case6" | "case7"
+std::string scheme_name(Scheme s);
+
+struct TrainerOptions {
+  Scheme scheme = Scheme::HrMadrl;
+  std::string out_dir;               // checkpoint, curve CSV, policy files
+  int64_t episodes = -1;             // <0: [agents] episodes
+  int64_t checkpoint_every = 10;     // episodes between checkpoints (and at the end)
+  double reward_scale = 0.01;        // rewards enter the TD targets times this (Q stays O(10))
+  bool huber_td = true;              // D3QN TD loss: Huber (δ = 1) or squared
+  bool segment_end_is_terminal = false;
+  bool resume = true;                // continue from out_dir/checkpoint.isc3nn if it exists
+  int64_t stop_after_episodes = -1;  // >= 0: return after this many episodes of this process (tests)
+  bool progress = true;
+};
+
+// One row of the training curve (one episode).
+struct EpisodeRecord {
+  int64_t episode = 0;
+  double psnr_db = 0;
+  double return_r = 0;      // Σ r_i (the update agent's hybrid reward, mm² units)
+  double mean_v = 0;        // mean Huber cost v_i (mm²) = −mean reward of F
+  double dc = 0;            // duty cycle (warm-up included)
+  double se_mm = 0;         // S_e after warm-up
+  double eps = 0;           // ε used in this episode
+  double noise_var = 0;     // δ_a² used in this episode (TD3)
+  double loss_update = 0;   // mean TD loss of T's updates after the episode (PPO: policy loss)
+  double loss_gain = 0;     // mean critic loss of F (PPO: policy loss)
+  int64_t slots = 0;
+  int64_t updates = 0;      // gradient updates so far
+  double wall_s = 0;        // wall time of the episode with its updates (not part of the result)
+};
+std::string curve_csv(const std::vector<EpisodeRecord>& rows);
+
+struct TrainResult {
+  std::vector<EpisodeRecord> curve;
+  std::string update_policy_path, gain_policy_path;  // empty when the scheme has no learned agent there
+  double collect_s = 0, update_s = 0;                // wall time in this process
+  int64_t collected_slots = 0, gradient_updates = 0; // in this process
+  bool finished = false;
+};
+
+class HrMadrlTrainer {
+ public:
+  HrMadrlTrainer(const Config& cfg, TrainerOptions options);
+  ~HrMadrlTrainer();
+  TrainResult run();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The env for training and evaluation: the config's trajectory source, and learned SFE/SFR models
+// when env.sfe_model / env.sfr_model name files (agents/semantic_models.hpp).
+std::unique_ptr<TeleopEnv> make_rl_env(const Config& cfg);
+
+// Deterministic evaluation of a pair of policies over `episodes` episodes at one PSNR.
+struct EvalResult {
+  double dc = 0, dc_after_warmup = 0, se_mm = 0, se_p95_mm = 0;
+  double se_ci95_mm = 0;  // half-width of the 95 % interval of the per-episode mean S_e
+  int episodes = 0;
+};
+EvalResult evaluate_policies(const Config& cfg, const UpdatePolicy& update, const GainPolicy& gain, double psnr_db,
+                             int episodes, uint64_t seed);
+
+}  // namespace isc3

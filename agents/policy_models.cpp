@@ -1,0 +1,119 @@
+#include "agents/policy_models.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "agents/d3qn.hpp"
+#include "core/error.hpp"
+#include "core/nn/tensor_file.hpp"
+#include "core/rng.hpp"
+
+namespace isc3 {
+
+namespace {
+constexpr const char* kPrefix = "isc3-policy ";
+
+std::vector<int> sizes_for(PolicyKind k) {
+  switch (k) {
+    case PolicyKind::D3qnUpdate: return {3, 64, 128, 128, 64, 3};
+    case PolicyKind::PpoUpdate: return {3, 64, 128, 128, 64, 2};
+    case PolicyKind::Td3Gain: return {5, 64, 128, 128, 64, 1};
+    case PolicyKind::SacGain: return {5, 64, 128, 128, 64, 2};
+    case PolicyKind::PpoGain: return {5, 64, 128, 128, 64, 1};
+  }
+  return {};
+}
+nn::Activation output_for(PolicyKind k) { return k == PolicyKind::Td3Gain ? nn::Activation::Tanh : nn::Activation::Identity; }
+bool is_update(PolicyKind k) { return k == PolicyKind::D3qnUpdate || k == PolicyKind::PpoUpdate; }
+
+struct Loaded {
+  PolicyKind kind;
+  nn::Mlp<float> net;
+  ObsScale scale;
+};
+
+Loaded load_any(const std::string& path) {
+  nn::TensorFileReader in(path);
+  const std::string& d = in.description();
+  if (d.rfind(kPrefix, 0) != 0)
+    throw Error(path + ": not an isc3 policy file (description \"" + d.substr(0, 80) +
+                "\"; expected it to start with \"isc3-policy \")");
+  const std::string rest = d.substr(std::string(kPrefix).size());
+  std::optional<PolicyKind> kind;
+  for (PolicyKind k : {PolicyKind::D3qnUpdate, PolicyKind::PpoUpdate, PolicyKind::Td3Gain, PolicyKind::SacGain,
+                       PolicyKind::PpoGain})
+    if (rest.rfind(policy_kind_name(k), 0) == 0) kind = k;
+  if (!kind) throw Error(path + ": unknown policy kind in \"" + d.substr(0, 80) + "\"");
+  Rng init(0);
+  nn::Mlp<float> net(sizes_for(*kind), nn::Activation::Relu, output_for(*kind), init);
+  net.params().load_from(in, "net.");
+  double sc[2];
+  in.read("obs_scale", 2, 1, sc);
+  if (!(sc[0] > 0) || !(sc[1] > 0)) throw Error(path + ": obs_scale must be positive");
+  return {*kind, std::move(net), ObsScale{sc[0], sc[1]}};
+}
+}  // namespace
+
+std::string policy_kind_name(PolicyKind k) {
+  switch (k) {
+    case PolicyKind::D3qnUpdate: return "update d3qn";
+    case PolicyKind::PpoUpdate: return "update ppo";
+    case PolicyKind::Td3Gain: return "gain td3";
+    case PolicyKind::SacGain: return "gain sac";
+    case PolicyKind::PpoGain: return "gain ppo";
+  }
+  return "?";
+}
+
+void save_policy(const std::string& path, PolicyKind kind, const nn::Mlp<float>& net, const ObsScale& scale,
+                 const std::string& note) {
+  if (net.sizes() != sizes_for(kind)) throw Error("save_policy: network " + net.description() + " does not fit " + policy_kind_name(kind));
+  nn::TensorFileWriter out(kPrefix + policy_kind_name(kind) + "; " + net.description() + (note.empty() ? "" : "; " + note));
+  net.params().save_into(out, "net.");
+  const double sc[2] = {scale.tau_slots, scale.dx_mm};
+  out.add("obs_scale", sc, 2, 1);
+  out.write(path);
+}
+
+NetUpdatePolicy::NetUpdatePolicy(PolicyKind kind, nn::Mlp<float> net, ObsScale scale)
+    : kind_(kind), net_(std::move(net)), scale_(scale) {}
+
+int NetUpdatePolicy::act(const UpdateObs& obs, const TxView&) {
+  const auto& h = net_.infer(normalise_update_obs(obs, scale_));
+  // D3QN head is [V, A0, A1]: argmax Q = argmax A. PPO head is [logit0, logit1].
+  return kind_ == PolicyKind::D3qnUpdate ? (h[2] > h[1] ? 1 : 0) : (h[1] > h[0] ? 1 : 0);
+}
+
+std::string NetUpdatePolicy::name() const { return kind_ == PolicyKind::D3qnUpdate ? "d3qn" : "ppo"; }
+
+NetGainPolicy::NetGainPolicy(PolicyKind kind, nn::Mlp<float> net, ObsScale scale)
+    : kind_(kind), net_(std::move(net)), scale_(scale) {}
+
+double NetGainPolicy::act(const GainObs& obs) {
+  const auto& y = net_.infer(normalise_gain_obs(obs, scale_));
+  switch (kind_) {
+    case PolicyKind::Td3Gain: return double(y[0]);
+    case PolicyKind::SacGain: return std::tanh(double(y[0]));
+    default: return std::clamp(double(y[0]), -1.0, 1.0);
+  }
+}
+
+std::string NetGainPolicy::name() const {
+  return kind_ == PolicyKind::Td3Gain ? "td3" : kind_ == PolicyKind::SacGain ? "sac" : "ppo";
+}
+
+std::unique_ptr<UpdatePolicy> load_update_policy(const std::string& path, const Config&) {
+  Loaded l = load_any(path);
+  if (!is_update(l.kind))
+    throw Error(path + ": holds a " + policy_kind_name(l.kind) + " policy, not an update policy (env.update_model)");
+  return std::make_unique<NetUpdatePolicy>(l.kind, std::move(l.net), l.scale);
+}
+
+std::unique_ptr<GainPolicy> load_gain_policy(const std::string& path, const Config&) {
+  Loaded l = load_any(path);
+  if (is_update(l.kind))
+    throw Error(path + ": holds a " + policy_kind_name(l.kind) + " policy, not a gain policy (env.gain_model)");
+  return std::make_unique<NetGainPolicy>(l.kind, std::move(l.net), l.scale);
+}
+
+}  // namespace isc3

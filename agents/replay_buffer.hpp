@@ -1,0 +1,80 @@
+#pragma once
+// The replay buffer shared by both agents of HR-MADRL: it stores the joint transition
+// (S, A, R, S', d_o) of paper Algorithm 3, i.e. for slot i
+//   S  = {ŝ_i (update obs), s_i (gain obs)}        A = {a_i, k_i}        R = {r_i, −v_i}
+//   S' = {ŝ_{i+1}, s_{i+1}}                        d_o = 1 when nothing follows (no bootstrap)
+// Observations are stored already normalised (see normalise_* below), rewards already scaled, so a
+// sampled batch goes straight into the networks. Sampling is uniform with replacement from a seeded
+// Rng that the caller owns, so a run is reproducible and a checkpoint restores it exactly.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "envs/policies.hpp"
+
+namespace isc3 {
+class Rng;
+namespace nn {
+class TensorFileWriter;
+class TensorFileReader;
+}  // namespace nn
+
+// Observation normalisation inside the agents (the raw scales differ by four orders of magnitude:
+// σ² spans ~5 to ~50 000 mm² over 10-50 dB). Documented in docs/rl.md:
+//   m_i        as is, clipped to [-10, 10] (the SFE statistic is already O(1))
+//   τ̂_i        τ̂ / T (slots since the last transmission over the warm-up length T), clipped at 10
+//   Δx_i       Δx / δ_u (mm over the reward's upper bound, 20 mm), clipped to [-10, 10]
+//   a_i        0 or 1
+//   σ²         (log10 σ² − 2.68) / 2: ≈ −1 at 50 dB and ≈ +1 at 10 dB
+struct ObsScale {
+  double tau_slots = 80.0;  // T
+  double dx_mm = 20.0;      // δ_u
+};
+inline constexpr int kUpdateObsDim = 3;
+inline constexpr int kGainObsDim = 5;
+double normalise_sigma2(double sigma2_mm2);
+Eigen::Vector3f normalise_update_obs(const UpdateObs& o, const ObsScale& s);
+Eigen::Matrix<float, 5, 1> normalise_gain_obs(const GainObs& o, const ObsScale& s);
+
+struct Transition {
+  Eigen::Vector3f su = Eigen::Vector3f::Zero();             // ŝ_i, normalised
+  Eigen::Matrix<float, 5, 1> sg = Eigen::Matrix<float, 5, 1>::Zero();  // s_i, normalised
+  int a = 0;                                                // a_i applied by the env
+  float k = 0;                                              // k_i in [-1, 1] applied
+  float r_update = 0, r_gain = 0;                           // scaled r_i and −v_i
+  Eigen::Vector3f su_next = Eigen::Vector3f::Zero();
+  Eigen::Matrix<float, 5, 1> sg_next = Eigen::Matrix<float, 5, 1>::Zero();
+  bool done = false;                                        // d_o: terminal, do not bootstrap
+};
+
+// A sampled batch, column-major (features x B) as the networks take it.
+struct Batch {
+  Eigen::MatrixXf su, sg, su_next, sg_next;  // 3xB, 5xB, 3xB, 5xB
+  Eigen::VectorXi a;                         // B
+  Eigen::RowVectorXf k, r_update, r_gain, not_done;  // 1xB
+};
+
+class ReplayBuffer {
+ public:
+  explicit ReplayBuffer(int64_t capacity);
+  void add(const Transition& t);
+  int64_t size() const { return size_; }
+  int64_t capacity() const { return capacity_; }
+  int64_t total_added() const { return added_; }
+  // B indices uniform in [0, size) with replacement, drawn from rng.
+  void sample(int batch, Rng& rng, Batch& out) const;
+  Transition at(int64_t i) const;  // i in [0, size), storage order
+
+  // Whole contents (only the filled part) under prefix, for checkpoints.
+  void save_into(nn::TensorFileWriter& out, const std::string& prefix = "replay.") const;
+  void load_from(const nn::TensorFileReader& in, const std::string& prefix = "replay.");
+
+ private:
+  static constexpr int kCols = 3 + 5 + 1 + 1 + 1 + 1 + 3 + 5 + 1;  // floats per transition
+  int64_t capacity_ = 0, size_ = 0, next_ = 0, added_ = 0;
+  std::vector<float> data_;  // row-major: transition i at data_[i * kCols]
+};
+
+}  // namespace isc3

@@ -1,0 +1,230 @@
+// The Panda (project URDF, and the official meshes when present) drawn where its kinematics put it,
+// and trajectory frames/videos built from per-slot series.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "core/error.hpp"
+#include "render/image_io.hpp"
+#include "render/mesh.hpp"
+#include "render/renderer.hpp"
+#include "render/trajectory_video.hpp"
+
+namespace fs = std::filesystem;
+using namespace isc3;
+
+namespace {
+
+const std::string kUrdf = std::string(ISC3_SOURCE_DIR) + "/assets/panda/panda.urdf";
+const char* kOfficialMeshes = "/work/shared/assets/franka-meshes";
+
+Eigen::VectorXd ready_pose() {
+  Eigen::VectorXd q(7);
+  q << 0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785;  // hand above the workspace, pointing down
+  return q;
+}
+
+std::string out_dir() {
+  const char* env = std::getenv("ISC3_RENDER_TEST_OUT");
+  fs::path dir = env && *env ? fs::path(env) : fs::temp_directory_path() / "isc3_test_render";
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+// Every visual of every link painted one flat colour, so that "arm pixels" are easy to recognise.
+RobotModel painted(RobotModel robot, const Eigen::Vector4d& rgba) {
+  for (auto& link : robot.links)
+    for (auto& v : link.visuals) v.rgba = rgba;
+  return robot;
+}
+
+// Red however it is shaded (the floor and background are grey, the box lines blue).
+bool reddish(const uint8_t* p) { return p[0] > 40 && p[0] > 2 * p[1] + 20 && p[0] > 2 * p[2] + 20; }
+
+// Every link's mesh vertices, placed by the kinematics, must project within a pixel of red (arm)
+// pixels; the same vertices placed by a different pose (joint 1 turned by 0.8 rad) must mostly not.
+void expect_links_where_kinematics_say(const std::string& mesh_dir, const std::string& png_name) {
+  const RobotModel robot = painted(RobotModel::load_urdf(kUrdf, mesh_dir), {0.85, 0.05, 0.05, 1});
+  RenderOptions o;
+  o.use_mesh_colours = false;
+  Renderer r(640, 480, o);
+  r.set_robot(robot);
+  FrameState s;
+  s.link_poses = robot.link_poses(ready_pose());
+  r.draw(s);
+  r.save_png(out_dir() + "/" + png_name);
+  std::vector<uint8_t> rgb(640 * 480 * 3);
+  r.read_rgb(rgb.data());
+  auto near_arm = [&](const Eigen::Vector3d& px) {
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int x = int(px.x()) + dx, y = int(px.y()) + dy;
+        if (x >= 0 && y >= 0 && x < 640 && y < 480 && reddish(&rgb[(size_t(y) * 640 + size_t(x)) * 3])) return true;
+      }
+    return false;
+  };
+  Eigen::VectorXd turned = ready_pose();
+  turned[0] += 0.8;
+  const auto wrong_poses = robot.link_poses(turned);
+  int meshes = 0;
+  for (size_t l = 0; l < robot.links.size(); ++l) {
+    for (const auto& v : robot.links[l].visuals) {
+      if (v.type != Geometry::Type::Mesh) continue;
+      const TriangleMesh mesh = load_mesh_file(v.mesh_path);
+      const size_t n = mesh.num_vertices(), step = std::max<size_t>(1, n / 200);
+      int checked = 0, hits = 0, wrong_hits = 0;
+      for (size_t i = 0; i < n; i += step) {
+        const Eigen::Vector3d p_link = v.origin * Eigen::Vector3d(mesh.positions[3 * i], mesh.positions[3 * i + 1], mesh.positions[3 * i + 2]);
+        Eigen::Vector3d px;
+        ASSERT_TRUE(r.project(s.camera, s.link_poses[l] * p_link, px));
+        ++checked;
+        hits += near_arm(px);
+        ASSERT_TRUE(r.project(s.camera, wrong_poses[l] * p_link, px));
+        wrong_hits += near_arm(px);
+      }
+      ++meshes;
+      EXPECT_GE(hits, 0.97 * checked) << robot.links[l].name << ": " << hits << " of " << checked;
+      // Far from joint 1's axis, the turned pose puts a link elsewhere.
+      if (robot.links[l].name == "panda_hand" || robot.links[l].name == "panda_link7")
+        EXPECT_LT(wrong_hits, 0.3 * checked) << robot.links[l].name << " (turned pose): " << wrong_hits << " of " << checked;
+    }
+  }
+  EXPECT_GE(meshes, 9);
+  // The base stands at the origin: arm pixels there; none 0.5 m to the side.
+  Eigen::Vector3d px;
+  ASSERT_TRUE(r.project(s.camera, {0, 0, 0.07}, px));
+  EXPECT_TRUE(near_arm(px));
+  ASSERT_TRUE(r.project(s.camera, {0, 0.5, 0.07}, px));
+  EXPECT_FALSE(near_arm(px));
+}
+
+SlotSeries circle_series(const RobotModel& robot, int slots) {
+  SlotSeries s;
+  const int tcp = robot.link_index("panda_hand_tcp");
+  for (int i = 0; i < slots; ++i) {
+    const double t = i / 120.0;
+    Eigen::VectorXd q = ready_pose();
+    q[0] = 0.3 * std::sin(2 * t);
+    s.q.push_back(q);
+    const Eigen::Vector3d tcp_m = robot.link_poses(q)[size_t(tcp)].translation();
+    const Eigen::Vector3d hand_mm = (tcp_m - Eigen::Vector3d(0.45, 0, 0.10)) * 1e3;
+    s.hand_mm.push_back(hand_mm);
+    s.pen_mm.push_back(hand_mm + Eigen::Vector3d(0, 20, 0));
+    s.sent.push_back(i % 6 == 0);
+    s.predicted.push_back(i % 6 != 0);
+    s.error_mm.push_back(20.0);
+  }
+  s.psnr_db = {30.0};
+  return s;
+}
+
+}  // namespace
+
+TEST(PandaRender, ProjectMeshesAreWhereTheKinematicsSay) {
+  if (!fs::exists(kUrdf)) GTEST_SKIP() << "no Panda URDF";
+  expect_links_where_kinematics_say("", "panda_red_project.png");
+}
+
+TEST(PandaRender, OfficialMeshesAreWhereTheKinematicsSay) {
+  if (!fs::exists(kUrdf) || !fs::exists(fs::path(kOfficialMeshes) / "visual/link0.dae"))
+    GTEST_SKIP() << "official meshes absent at " << kOfficialMeshes;
+  expect_links_where_kinematics_say(kOfficialMeshes, "panda_red_official.png");
+}
+
+TEST(PandaRender, DefaultViewShowsTheWorkspaceAndTheArm) {
+  if (!fs::exists(kUrdf)) GTEST_SKIP() << "no Panda URDF";
+  const RobotModel robot = RobotModel::load_urdf(kUrdf);
+  Renderer r(640, 480);
+  const Camera cam = Camera::default_view();
+  Eigen::Vector3d px;
+  for (int k = 0; k < 8; ++k) {  // workspace box corners, with a margin
+    const Eigen::Vector3d c(0.45 + (k & 1 ? 0.2 : -0.2), k & 2 ? 0.2 : -0.2, 0.10 + (k & 4 ? 0.4 : 0.0));
+    ASSERT_TRUE(r.project(cam, c, px));
+    EXPECT_GT(px.x(), 20);
+    EXPECT_LT(px.x(), 620);
+    EXPECT_GT(px.y(), 20);
+    EXPECT_LT(px.y(), 460);
+  }
+  for (const auto& pose : robot.link_poses(ready_pose())) {
+    ASSERT_TRUE(r.project(cam, pose.translation(), px));
+    EXPECT_GT(px.x(), 0);
+    EXPECT_LT(px.x(), 640);
+    EXPECT_GT(px.y(), 0);
+    EXPECT_LT(px.y(), 480);
+  }
+}
+
+TEST(PandaRender, TrajectoryFrameMapsPandaSpaceToTheBaseFrame) {
+  if (!fs::exists(kUrdf)) GTEST_SKIP() << "no Panda URDF";
+  const RobotModel robot = RobotModel::load_urdf(kUrdf);
+  const SlotSeries series = circle_series(robot, 240);
+  TrajectoryVideoOptions o;
+  o.trail_s = 1.0;
+  o.scheme = "test";
+  const FrameState s = trajectory_frame(robot, series, 200, o);
+  ASSERT_EQ(s.pen_trail.points_m.size(), 120u);  // 1 s at 120 Hz, ending at slot 200
+  EXPECT_LT((s.pen_trail.points_m.back() - (Eigen::Vector3d(0.45, 0, 0.10) + series.pen_mm[200] * 1e-3)).norm(), 1e-12);
+  EXPECT_EQ(s.hand_trail.predicted.size(), 120u);
+  EXPECT_EQ(s.sent_markers_m.size(), 20u);  // every 6th slot of 81..200
+  ASSERT_EQ(s.overlay_lines.size(), 2u);
+  EXPECT_NE(s.overlay_lines[0].find("PSNR 30.0 dB"), std::string::npos) << s.overlay_lines[0];
+  EXPECT_NE(s.overlay_lines[1].find("DC 0.169"), std::string::npos) << s.overlay_lines[1];  // 34 of 201
+  EXPECT_NE(s.overlay_lines[1].find("error 20.00 mm"), std::string::npos) << s.overlay_lines[1];
+
+  // In the picture: the pen trail's colour near the projection of its newest points.
+  const std::string png = out_dir() + "/trajectory_frame.png";
+  render_trajectory_png(robot, series, 200, png, o);
+  const RgbImage image = read_png_rgb(png);
+  Renderer probe(o.width, o.height);
+  int hits = 0, checked = 0;
+  for (size_t i = 20; i + 5 < s.pen_trail.points_m.size(); i += 10) {
+    Eigen::Vector3d px;
+    ASSERT_TRUE(probe.project(s.camera, s.pen_trail.points_m[i], px));
+    ++checked;
+    bool hit = false;
+    for (int dy = -2; dy <= 2 && !hit; ++dy)
+      for (int dx = -2; dx <= 2 && !hit; ++dx) {
+        const uint8_t* p = image.pixel(int(px.x()) + dx, int(px.y()) + dy);
+        hit = p[2] > 150 && p[0] < 90 && p[1] < 140;  // pen blue (or a green marker next to it)
+        hit = hit || (p[1] > 120 && p[0] < 60 && p[2] < 110);
+      }
+    hits += hit;
+  }
+  EXPECT_GE(hits, checked - 1) << hits << " of " << checked;
+}
+
+TEST(PandaRender, TrajectoryVideoHasOneFramePerFrameInterval) {
+  if (!fs::exists(kUrdf)) GTEST_SKIP() << "no Panda URDF";
+  const RobotModel robot = RobotModel::load_urdf(kUrdf);
+  const SlotSeries series = circle_series(robot, 120);  // 1 s
+  TrajectoryVideoOptions o;
+  o.width = 320;
+  o.height = 240;
+  o.fps = 24;
+  int64_t last_progress = 0;
+  o.progress = [&](int64_t frame, int64_t) { last_progress = frame; };
+  const std::string path = out_dir() + "/trajectory.mp4";
+  EXPECT_EQ(render_trajectory_video(robot, series, path, o), 24);
+  EXPECT_EQ(last_progress, 24);
+  ASSERT_TRUE(fs::exists(path));
+  EXPECT_GT(fs::file_size(path), 1000u);
+}
+
+TEST(PandaRender, InconsistentSeriesIsRejectedWithTheField) {
+  if (!fs::exists(kUrdf)) GTEST_SKIP() << "no Panda URDF";
+  const RobotModel robot = RobotModel::load_urdf(kUrdf);
+  SlotSeries series = circle_series(robot, 10);
+  series.sent.pop_back();
+  try {
+    series.validate(robot.num_q());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'sent' has 9 entries, pen_mm has 10"), std::string::npos) << e.what();
+  }
+  series = circle_series(robot, 10);
+  series.q[3] = Eigen::VectorXd::Zero(6);
+  EXPECT_THROW(series.validate(robot.num_q()), Error);
+  EXPECT_THROW(trajectory_frame(robot, circle_series(robot, 10), 10, TrajectoryVideoOptions{}), Error);
+}

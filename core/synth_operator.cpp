@@ -41,6 +41,7 @@ constexpr double kPowerLawRadius_mm = 25.0;   // kappa_0 = 1/25 mm: below this c
 constexpr double kMaxCurvature_per_mm = 2.0;  // radius >= 0.5 mm when weighting time
 constexpr double kDenseSpacing_mm = 0.25;     // path resolution for curvature and lookup
 constexpr double kDriftMaxAmplitude_mm = 20.0;
+constexpr double kMaxPiece_s = 6.0;           // isochrony: a long smooth path takes at most ~6 s
 
 struct Page {
   Vec3d origin;   // top-left corner
@@ -53,7 +54,10 @@ struct Page {
 // spaced in curvature-weighted arc length ell = int ((kappa + kappa_0) / kappa_0)^(1/3) ds.
 class TimedPiece {
  public:
-  TimedPiece(std::vector<Vec3d> pts, double mean_speed_mm_s, double max_sub_s, double overlap) {
+  // max_total_s: isochrony (bigger movements are made faster): a long piece speeds up to last at most
+  // this long, but never beyond speed_cap_mm_s on its straight parts.
+  TimedPiece(std::vector<Vec3d> pts, double mean_speed_mm_s, double max_sub_s, double overlap,
+             double max_total_s = 1e300, double speed_cap_mm_s = 1e300) {
     dense_ = resample_dense(pts);
     const size_t m = dense_.size();
     s_.assign(m, 0.0);
@@ -84,7 +88,8 @@ class TimedPiece {
     ell_total_ = ell_.back();
     // Time budget: the mean speed holds on straight parts (kappa << kappa_0); curves take longer,
     // so the power law acts across pieces too (a small circle is drawn slower than a large one).
-    const double total_s = ell_total_ / mean_speed_mm_s;
+    double total_s = ell_total_ / mean_speed_mm_s;
+    if (total_s > max_total_s) total_s = std::max(max_total_s, ell_total_ / std::max(speed_cap_mm_s, mean_speed_mm_s));
     // The fewest submovements that keep each one <= max_sub_s: T = ((n - 1)(1 - overlap) + 1) D.
     auto sub_duration = [&](int n) { return total_s / ((n - 1) * (1 - overlap) + 1); };
     count_ = std::max(1, static_cast<int>(std::ceil((total_s / max_sub_s - 1) / (1 - overlap) + 1 - 1e-9)));
@@ -212,11 +217,10 @@ class Planner {
  private:
   int64_t size() const { return static_cast<int64_t>(planned_.size()); }
 
-  // The mean speed of one movement piece (rests excluded): log-uniform in [speed_lo, speed_hi], so
-  // slow and fast movements are equally common on a ratio scale (median 63 mm/s at 20-200).
-  double mean_speed() {
-    return std::exp(rng_.uniform(std::log(cfg_.op.speed_lo_mm_s), std::log(cfg_.op.speed_hi_mm_s)));
-  }
+  // The speed of one movement piece on its straight parts: uniform in [speed_lo, speed_hi] per piece.
+  // A piece lasts length / speed, so over time the speeds are log-uniform: slow and fast movement
+  // are equally common on a ratio scale (time-weighted median 63 mm/s at 20-200).
+  double mean_speed() { return rng_.uniform(cfg_.op.speed_lo_mm_s, cfg_.op.speed_hi_mm_s); }
 
   // Emit the samples of [t_end, t_end + duration) from pos(tau).
   void emit(double duration_s, const std::function<Vec3d(double)>& pos) {
@@ -259,7 +263,7 @@ class Planner {
     for (auto& piece : pieces) {
       if (full()) return;
       const TimedPiece timed(chaikin(piece, 3), mean_speed(), rng_.uniform(kSubmovementMaxLo_s, kSubmovementMaxHi_s),
-                             rng_.uniform(0.2, 0.4));
+                             rng_.uniform(0.2, 0.4), kMaxPiece_s, cfg_.op.speed_hi_mm_s);
       for (int j = 0; j < timed.count(); ++j)
         subs_.push_back({t_end_s_ + j * timed.spacing_s(), timed.submovement_s(), pen_down});
       emit(timed.duration_s(), [&timed](double tau) { return timed.at(tau); });

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <iterator>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -52,8 +53,9 @@ json stats_to_json(const TrajectoryStats& st) {
   j["rate_hz"] = st.rate_hz;
   j["path_length_mm"] = st.path_length_mm;
   json pct = json::object();
-  for (size_t i = 0; i < kSpeedPercentiles.size(); ++i)
-    pct["p" + std::to_string(static_cast<int>(kSpeedPercentiles[i]))] = st.speed_pct_mm_s[i];
+  static constexpr const char* kNames[] = {"p5", "p25", "p50", "p75", "p95"};  // kSpeedPercentiles
+  static_assert(std::size(kNames) == kSpeedPercentiles.size());
+  for (size_t i = 0; i < kSpeedPercentiles.size(); ++i) pct[kNames[i]] = st.speed_pct_mm_s[i];
   pct["max"] = st.speed_max_mm_s;
   j["speed_mm_s"] = pct;
   j["tremor_band_hz"] = {st.tremor_lo_hz, st.tremor_hi_hz};

@@ -74,4 +74,19 @@ int data_stats(const Global& g, const std::vector<std::string>& paths, bool json
   return 0;
 }
 
+// `isc3 data resample IN OUT [--rate HZ]`: a recording at any rate onto the 120 Hz slot clock.
+// (Declared here until the CLI wires it: add it to commands.hpp and main.cpp.)
+int data_resample(const Global& g, const std::string& in_path, const std::string& out_path, double rate_hz);
+int data_resample(const Global& g, const std::string& in_path, const std::string& out_path, double rate_hz) {
+  const Config cfg = g.load_config();
+  const double rate = rate_hz > 0 ? rate_hz : cfg.time.slot_hz;
+  const Trajectory in = read_trajectory_csv(in_path);  // a bad file stops here; nothing is written
+  const Trajectory out = resample(in, rate);
+  write_trajectory_csv(out_path, out);
+  const TrajectoryStats before = trajectory_stats(in, cfg.op.tremor_lo_hz, cfg.op.tremor_hi_hz);
+  std::printf("wrote %s: %zu samples at %.6g Hz (from %zu samples at about %.6g Hz)\n", out_path.c_str(), out.size(),
+              rate, in.size(), before.rate_hz);
+  return 0;
+}
+
 }  // namespace isc3::cli

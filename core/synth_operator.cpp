@@ -665,8 +665,18 @@ SynthTrajectory synthesize_trajectory(const Config& cfg, OperatorKind kind, int6
   out.tremor_rms_mm = op.tremor_rms_mm * std::exp2(rng.uniform(-1.0, 1.0));  // 0.05-0.2 mm at the default 0.1
   const Drift drift = make_drift(rng, op.drift_mm_s);
 
+  const double margin_mm = 3 + drift.bound_mm() + 5 * out.tremor_rms_mm;
+  for (int a = 0; a < 3; ++a) {
+    // Room for a 20 mm movement inside the margins on every axis; anything less is not a workspace.
+    const double room = cfg.spaces.touch_hi_mm[a] - cfg.spaces.touch_lo_mm[a] - 2 * margin_mm;
+    if (room < 20)
+      throw Error("synthetic operator: the Touch box (spaces.touch_lo_mm/touch_hi_mm) is " +
+                  std::to_string(cfg.spaces.touch_hi_mm[a] - cfg.spaces.touch_lo_mm[a]) + " mm wide on axis " +
+                  std::string(1, "xyz"[a]) + "; it needs >= 20 mm plus 2 x " + std::to_string(margin_mm) +
+                  " mm of margin for drift and tremor (operator.drift_mm_s, operator.tremor_rms_mm)");
+  }
   Planner planner(cfg, samples, rng);
-  planner.set_margin(3 + drift.bound_mm() + 5 * out.tremor_rms_mm);
+  planner.set_margin(margin_mm);
   planner.run(kind);
   out.planned = planner.take_planned();
   out.submovements = planner.take_submovements();

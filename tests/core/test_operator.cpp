@@ -107,6 +107,23 @@ TEST(SyntheticOperator, StaysInsideTheTouchBox) {
     }
 }
 
+TEST(SyntheticOperator, ATooSmallBoxIsAClearError) {
+  Config cfg;
+  cfg.spaces.touch_lo_mm = {0, 0, 0};
+  cfg.spaces.touch_hi_mm = {100, 15, 100};
+  try {
+    synthesize_trajectory(cfg, OperatorKind::mixed, 100, 1, 0);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("15.0"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("axis y"), std::string::npos) << e.what();
+  }
+  // A small but workable box: everything stays inside.
+  cfg.spaces.touch_hi_mm = {60, 60, 60};
+  const SynthTrajectory st = synthesize_trajectory(cfg, OperatorKind::mixed, kSamples, 1, 0);
+  EXPECT_EQ(st.clamped_samples, 0);
+}
+
 TEST(SyntheticOperator, MedianPenSpeedIsHumanLike) {
   const Config cfg;
   for (OperatorKind kind : kKinds)

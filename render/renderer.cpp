@@ -72,7 +72,9 @@ void main() {
   if (dot(n, to_eye) < 0.0) n = -n;  // two-sided: mesh files do not all wind consistently
   float key = max(dot(n, u_key_light), 0.0);
   float fill = max(dot(n, u_fill_light), 0.0);
-  float specular = pow(max(dot(n, normalize(u_key_light + to_eye)), 0.0), 40.0);
+  float h = max(dot(n, normalize(u_key_light + to_eye)), 0.0);
+  float h2 = h * h, h4 = h2 * h2, h8 = h4 * h4, h16 = h8 * h8;
+  float specular = h16 * h16;  // h^32 by squaring: pow() costs llvmpipe an exp and a log per pixel
   vec3 c = v_colour * (0.30 + 0.55 * key + 0.30 * fill) + vec3(0.22 * specular);
   o_colour = vec4(min(c, vec3(1.0)), 1.0);
 }
@@ -125,6 +127,19 @@ const char* kColourFragment = R"(#version 330 core
 in vec4 f_colour;
 out vec4 o_colour;
 void main() { o_colour = f_colour; }
+)";
+
+// Unlit triangles with per-vertex colours (the floor: flat and lit uniformly, so its colour is
+// computed once on the CPU; the lit mesh shader would cost llvmpipe several ms on half the screen).
+const char* kFlatVertex = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec4 a_colour;
+uniform mat4 u_view_projection;
+out vec4 f_colour;
+void main() {
+  f_colour = a_colour;
+  gl_Position = u_view_projection * vec4(a_position, 1.0);
+}
 )";
 
 const char* kPointVertex = R"(#version 330 core
@@ -228,6 +243,10 @@ struct LineVertex {
   float c[4];
 };
 
+void push_vertex(std::vector<LineVertex>& v, const Eigen::Vector3d& p, const std::array<float, 4>& c) {
+  v.push_back({{float(p.x()), float(p.y()), float(p.z())}, {c[0], c[1], c[2], c[3]}});
+}
+
 void push_line(std::vector<LineVertex>& v, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                const std::array<float, 4>& c) {
   v.push_back({{float(a.x()), float(a.y()), float(a.z())}, {c[0], c[1], c[2], c[3]}});
@@ -241,7 +260,7 @@ struct Renderer::Impl {
   int width = 0, height = 0;
   OSMesaContext context = nullptr;
   std::vector<uint8_t> buffer;  // RGBA, bottom-up: the OSMesa colour buffer
-  GLuint mesh_program = 0, line_program = 0, point_program = 0;
+  GLuint mesh_program = 0, line_program = 0, point_program = 0, flat_program = 0;
   GLuint msaa_fbo = 0, msaa_colour = 0, msaa_depth = 0;
   GLuint dynamic_vao = 0, dynamic_vbo = 0;
   std::map<std::string, GpuMesh> file_meshes;
@@ -329,6 +348,14 @@ struct Renderer::Impl {
     glDrawArrays(GL_POINTS, 0, GLsizei(vertices.size()));
   }
 
+  void draw_triangles(const std::vector<LineVertex>& vertices, const Mat4f& view_projection) {
+    if (vertices.empty()) return;
+    glUseProgram(flat_program);
+    glUniformMatrix4fv(glGetUniformLocation(flat_program, "u_view_projection"), 1, GL_FALSE, view_projection.data());
+    upload_dynamic(vertices);
+    glDrawArrays(GL_TRIANGLES, 0, GLsizei(vertices.size()));
+  }
+
   void draw_trail(const Trail& trail, const std::array<float, 4>& rgba, const Mat4f& view_projection) {
     if (trail.points_m.size() < 2) return;
     if (!trail.predicted.empty() && trail.predicted.size() != trail.points_m.size())
@@ -380,6 +407,7 @@ Renderer::Renderer(int width, int height, const RenderOptions& options)
   m.mesh_program = link_program(kMeshVertex, nullptr, kMeshFragment, "mesh");
   m.line_program = link_program(kLineVertex, kLineGeometry, kColourFragment, "line");
   m.point_program = link_program(kPointVertex, nullptr, kPointFragment, "point");
+  m.flat_program = link_program(kFlatVertex, nullptr, kColourFragment, "flat");
 
   glGenVertexArrays(1, &m.dynamic_vao);
   glBindVertexArray(m.dynamic_vao);
@@ -436,6 +464,7 @@ Renderer::~Renderer() {
   glDeleteProgram(m.mesh_program);
   glDeleteProgram(m.line_program);
   glDeleteProgram(m.point_program);
+  glDeleteProgram(m.flat_program);
   OSMesaDestroyContext(m.context);
 }
 
@@ -444,6 +473,12 @@ void Renderer::set_robot(const RobotModel& robot) {
   m.make_current();
   std::vector<DrawItem> items;
   size_t triangles = 0;
+  double cell_m = m.options.mesh_cell_m;
+  if (cell_m < 0) {  // 1.4 pixels of the default view at its target distance
+    const Camera view = Camera::default_view();
+    const double pixel_m = 2 * (view.eye_m - view.target_m).norm() * std::tan(view.fov_y_deg * M_PI / 360) / m.height;
+    cell_m = std::min(0.005, 1.4 * pixel_m);
+  }
   for (size_t l = 0; l < robot.links.size(); ++l) {
     for (const Geometry& g : robot.links[l].visuals) {
       const GpuMesh* mesh = nullptr;
@@ -455,8 +490,8 @@ void Renderer::set_robot(const RobotModel& robot) {
             TriangleMesh loaded;
             try {
               loaded = load_mesh_file(g.mesh_path);
-              if (m.options.mesh_cell_m > 0)  // the cell in the file's units (meshes may be scaled)
-                loaded = simplify_by_clustering(loaded, float(m.options.mesh_cell_m / g.mesh_scale.cwiseAbs().maxCoeff()));
+              if (cell_m > 0)  // the cell in the file's units (meshes may be scaled)
+                loaded = simplify_by_clustering(loaded, float(cell_m / g.mesh_scale.cwiseAbs().maxCoeff()));
             } catch (const Error& e) {
               throw Error("render: link '" + robot.links[l].name + "': " + e.what());
             }
@@ -513,7 +548,20 @@ void Renderer::draw(const FrameState& state) {
   glDisable(GL_CULL_FACE);
   glDisable(GL_BLEND);
 
-  // Lit geometry: the floor and the robot.
+  if (o.draw_floor) {  // the z = 0 plane, coloured as the mesh shader would light it (normal +z)
+    const Eigen::Vector3f base(0.80f, 0.81f, 0.83f);
+    const Eigen::Vector3f key = Eigen::Vector3f(0.35f, -0.45f, 1.0f).normalized();
+    const float fill = std::max(0.0f, float((cam.eye_m - cam.target_m).normalized().z()));
+    const Eigen::Vector3f c = (base * (0.30f + 0.55f * key.z() + 0.30f * fill)).cwiseMin(1.0f);
+    const std::array<float, 4> rgba{c.x(), c.y(), c.z(), 1.0f};
+    const double e = o.grid_half_extent_m;
+    const Eigen::Vector3d corners[4] = {{-e, -e, 0}, {e, -e, 0}, {e, e, 0}, {-e, e, 0}};
+    std::vector<LineVertex> floor;
+    for (int k : {0, 1, 2, 0, 2, 3}) push_vertex(floor, corners[k], rgba);
+    m.draw_triangles(floor, view_projection);
+  }
+
+  // Lit geometry: the robot.
   glUseProgram(m.mesh_program);
   glUniformMatrix4fv(glGetUniformLocation(m.mesh_program, "u_view_projection"), 1, GL_FALSE, view_projection.data());
   const Eigen::Vector3f eye = cam.eye_m.cast<float>();
@@ -522,11 +570,6 @@ void Renderer::draw(const FrameState& state) {
   glUniform3f(glGetUniformLocation(m.mesh_program, "u_eye"), eye.x(), eye.y(), eye.z());
   glUniform3f(glGetUniformLocation(m.mesh_program, "u_key_light"), key.x(), key.y(), key.z());
   glUniform3f(glGetUniformLocation(m.mesh_program, "u_fill_light"), fill.x(), fill.y(), fill.z());
-  if (o.draw_floor) {
-    const float side = float(2 * o.grid_half_extent_m), thickness = 0.01f;
-    Eigen::Affine3f floor = Eigen::Translation3f(0, 0, -thickness / 2) * Eigen::Scaling(side, side, thickness);
-    m.draw_mesh(m.unit_box, floor.matrix(), Eigen::Vector4f(0.80f, 0.81f, 0.83f, 1.0f), false);
-  }
   if (!state.link_poses.empty()) {
     if (o.cull_back_faces) glEnable(GL_CULL_FACE);  // halves triangle setup, which llvmpipe does on this thread
     for (const DrawItem& item : m.robot_items) {

@@ -191,6 +191,15 @@ TEST(Render, ChangedPoseChangesTheImageAndSameStateGivesSameBytes) {
   other.set_robot(make_bar_robot());
   other.draw(s);
   EXPECT_EQ(rgb_of(other), first);
+  RenderOptions smooth;
+  smooth.msaa_samples = 4;  // the multisampled path is deterministic too, and differs only at edges
+  Renderer aa(kWidth, kHeight, smooth);
+  aa.set_robot(make_bar_robot());
+  aa.draw(s);
+  const auto aa_first = rgb_of(aa);
+  aa.draw(s);
+  EXPECT_EQ(rgb_of(aa), aa_first);
+  EXPECT_NE(aa_first, first);
 
   s.link_poses = bar_poses(0.6);
   r.draw(s);

@@ -238,13 +238,20 @@ std::string format_trajectory_csv(const Trajectory& traj) {
   std::string out;
   out.reserve(16 + traj.size() * 44);
   out += "t,x,y,z\n";
-  char buf[160];
+  // std::to_chars is exact (correctly rounded, like printf's %.6f / %.4f) and locale-free, and
+  // about 5x faster than snprintf. + 0.0 turns -0.0 into 0.0, so equal values print equal bytes.
+  char buf[4 * 330];  // a finite double in fixed notation needs at most 309 digits + sign + decimals
   for (size_t i = 0; i < traj.size(); ++i) {
     const auto& p = traj.pos_mm[i];
-    // + 0.0 turns -0.0 into 0.0, so equal values print equal bytes.
-    const int len = std::snprintf(buf, sizeof buf, "%.6f,%.4f,%.4f,%.4f\n", traj.t_s[i] + 0.0, p[0] + 0.0,
-                                  p[1] + 0.0, p[2] + 0.0);
-    out.append(buf, static_cast<size_t>(len));
+    char* w = buf;
+    char* const end = buf + sizeof buf;
+    w = std::to_chars(w, end, traj.t_s[i] + 0.0, std::chars_format::fixed, 6).ptr;
+    for (int a = 0; a < 3; ++a) {
+      *w++ = ',';
+      w = std::to_chars(w, end, p[a] + 0.0, std::chars_format::fixed, 4).ptr;
+    }
+    *w++ = '\n';
+    out.append(buf, static_cast<size_t>(w - buf));
   }
   return out;
 }

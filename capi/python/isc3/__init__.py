@@ -1,0 +1,393 @@
+"""isc3: Python binding (ctypes) of the ISC3 teleoperation environment's C ABI.
+
+Two views on one environment (see docs/python.md):
+
+* ``ParallelEnv``: PettingZoo-Parallel style, agents ``"update"`` (Tx: send or not) and ``"gain"``
+  (Rx: control gain), ``reset(seed, options) -> (obs, infos)``,
+  ``step(actions) -> (obs, rewards, terminations, truncations, infos)``.
+* ``SingleAgentEnv``: Gymnasium style for one agent, the other played by a built-in policy,
+  ``reset(*, seed=None, options=None) -> (obs, info)``, ``step(a) -> (obs, r, terminated, truncated, info)``.
+
+numpy is optional: observations are numpy float32 arrays when numpy imports, else lists.
+The shared library is found through ``ISC3_LIBRARY``, then next to the source tree's build/lib.
+"""
+from __future__ import annotations
+
+import ctypes as C
+import math
+import os
+from pathlib import Path
+
+try:  # optional
+    import numpy as _np
+except ImportError:  # pragma: no cover - exercised when numpy is absent
+    _np = None
+
+__all__ = ["Isc3Error", "ParallelEnv", "SingleAgentEnv", "Box", "Discrete", "version", "load_library"]
+
+ABI_VERSION = 1
+UPDATE_OBS_DIM, GAIN_OBS_DIM = 3, 5
+AGENTS = ("update", "gain")
+
+_STATUS = {
+    0: "ok", 1: "invalid argument", 2: "stale handle", 3: "ABI mismatch", 4: "configuration",
+    5: "I/O", 6: "state", 7: "internal",
+}
+
+
+class Isc3Error(RuntimeError):
+    """A failed isc3 call: ``status`` is the C status code, the message says what and where."""
+
+    def __init__(self, status: int, message: str):
+        super().__init__(f"{message} [{_STATUS.get(status, status)}]")
+        self.status = status
+
+
+class _Id(C.Structure):
+    _fields_ = [("index", C.c_uint32), ("generation", C.c_uint32)]
+
+
+class _Def(C.Structure):
+    _fields_ = [("abi_version", C.c_int), ("struct_size", C.c_size_t), ("config_toml", C.c_char_p),
+                ("config_path", C.c_char_p), ("psnr_db", C.c_double), ("episode_slots", C.c_int64)]
+
+
+class _Space(C.Structure):
+    _fields_ = [("name", C.c_char * 32), ("dtype", C.c_int), ("discrete", C.c_int), ("n", C.c_int64),
+                ("ndim", C.c_int), ("shape", C.c_int64 * 4), ("low", C.c_double * 8), ("high", C.c_double * 8)]
+
+
+class _Info(C.Structure):
+    _fields_ = [("slot", C.c_int64), ("a", C.c_int32), ("delivered", C.c_int32), ("warmup", C.c_int32),
+                ("terminated", C.c_int32), ("truncated", C.c_int32), ("fault", C.c_int32),
+                ("reward_update", C.c_double), ("reward_gain", C.c_double), ("e_mm", C.c_double),
+                ("gain_K", C.c_double), ("dc", C.c_double), ("sigma2_mm2", C.c_double), ("psnr_db", C.c_double),
+                ("x_hat_b", C.c_double * 3), ("x_tilde", C.c_double * 3), ("x_bar", C.c_double * 3)]
+
+
+class _Version(C.Structure):
+    _fields_ = [("major", C.c_int), ("minor", C.c_int), ("patch", C.c_int), ("abi", C.c_int)]
+
+
+_lib = None
+
+
+def load_library(path: str | None = None):
+    """Loads libisc3 (once). Order: ``path``, ``$ISC3_LIBRARY``, the source tree's build/lib."""
+    global _lib
+    if _lib is not None and path is None:
+        return _lib
+    candidates = [path, os.environ.get("ISC3_LIBRARY"),
+                  str(Path(__file__).resolve().parents[3] / "build" / "lib" / "libisc3.so")]
+    errors = []
+    for cand in candidates:
+        if not cand:
+            continue
+        try:
+            lib = C.CDLL(cand)
+            break
+        except OSError as e:
+            errors.append(f"{cand}: {e}")
+    else:
+        raise OSError("cannot load libisc3: " + "; ".join(errors or ["set ISC3_LIBRARY"]))
+    st = C.c_int
+    sig = {
+        "isc3_version": ([], _Version),
+        "isc3_last_error": ([], C.c_char_p),
+        "isc3_default_env_def": ([], _Def),
+        "isc3_env_create": ([C.POINTER(_Def), C.POINTER(_Id)], st),
+        "isc3_env_destroy": ([_Id], st),
+        "isc3_env_is_valid": ([_Id], C.c_int),
+        "isc3_env_spec": ([_Id, C.c_int, C.POINTER(_Space), C.POINTER(_Space)], st),
+        "isc3_env_reset": ([_Id, C.c_uint64, C.POINTER(C.c_float)], st),
+        "isc3_env_step_update": ([_Id, C.c_int32, C.POINTER(C.c_float)], st),
+        "isc3_env_step_gain": ([_Id, C.c_float, C.POINTER(_Info), C.POINTER(C.c_float)], st),
+        "isc3_env_episode_slots": ([_Id, C.POINTER(C.c_int64)], st),
+    }
+    for name, (args, res) in sig.items():
+        fn = getattr(lib, name)
+        fn.argtypes, fn.restype = args, res
+    v = lib.isc3_version()
+    if v.abi != ABI_VERSION:
+        raise Isc3Error(3, f"libisc3 ABI {v.abi}, this binding expects {ABI_VERSION}")
+    _lib = lib
+    return lib
+
+
+def version() -> tuple:
+    v = load_library().isc3_version()
+    return (v.major, v.minor, v.patch)
+
+
+def _check(status: int) -> None:
+    if status != 0:
+        raise Isc3Error(status, _lib.isc3_last_error().decode("utf-8", "replace"))
+
+
+def _array(buf, n):
+    vals = [float(buf[i]) for i in range(n)]
+    return _np.asarray(vals, dtype=_np.float32) if _np is not None else vals
+
+
+class Box:
+    """A continuous space (Gymnasium-like): low, high, shape, dtype name."""
+
+    def __init__(self, low, high, shape, dtype="float32"):
+        self.low, self.high, self.shape, self.dtype = tuple(low), tuple(high), tuple(shape), dtype
+
+    def contains(self, x) -> bool:
+        vals = list(x) if not isinstance(x, (int, float)) else [x]
+        if len(vals) != self.shape[0]:
+            return False
+        return all(math.isfinite(float(v)) and lo <= float(v) <= hi for v, lo, hi in zip(vals, self.low, self.high))
+
+    def sample(self, rng):
+        """A random element, drawn with ``rng`` (a ``random.Random``)."""
+        out = [rng.uniform(max(lo, -1e3), min(hi, 1e3)) for lo, hi in zip(self.low, self.high)]
+        return _np.asarray(out, dtype=_np.float32) if _np is not None else out
+
+    def __repr__(self):
+        return f"Box(shape={self.shape}, dtype={self.dtype})"
+
+
+class Discrete:
+    """A discrete space {0, ..., n-1}."""
+
+    def __init__(self, n):
+        self.n, self.shape, self.dtype = int(n), (), "int64"
+
+    def contains(self, x) -> bool:
+        try:
+            return float(x) == int(x) and 0 <= int(x) < self.n
+        except (TypeError, ValueError):
+            return False
+
+    def sample(self, rng):
+        return rng.randrange(self.n)
+
+    def __repr__(self):
+        return f"Discrete({self.n})"
+
+
+def _space(s: _Space):
+    if s.discrete:
+        return Discrete(s.n)
+    d = s.shape[0]
+    return Box([s.low[i] for i in range(d)], [s.high[i] for i in range(d)], (d,))
+
+
+class _Handle:
+    """Owns one C environment."""
+
+    def __init__(self, config_toml=None, config_path=None, psnr_db=None, episode_slots=None):
+        lib = load_library()
+        d = lib.isc3_default_env_def()
+        self._keep = []
+        if config_toml is not None:
+            b = config_toml.encode()
+            self._keep.append(b)
+            d.config_toml = b
+        if config_path is not None:
+            b = str(config_path).encode()
+            self._keep.append(b)
+            d.config_path = b
+        if psnr_db is not None:
+            d.psnr_db = float(psnr_db)
+        if episode_slots is not None:
+            d.episode_slots = int(episode_slots)
+        self.id = _Id()
+        _check(lib.isc3_env_create(C.byref(d), C.byref(self.id)))
+        self.uo = (C.c_float * UPDATE_OBS_DIM)()
+        self.go = (C.c_float * GAIN_OBS_DIM)()
+        self.info = _Info()
+        self.spaces = {}
+        for i, agent in enumerate(AGENTS):
+            o, a = _Space(), _Space()
+            _check(lib.isc3_env_spec(self.id, i, C.byref(o), C.byref(a)))
+            self.spaces[agent] = (_space(o), _space(a))
+
+    def close(self):
+        if getattr(self, "id", None) is not None and _lib is not None and _lib.isc3_env_is_valid(self.id):
+            _check(_lib.isc3_env_destroy(self.id))
+        self.id = None
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # never raise from a finaliser
+            pass
+
+    def reset(self, seed):
+        _check(_lib.isc3_env_reset(self.id, C.c_uint64(seed & 0xFFFFFFFFFFFFFFFF), self.uo))
+        return _array(self.uo, UPDATE_OBS_DIM)
+
+    def step_update(self, a):
+        _check(_lib.isc3_env_step_update(self.id, int(a), self.go))
+        return _array(self.go, GAIN_OBS_DIM)
+
+    def step_gain(self, k):
+        _check(_lib.isc3_env_step_gain(self.id, float(k), C.byref(self.info), self.uo))
+        return _array(self.uo, UPDATE_OBS_DIM), self.info
+
+    def info_dict(self):
+        i = self.info
+        return {"slot": i.slot, "a": i.a, "delivered": bool(i.delivered), "warmup": bool(i.warmup),
+                "e_mm": i.e_mm, "K": i.gain_K, "dc": i.dc, "sigma2_mm2": i.sigma2_mm2, "psnr_db": i.psnr_db,
+                "fault": bool(i.fault), "x_hat_b": tuple(i.x_hat_b), "x_tilde": tuple(i.x_tilde),
+                "x_bar": tuple(i.x_bar)}
+
+
+def _to_int_action(a):
+    if isinstance(a, bool):
+        return int(a)
+    try:
+        v = float(a if _np is None or not hasattr(a, "item") else a.item())
+    except (TypeError, ValueError):
+        raise Isc3Error(1, f"update action {a!r} is not a number")
+    if v != int(v):
+        raise Isc3Error(1, f"update action {a!r} is not 0 or 1")
+    return int(v)
+
+
+def _to_float_action(k):
+    if hasattr(k, "__len__"):
+        if len(k) != 1:
+            raise Isc3Error(1, f"gain action must have shape (1,), got length {len(k)}")
+        k = k[0]
+    return float(k)
+
+
+class ParallelEnv:
+    """PettingZoo-Parallel-style view: both agents act every step.
+
+    The gain agent's observation returned by ``step``/``reset`` is the Rx state *before* the next slot's
+    packet: [x̃ - x̄ (3, mm), whether a packet arrived in the last slot, σ²]; its action applies in the
+    next slot after the update decision. (The exact same-slot observation needs the two-phase
+    calls, which ``SingleAgentEnv`` and the C API offer.)
+    """
+
+    metadata = {"name": "isc3_teleop_v0", "render_modes": []}
+    possible_agents = list(AGENTS)
+
+    def __init__(self, config_toml=None, *, config_path=None, psnr_db=None, episode_slots=None):
+        self._h = _Handle(config_toml, config_path, psnr_db, episode_slots)
+        self.agents = []
+        self._gain_obs = None
+
+    def observation_space(self, agent):
+        return self._h.spaces[agent][0]
+
+    def action_space(self, agent):
+        return self._h.spaces[agent][1]
+
+    def reset(self, seed=None, options=None):
+        self.agents = list(AGENTS)
+        uo = self._h.reset(0 if seed is None else int(seed))
+        # Before the first slot: the reconstruction is the hand's start, so dx = 0.
+        s2 = float(uo[2])
+        zero = [0.0, 0.0, 0.0, 0.0, s2]
+        self._gain_obs = _np.asarray(zero, dtype=_np.float32) if _np is not None else zero
+        obs = {"update": uo, "gain": self._gain_obs}
+        return obs, {a: {} for a in self.agents}
+
+    def step(self, actions):
+        if not self.agents:
+            raise Isc3Error(6, "step after the episode ended: call reset()")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise Isc3Error(1, f"actions missing for agents {missing}")
+        go = self._h.step_update(_to_int_action(actions["update"]))
+        uo, info = self._h.step_gain(_to_float_action(actions["gain"]))
+        # The gain agent next sees this slot's Rx state relative to the moved hand.
+        x_t, x_b = info.x_tilde, info.x_bar
+        nxt = [x_t[0] - x_b[0], x_t[1] - x_b[1], x_t[2] - x_b[2], float(go[3]), float(go[4])]
+        self._gain_obs = _np.asarray(nxt, dtype=_np.float32) if _np is not None else nxt
+        term, trunc = bool(info.terminated), bool(info.truncated)
+        d = self._h.info_dict()
+        obs = {"update": uo, "gain": self._gain_obs}
+        rewards = {"update": float(info.reward_update), "gain": float(info.reward_gain)}
+        terms = {a: term for a in AGENTS}
+        truncs = {a: trunc for a in AGENTS}
+        infos = {a: dict(d) for a in AGENTS}
+        if term or trunc:
+            self.agents = []
+        return obs, rewards, terms, truncs, infos
+
+    def close(self):
+        self._h.close()
+
+
+class SingleAgentEnv:
+    """Gymnasium-style view of one agent; the other agent is the built-in policy of the config
+    ([env] update_policy or gain_policy, e.g. "always" / "fixed"). The gain agent here observes the
+    exact same-slot observation (two-phase stepping)."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, agent="gain", config_toml=None, *, config_path=None, psnr_db=None, episode_slots=None,
+                 other_policy=None):
+        if agent not in AGENTS:
+            raise Isc3Error(1, f"agent must be 'update' or 'gain', got {agent!r}")
+        self.agent = agent
+        cfg = config_toml or ""
+        if other_policy is None:
+            other_policy = "fixed" if agent == "update" else "always"
+        key = "gain_policy" if agent == "update" else "update_policy"
+        cfg = _with_env_key(cfg, key, other_policy)
+        self._h = _Handle(cfg, config_path, psnr_db, episode_slots)
+        self.observation_space, self.action_space = self._h.spaces[agent]
+        self._needs_reset = True
+        self._last_gain = None
+
+    def reset(self, *, seed=None, options=None):
+        uo = self._h.reset(0 if seed is None else int(seed))
+        self._needs_reset = False
+        if self.agent == "update":
+            return uo, {}
+        self._last_gain = self._h.step_update(1)  # the built-in update policy decides; a is ignored
+        return self._last_gain, {}
+
+    def step(self, action):
+        if self._needs_reset:
+            raise Isc3Error(6, "step before reset() or after the episode ended")
+        if self.agent == "update":
+            self._h.step_update(_to_int_action(action))
+            uo, info = self._h.step_gain(0.0)  # built-in gain policy decides
+            obs = uo
+            reward = float(info.reward_update)
+        else:
+            uo, info = self._h.step_gain(_to_float_action(action))
+            reward = float(info.reward_gain)
+            obs = self._last_gain
+        term, trunc = bool(info.terminated), bool(info.truncated)
+        d = self._h.info_dict()
+        if term or trunc:
+            self._needs_reset = True
+        elif self.agent == "gain":
+            obs = self._last_gain = self._h.step_update(1)
+        return obs, reward, term, trunc, d
+
+    def close(self):
+        self._h.close()
+
+
+def _with_env_key(toml_text: str, key: str, value: str) -> str:
+    """Sets [env] key = "value" in a TOML text (appending to or creating the [env] table)."""
+    lines = toml_text.splitlines()
+    out, in_env, done = [], False, False
+    for line in lines:
+        stripped = line.strip()
+        if stripped.startswith("["):
+            if in_env and not done:
+                out.append(f'{key} = "{value}"')
+                done = True
+            in_env = stripped == "[env]"
+        if in_env and stripped.split("=")[0].strip() == key:
+            continue  # replaced below
+        out.append(line)
+    if in_env and not done:
+        out.append(f'{key} = "{value}"')
+        done = True
+    if not done:
+        out += ["[env]", f'{key} = "{value}"']
+    return "\n".join(out) + "\n"

@@ -1,0 +1,244 @@
+/* A C99 client of libisc3: every call and every error path of the C ABI. Exit 0 on success. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "isc3/isc3.h"
+
+static int failures = 0;
+#define CHECK(cond)                                                        \
+  do {                                                                     \
+    if (!(cond)) {                                                         \
+      fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); \
+      ++failures;                                                          \
+    }                                                                      \
+  } while (0)
+#define CHECK_STATUS(call, want)                                                                       \
+  do {                                                                                                 \
+    isc3_status s_ = (call);                                                                           \
+    if (s_ != (want)) {                                                                                \
+      fprintf(stderr, "%s:%d: %s returned %d, want %d (%s)\n", __FILE__, __LINE__, #call, (int)s_, \
+              (int)(want), isc3_last_error());                                                         \
+      ++failures;                                                                                      \
+    }                                                                                                  \
+  } while (0)
+#define CHECK_MSG(fragment)                                                                \
+  do {                                                                                     \
+    if (!strstr(isc3_last_error(), (fragment))) {                                          \
+      fprintf(stderr, "%s:%d: message '%s' lacks '%s'\n", __FILE__, __LINE__, isc3_last_error(), \
+              (fragment));                                                                 \
+      ++failures;                                                                          \
+    }                                                                                      \
+  } while (0)
+
+static const char* kSmall = "[episode]\nlength_slots = 120\nwarmup_slots = 10\n[env]\npsnr_mode = \"fixed\"\n";
+
+static void test_version(void) {
+  isc3_version_info v = isc3_version();
+  CHECK(v.abi == ISC3_ABI_VERSION);
+  CHECK(v.major >= 0 && v.minor >= 0);
+}
+
+static void test_create_errors(void) {
+  isc3_env_id env;
+  isc3_env_def def = isc3_default_env_def();
+  CHECK_STATUS(isc3_env_create(NULL, &env), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_STATUS(isc3_env_create(&def, NULL), ISC3_ERR_INVALID_ARGUMENT);
+  def.abi_version = ISC3_ABI_VERSION + 1;
+  CHECK_STATUS(isc3_env_create(&def, &env), ISC3_ERR_ABI_MISMATCH);
+  CHECK_MSG("ABI");
+  CHECK(env.index == 0 && env.generation == 0);
+  def = isc3_default_env_def();
+  def.struct_size = sizeof(def) - 8;
+  CHECK_STATUS(isc3_env_create(&def, &env), ISC3_ERR_ABI_MISMATCH);
+  CHECK_STATUS(isc3_env_create_toml("[channel]\nloss_p = 2.0\n", &env), ISC3_ERR_CONFIG);
+  CHECK_MSG("channel.loss_p");
+  CHECK_MSG("[0, 1]");
+  CHECK_STATUS(isc3_env_create_toml("[channel]\nnope = 1\n", &env), ISC3_ERR_CONFIG);
+  CHECK_MSG("unknown key 'channel.nope'");
+  CHECK_STATUS(isc3_env_create_toml("[channel\n", &env), ISC3_ERR_CONFIG);
+  CHECK_MSG("syntax");
+  def = isc3_default_env_def();
+  def.psnr_db = 500.0;
+  CHECK_STATUS(isc3_env_create(&def, &env), ISC3_ERR_CONFIG);
+  CHECK_MSG("psnr_db");
+  def = isc3_default_env_def();
+  def.config_path = "/nonexistent/isc3.toml";
+  CHECK_STATUS(isc3_env_create(&def, &env), ISC3_ERR_CONFIG);
+  CHECK_MSG("/nonexistent/isc3.toml");
+}
+
+static void test_specs(isc3_env_id env) {
+  isc3_space_spec obs, act;
+  CHECK_STATUS(isc3_env_spec(env, ISC3_AGENT_UPDATE, &obs, &act), ISC3_OK);
+  CHECK(obs.shape[0] == ISC3_UPDATE_OBS_DIM && obs.dtype == ISC3_FLOAT32 && !obs.discrete);
+  CHECK(act.discrete && act.n == 2 && act.dtype == ISC3_INT32);
+  CHECK(strcmp(obs.name, "update.observation") == 0);
+  CHECK_STATUS(isc3_env_spec(env, ISC3_AGENT_GAIN, &obs, &act), ISC3_OK);
+  CHECK(obs.shape[0] == ISC3_GAIN_OBS_DIM && !act.discrete && act.low[0] == -1.0 && act.high[0] == 1.0);
+  CHECK_STATUS(isc3_env_spec(env, 7, &obs, &act), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_MSG("agent = 7");
+  CHECK_STATUS(isc3_env_spec(env, ISC3_AGENT_GAIN, NULL, NULL), ISC3_ERR_INVALID_ARGUMENT);
+}
+
+static double run_episode(isc3_env_id env, uint64_t seed, int every) {
+  float uo[ISC3_UPDATE_OBS_DIM], go[ISC3_GAIN_OBS_DIM];
+  isc3_step_info info;
+  double sum = 0;
+  int64_t slots = 0, i;
+  CHECK_STATUS(isc3_env_reset(env, seed, uo), ISC3_OK);
+  CHECK_STATUS(isc3_env_episode_slots(env, &slots), ISC3_OK);
+  CHECK(slots == 120);
+  for (i = 0; i < slots; ++i) {
+    CHECK_STATUS(isc3_env_step_update(env, (i % every) == 0, go), ISC3_OK);
+    CHECK_STATUS(isc3_env_step_gain(env, 0.0f, &info, uo), ISC3_OK);
+    CHECK(info.slot == i);
+    CHECK(isfinite(info.e_mm) && isfinite(info.reward_update) && isfinite(info.reward_gain));
+    sum += info.e_mm + 1e-3 * info.x_tilde[0];
+    if (i < 10) CHECK(info.a == 1 && info.warmup);
+    if (i == slots - 1) CHECK(info.terminated && !info.truncated);
+  }
+  /* After the end the episode must be reset. */
+  CHECK_STATUS(isc3_env_step_update(env, 1, go), ISC3_ERR_STATE);
+  CHECK_MSG("reset");
+  return sum;
+}
+
+static void test_single_env(void) {
+  isc3_env_id env, stale;
+  float uo[3], go[5];
+  isc3_step_info info;
+  double a, b, c;
+  CHECK_STATUS(isc3_env_create_toml(kSmall, &env), ISC3_OK);
+  CHECK(isc3_env_is_valid(env));
+  test_specs(env);
+  /* Step before reset. */
+  CHECK_STATUS(isc3_env_step_update(env, 1, go), ISC3_ERR_STATE);
+  a = run_episode(env, 5, 3);
+  b = run_episode(env, 5, 3);
+  c = run_episode(env, 6, 3);
+  CHECK(a == b);
+  CHECK(a != c);
+  /* Phase order and action checks. */
+  CHECK_STATUS(isc3_env_reset(env, 1, uo), ISC3_OK);
+  CHECK_STATUS(isc3_env_step_gain(env, 0.0f, &info, uo), ISC3_ERR_STATE);
+  CHECK_STATUS(isc3_env_step_update(env, 2, go), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_MSG("a = 2");
+  CHECK_STATUS(isc3_env_step_update(env, -1, go), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_STATUS(isc3_env_step_update(env, 1, go), ISC3_OK);
+  CHECK_STATUS(isc3_env_step_update(env, 1, go), ISC3_ERR_STATE);
+  CHECK_STATUS(isc3_env_step_gain(env, (float)NAN, &info, uo), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_MSG("NaN");
+  CHECK_STATUS(isc3_env_step_gain(env, (float)INFINITY, &info, uo), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_STATUS(isc3_env_step_gain(env, 0.5f, NULL, NULL), ISC3_OK); /* null outputs are allowed */
+  CHECK_STATUS(isc3_env_step(env, 1, 0.5f, &info, uo, go), ISC3_OK);
+  CHECK(info.slot == 1 && info.gain_K == 22.5);
+  CHECK_STATUS(isc3_env_episode_slots(env, NULL), ISC3_ERR_INVALID_ARGUMENT);
+  /* Destroy: the handle goes stale, and a new env in the same slot does not revive it. */
+  stale = env;
+  CHECK_STATUS(isc3_env_destroy(env), ISC3_OK);
+  CHECK(!isc3_env_is_valid(stale));
+  CHECK_STATUS(isc3_env_reset(stale, 1, uo), ISC3_ERR_STALE_HANDLE);
+  CHECK_MSG("stale");
+  CHECK_STATUS(isc3_env_destroy(stale), ISC3_ERR_STALE_HANDLE);
+  CHECK_STATUS(isc3_env_create_toml(kSmall, &env), ISC3_OK);
+  CHECK(env.index == stale.index && env.generation != stale.generation);
+  CHECK_STATUS(isc3_env_reset(stale, 1, uo), ISC3_ERR_STALE_HANDLE);
+  CHECK_STATUS(isc3_env_destroy(env), ISC3_OK);
+  {
+    isc3_env_id null_id = {0, 0};
+    isc3_env_id bogus = {12345, 7};
+    CHECK_STATUS(isc3_env_reset(null_id, 1, uo), ISC3_ERR_STALE_HANDLE);
+    CHECK_MSG("null");
+    CHECK_STATUS(isc3_env_reset(bogus, 1, uo), ISC3_ERR_STALE_HANDLE);
+  }
+}
+
+static void test_builtin_policies(void) {
+  /* Case 2 (every S = 3) with a fixed gain: the actions passed are ignored. */
+  isc3_env_id env;
+  float uo[3], go[5];
+  isc3_step_info info;
+  int i, sent = 0;
+  CHECK_STATUS(isc3_env_create_toml("[episode]\nlength_slots = 120\nwarmup_slots = 0\n"
+                                    "[env]\nupdate_policy = \"every_s\"\nevery_s = 3\ngain_policy = \"fixed\"\n",
+                                    &env),
+               ISC3_OK);
+  CHECK_STATUS(isc3_env_reset(env, 3, uo), ISC3_OK);
+  for (i = 0; i < 120; ++i) {
+    CHECK_STATUS(isc3_env_step(env, 0, (float)NAN, &info, uo, go), ISC3_OK); /* NaN ignored: built-in gain */
+    CHECK(info.a == (i % 3 == 0));
+    CHECK(info.gain_K == 15.0);
+    sent += info.a;
+  }
+  CHECK(sent == 40);
+  CHECK_STATUS(isc3_env_destroy(env), ISC3_OK);
+}
+
+static void test_vector_env(void) {
+  enum { N = 3, SLOTS = 130 };
+  isc3_env_def def = isc3_default_env_def();
+  isc3_vec_id vec;
+  isc3_env_id single;
+  int32_t n = 0, a[N];
+  float k[N], uo[N * 3], go[N * 5], suo[3], sgo[5];
+  isc3_step_info info[N], sinfo;
+  double vec_e[N][SLOTS];
+  int t, i, ok = 1;
+  def.config_toml = kSmall;
+  CHECK_STATUS(isc3_vec_create(&def, 0, 1, &vec), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_STATUS(isc3_vec_create(&def, N, 0, &vec), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_STATUS(isc3_vec_create(&def, N, 2, &vec), ISC3_OK);
+  CHECK_STATUS(isc3_vec_size(vec, &n), ISC3_OK);
+  CHECK(n == N);
+  CHECK_STATUS(isc3_vec_step_update(vec, a, go), ISC3_ERR_STATE);
+  CHECK_STATUS(isc3_vec_reset(vec, 40, uo), ISC3_OK);
+  CHECK_STATUS(isc3_vec_step_update(vec, NULL, go), ISC3_ERR_INVALID_ARGUMENT);
+  a[0] = 0; a[1] = 5; a[2] = 1;
+  CHECK_STATUS(isc3_vec_step_update(vec, a, go), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_MSG("a[1] = 5");
+  for (t = 0; t < SLOTS; ++t) {
+    for (i = 0; i < N; ++i) {
+      a[i] = (t + i) % 2;
+      k[i] = 0.25f;
+    }
+    CHECK_STATUS(isc3_vec_step(vec, a, k, info, uo, go), ISC3_OK);
+    for (i = 0; i < N; ++i) vec_e[i][t] = info[i].e_mm;
+  }
+  k[1] = (float)NAN;
+  CHECK_STATUS(isc3_vec_step_update(vec, a, go), ISC3_OK);
+  CHECK_STATUS(isc3_vec_step_gain(vec, k, info, uo), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_MSG("k[1]");
+  CHECK_STATUS(isc3_vec_destroy(vec), ISC3_OK);
+  CHECK_STATUS(isc3_vec_size(vec, &n), ISC3_ERR_STALE_HANDLE);
+  /* Env i equals a single env seeded 40 + i, auto-reset with 40 + i + N * episode. */
+  CHECK_STATUS(isc3_env_create(&def, &single), ISC3_OK);
+  for (i = 0; i < N; ++i) {
+    int episode = 0;
+    CHECK_STATUS(isc3_env_reset(single, (uint64_t)(40 + i), suo), ISC3_OK);
+    for (t = 0; t < SLOTS; ++t) {
+      CHECK_STATUS(isc3_env_step_update(single, (t + i) % 2, sgo), ISC3_OK);
+      CHECK_STATUS(isc3_env_step_gain(single, 0.25f, &sinfo, suo), ISC3_OK);
+      if (sinfo.e_mm != vec_e[i][t]) ok = 0;
+      if (sinfo.terminated || sinfo.truncated)
+        CHECK_STATUS(isc3_env_reset(single, (uint64_t)(40 + i + N * (++episode)), suo), ISC3_OK);
+    }
+  }
+  CHECK(ok);
+  CHECK_STATUS(isc3_env_destroy(single), ISC3_OK);
+}
+
+int main(void) {
+  test_version();
+  test_create_errors();
+  test_single_env();
+  test_builtin_policies();
+  test_vector_env();
+  if (failures) {
+    fprintf(stderr, "c_client: %d failures\n", failures);
+    return 1;
+  }
+  printf("c_client: all checks passed\n");
+  return 0;
+}

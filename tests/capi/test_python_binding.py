@@ -1,0 +1,149 @@
+"""Python binding tests: the contracts Gymnasium's check_env and PettingZoo's parallel_api_test check,
+written out (neither can be installed here), plus determinism and errors. Run with Debian's python3."""
+import math
+import random
+import unittest
+
+import isc3
+
+SMALL = '[episode]\nlength_slots = 150\nwarmup_slots = 10\n[env]\npsnr_mode = "fixed"\n'
+
+
+def as_list(x):
+    return [float(v) for v in x]
+
+
+class ParallelApi(unittest.TestCase):
+    def setUp(self):
+        self.env = isc3.ParallelEnv(SMALL)
+
+    def tearDown(self):
+        self.env.close()
+
+    def test_agents_and_spaces(self):
+        env = self.env
+        self.assertEqual(env.possible_agents, ["update", "gain"])
+        for a in env.possible_agents:
+            self.assertIs(env.observation_space(a), env.observation_space(a))  # same object every call
+            self.assertIs(env.action_space(a), env.action_space(a))
+        self.assertIsInstance(env.action_space("update"), isc3.Discrete)
+        self.assertEqual(env.action_space("update").n, 2)
+        self.assertEqual(env.observation_space("update").shape, (3,))
+        self.assertEqual(env.observation_space("gain").shape, (5,))
+        self.assertEqual(env.action_space("gain").low, (-1.0,))
+
+    def test_reset_and_step_contract(self):
+        env = self.env
+        obs, infos = env.reset(seed=3)
+        self.assertEqual(set(obs), set(env.agents))
+        self.assertEqual(set(infos), set(env.agents))
+        for a in env.agents:
+            self.assertTrue(env.observation_space(a).contains(obs[a]), (a, obs[a]))
+        rng = random.Random(0)
+        steps = 0
+        while env.agents:
+            actions = {a: env.action_space(a).sample(rng) for a in env.agents}
+            obs, rew, term, trunc, infos = env.step(actions)
+            steps += 1
+            for d in (obs, rew, term, trunc, infos):
+                self.assertEqual(set(d), set(isc3.AGENTS))
+            for a in isc3.AGENTS:
+                self.assertIsInstance(rew[a], float)
+                self.assertTrue(math.isfinite(rew[a]))
+                self.assertIsInstance(term[a], bool)
+                self.assertIsInstance(trunc[a], bool)
+                self.assertIsInstance(infos[a], dict)
+                self.assertTrue(env.observation_space(a).contains(obs[a]), (a, obs[a]))
+        self.assertEqual(steps, 150)
+        self.assertTrue(term["update"] and term["gain"])
+        with self.assertRaises(isc3.Isc3Error):
+            env.step({"update": 1, "gain": 0.0})
+
+    def test_same_seed_same_rollout(self):
+        def rollout(seed):
+            env = isc3.ParallelEnv(SMALL)
+            obs, _ = env.reset(seed=seed)
+            out = [as_list(obs["update"])]
+            rng = random.Random(1)
+            while env.agents:
+                obs, rew, _, _, _ = env.step({"update": rng.randrange(2), "gain": [rng.uniform(-1, 1)]})
+                out.append(as_list(obs["update"]) + as_list(obs["gain"]) + [rew["update"], rew["gain"]])
+            env.close()
+            return out
+        self.assertEqual(rollout(5), rollout(5))
+        self.assertNotEqual(rollout(5), rollout(6))
+
+    def test_bad_actions(self):
+        env = self.env
+        env.reset(seed=1)
+        with self.assertRaises(isc3.Isc3Error) as cm:
+            env.step({"update": 1})
+        self.assertIn("missing", str(cm.exception))
+        for _ in range(10):
+            env.step({"update": 1, "gain": 0.0})  # past warm-up
+        with self.assertRaises(isc3.Isc3Error) as cm:
+            env.step({"update": 3, "gain": 0.0})
+        self.assertEqual(cm.exception.status, 1)
+        self.assertIn("a = 3", str(cm.exception))
+
+
+class GymnasiumApi(unittest.TestCase):
+    def check_env(self, env):
+        obs, info = env.reset(seed=11)
+        self.assertIsInstance(info, dict)
+        self.assertTrue(env.observation_space.contains(obs), obs)
+        obs2, _ = env.reset(seed=11)
+        self.assertEqual(as_list(obs), as_list(obs2))
+        rng = random.Random(2)
+        n, done = 0, False
+        while not done:
+            res = env.step(env.action_space.sample(rng))
+            self.assertEqual(len(res), 5)
+            obs, r, terminated, truncated, info = res
+            self.assertIsInstance(r, float)
+            self.assertIsInstance(terminated, bool)
+            self.assertIsInstance(truncated, bool)
+            self.assertIsInstance(info, dict)
+            self.assertTrue(env.observation_space.contains(obs), obs)
+            done = terminated or truncated
+            n += 1
+        self.assertEqual(n, 150)
+        with self.assertRaises(isc3.Isc3Error):
+            env.step(env.action_space.sample(rng))
+
+    def test_gain_agent(self):
+        env = isc3.SingleAgentEnv("gain", SMALL)
+        self.check_env(env)
+        # The built-in update agent ("always") sends every slot: DC = 1.
+        env.reset(seed=1)
+        done = False
+        while not done:
+            _, _, t, tr, info = env.step([0.0])
+            done = t or tr
+        self.assertEqual(info["dc"], 1.0)
+        self.assertAlmostEqual(info["K"], 15.0)
+        env.close()
+
+    def test_update_agent(self):
+        env = isc3.SingleAgentEnv("update", SMALL)
+        self.check_env(env)
+        env.reset(seed=1)
+        done, sent = False, 0
+        while not done:
+            _, _, t, tr, info = env.step(0)
+            done = t or tr
+        self.assertAlmostEqual(info["dc"], 10 / 150)  # only the warm-up was sent
+        self.assertAlmostEqual(info["K"], 15.0)  # built-in fixed gain
+        env.close()
+
+    def test_config_errors_are_clear(self):
+        with self.assertRaises(isc3.Isc3Error) as cm:
+            isc3.ParallelEnv("[channel]\nloss_p = 3\n")
+        self.assertEqual(cm.exception.status, 4)
+        self.assertIn("channel.loss_p", str(cm.exception))
+        with self.assertRaises(isc3.Isc3Error):
+            isc3.SingleAgentEnv("nobody")
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)

@@ -79,8 +79,13 @@ struct OdeArm::Impl {
   Eigen::VectorXd q_zero;  // joint positions at which the ODE joints read 0 (the middle of each range)
   int num_geoms = 0;
   int contacts_last_step = 0;
+  // Each world gets its own (single-threaded) stepping implementation: ODE's default one is shared
+  // by all worlds of the process and breaks when worlds step on several threads (vector envs).
+  dThreadingImplementationID threading = nullptr;
 
   ~Impl() {
+    if (world && threading) dWorldSetStepThreadingImplementation(world, nullptr, nullptr);
+    if (threading) dThreadingFreeImplementation(threading);
     if (contacts) dJointGroupDestroy(contacts);
     if (arm_space) dSpaceDestroy(arm_space);  // destroys its geoms (cleanup mode on)
     if (table) dGeomDestroy(table);
@@ -114,6 +119,8 @@ OdeArm::OdeArm(const RobotModel& model, const ArmKinematics& kin, const OdeArmOp
   m.options = options;
   const int n = kin.dof();
   m.world = dWorldCreate();
+  m.threading = dThreadingAllocateSelfThreadedImplementation();
+  dWorldSetStepThreadingImplementation(m.world, dThreadingImplementationGetFunctions(m.threading), m.threading);
   dWorldSetGravity(m.world, options.gravity_m_s2.x(), options.gravity_m_s2.y(), options.gravity_m_s2.z());
   m.arm_space = dSimpleSpaceCreate(nullptr);
   dSpaceSetCleanup(m.arm_space, 1);
@@ -245,6 +252,7 @@ void OdeArm::read_state(Eigen::VectorXd& q, Eigen::VectorXd& qd) const {
 
 void OdeArm::step(const Eigen::VectorXd& tau, double h, const Eigen::Vector3d& tool_force,
                   const Eigen::Vector3d& force_point_in_last) {
+  init_ode_once();  // the stepping thread may differ from the creating one (vector envs)
   Impl& m = *impl_;
   const int n = m.kin->dof();
   for (int i = 0; i < n; ++i) {

@@ -163,6 +163,11 @@ Eigen::VectorXd ArmKinematics::damped_least_squares(const Matrix6Xd& jacobian, c
   return jacobian.transpose() * a.llt().solve(twist);
 }
 
+void ArmKinematics::drop_rotation_about(const Eigen::Vector3d& z, Matrix6Xd& jacobian) {
+  const Eigen::Matrix3d projection = Eigen::Matrix3d::Identity() - z * z.transpose();
+  jacobian.bottomRows<3>() = projection * jacobian.bottomRows<3>();
+}
+
 Eigen::Vector3d ArmKinematics::rotation_error(const Eigen::Matrix3d& to, const Eigen::Matrix3d& from) {
   const Eigen::AngleAxisd aa(to * from.transpose());
   return aa.angle() * aa.axis();
@@ -170,14 +175,20 @@ Eigen::Vector3d ArmKinematics::rotation_error(const Eigen::Matrix3d& to, const E
 
 ArmKinematics::IkResult ArmKinematics::solve_pose(const Eigen::Isometry3d& target, const Eigen::VectorXd& q_start,
                                                   const Eigen::VectorXd& q_posture, double margin_rad,
-                                                  int max_iterations, double tolerance_m) const {
+                                                  int max_iterations, double tolerance_m, bool yaw_free) const {
   IkResult result;
   result.q = q_start;
   Matrix6Xd j;
   for (result.iterations = 0; result.iterations < max_iterations; ++result.iterations) {
     const Eigen::Isometry3d tool = forward_and_jacobian(result.q, j);
     Vector6d error;
-    error << target.translation() - tool.translation(), rotation_error(target.linear(), tool.linear());
+    if (yaw_free) {
+      const Eigen::Vector3d z = tool.linear().col(2);
+      error << target.translation() - tool.translation(), z.cross(target.linear().col(2));
+      drop_rotation_about(z, j);
+    } else {
+      error << target.translation() - tool.translation(), rotation_error(target.linear(), tool.linear());
+    }
     result.position_error_m = error.head<3>().norm();
     result.orientation_error_rad = error.tail<3>().norm();
     if (result.position_error_m < tolerance_m && result.orientation_error_rad < tolerance_m) {

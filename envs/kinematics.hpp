@@ -63,9 +63,15 @@ class ArmKinematics {
   };
   // Pose inverse kinematics by iterated damped least squares from q_start, staying inside the joint
   // limits shrunk by margin_rad, with a null-space pull towards q_posture.
+  // yaw_free: only the tool's z axis must match the target's (the rotation about it is left to the
+  // null space), as for a hand that must point down.
   IkResult solve_pose(const Eigen::Isometry3d& target, const Eigen::VectorXd& q_start,
                       const Eigen::VectorXd& q_posture, double margin_rad = 0.05, int max_iterations = 500,
-                      double tolerance_m = 1e-7) const;
+                      double tolerance_m = 1e-7, bool yaw_free = false) const;
+
+  // For pointing tasks: removes the rotation about the tool axis z (unit, base frame) from the angular
+  // rows of a Jacobian; the pointing error is then z x z_target.
+  static void drop_rotation_about(const Eigen::Vector3d& z, Matrix6Xd& jacobian);
 
   // Rotation vector (axis * angle, base frame) that turns `from` into `to`.
   static Eigen::Vector3d rotation_error(const Eigen::Matrix3d& to, const Eigen::Matrix3d& from);

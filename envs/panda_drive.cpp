@@ -76,6 +76,7 @@ struct PandaDrive::Impl {
       : params(p), kin(model, kToolLink), arm(model, kin, [&] {
           OdeArmOptions o;
           o.table = p.table;
+          o.table_height_m = p.table_height_m;
           return o;
         }()) {
     n = kin.dof();
@@ -145,13 +146,24 @@ struct PandaDrive::Impl {
   // Hand velocity -> joint velocity targets within the limits.
   void solve_ik(const Eigen::Vector3d& v) {
     Vector6d twist;
-    twist << v, params.orientation_gain_s * ArmKinematics::rotation_error(hand_orientation, hand.linear());
+    if (params.hold_yaw) {
+      twist << v, params.orientation_gain_s * ArmKinematics::rotation_error(hand_orientation, hand.linear());
+    } else {
+      const Eigen::Vector3d z = hand.linear().col(2);
+      twist << v, params.orientation_gain_s * z.cross(hand_orientation.col(2));
+      ArmKinematics::drop_rotation_about(z, jacobian);
+    }
     Eigen::Matrix<double, 6, 6> a = jacobian * jacobian.transpose();
     a.diagonal().array() += params.ik_damping * params.ik_damping;
     const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(a);
     Eigen::VectorXd dq_new = jacobian.transpose() * llt.solve(twist);
+    // Null-space pull towards the home posture. Its projection uses an almost undamped inverse: the
+    // task-space leak of a damped projector is lambda^2 (J J^T + lambda^2)^-1 J pull, which would make
+    // a still hand creep by centimetres over seconds.
     const Eigen::VectorXd pull = params.nullspace_gain_s * (q_home - q);
-    dq_new += pull - jacobian.transpose() * llt.solve(jacobian * pull);
+    Eigen::Matrix<double, 6, 6> a_exact = jacobian * jacobian.transpose();
+    a_exact.diagonal().array() += 1e-10;
+    dq_new += pull - jacobian.transpose() * a_exact.ldlt().solve(jacobian * pull);
 
     // Velocity limits: scale the whole vector, which keeps the hand's direction.
     double scale = 1.0;
@@ -184,6 +196,9 @@ struct PandaDrive::Impl {
     const double dv_max = params.a_max_m_s2 * slot_s;
     if (dv.norm() > dv_max) dv *= dv_max / dv.norm();
     v = v_prev + dv;
+    // The floor above the table wins over the acceleration limit (a safety stop).
+    const double floor_z = params.table_height_m + params.min_tcp_height_m;
+    v.z() = std::max(v.z(), std::min(0.0, (floor_z - hand.translation().z()) / slot_s));
     v_prev = v;
 
     solve_ik(v);
@@ -241,7 +256,7 @@ Eigen::VectorXd PandaDrive::solve_hand_mm(const Eigen::Vector3d& hand_mm) const 
   Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
   target.linear() = m.hand_orientation;
   target.translation() = m.origin_m + hand_mm * 1e-3;
-  const auto ik = m.kin.solve_pose(target, m.q_home, m.q_home, m.params.limit_margin_rad, 2000, 1e-9);
+  const auto ik = m.kin.solve_pose(target, m.q_home, m.q_home, m.params.limit_margin_rad, 3000, 1e-6, !m.params.hold_yaw);
   if (!ik.converged)
     throw Error("PandaDrive: the hand position (" + std::to_string(hand_mm.x()) + ", " + std::to_string(hand_mm.y()) +
                 ", " + std::to_string(hand_mm.z()) + ") mm is out of reach with the hand pointing down (IK residual " +

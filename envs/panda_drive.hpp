@@ -2,7 +2,8 @@
 // The drive system G of SPEC §3.8: a commanded hand velocity (m/s, robot base frame) moves the Panda
 // in ODE, one slot at a time.
 //
-//   v_cmd --Cartesian limits (|v| <= 1.7 m/s, |dv/dt| <= 13 m/s^2, per slot)--> v
+//   v_cmd --Cartesian limits (|v| <= 1.7 m/s, |dv/dt| <= 13 m/s^2, per slot; a software floor keeps the
+//        TCP min_tcp_height_m above the table, as Franka's Cartesian safety limits would)--> v
 //   v --damped-least-squares IK (6-D: v and an orientation correction holding the hand pointing down,
 //        null-space pull to the home posture)--> dq_target, scaled into the joint velocity and
 //        acceleration limits and stopped short of the position limits
@@ -11,7 +12,8 @@
 //
 // Panda space: hand_position_mm() is the TCP relative to the workspace origin (config
 // spaces.workspace_origin_m, robot base frame) in mm. The home pose puts the TCP on that origin,
-// pointing down (TCP z = -base z, TCP x = base x).
+// pointing down (TCP z = -base z, TCP x = base x); poses set by reset_hand_mm point down with the yaw
+// the IK finds nearest the home posture.
 #include <memory>
 
 #include <Eigen/Core>
@@ -35,11 +37,17 @@ struct DriveParams {
   double joint_damping_ratio = 1.0;
   double ik_damping = 0.02;             // lambda of the damped least squares (m, rad)
   double orientation_gain_s = 10.0;     // 1/s, turns the hand's orientation error into angular velocity
+  bool hold_yaw = false;                // false: only "pointing down" is held, the yaw about the hand
+                                        // axis is redundancy (needed to reach the box's far top corners)
   double nullspace_gain_s = 1.0;        // 1/s, pull of the redundant joint towards the home posture
   double limit_margin_rad = 0.05;       // the IK keeps q_ref this far inside the joint limits
   double velocity_fraction = 0.95;      // dq_target stays within this fraction of the velocity limits
-  double max_tracking_error_rad = 0.2;  // q_ref never runs further than this ahead of q (anti wind-up)
-  bool table = true;                    // a table plane at the base's height that the arm can hit
+  double max_tracking_error_rad = 0.05; // q_ref never runs further than this ahead of q (anti wind-up)
+  double min_tcp_height_m = 0.02;       // software floor: commands never take the TCP below this height
+                                        // above the table (the finger tips reach 7 mm below the TCP);
+                                        // -inf disables it (contacts then come from pushing into the table)
+  bool table = true;                    // a table plane that the arm can hit
+  double table_height_m = 0.0;          // table top in the base frame (the base stands on it)
 
   static DriveParams from_config(const Config& config);
 };

@@ -69,4 +69,11 @@ std::string assets_dir() {
   return ISC3_INSTALL_ASSETS_DIR;
 }
 
+std::string scripts_dir() {
+  if (const char* e = std::getenv("ISC3_SCRIPTS_DIR"); e && *e) return e;
+  const std::string src = std::string(ISC3_SOURCE_DIR) + "/scripts";
+  if (std::filesystem::exists(src)) return src;
+  return std::string(ISC3_INSTALL_ASSETS_DIR) + "/../scripts";
+}
+
 }  // namespace isc3

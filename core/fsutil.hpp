@@ -12,5 +12,7 @@ std::string read_file(const std::string& path, size_t max_bytes = size_t(1) << 3
 void make_dirs(const std::string& path);
 // The assets directory: $ISC3_ASSETS_DIR, else the source tree's, else the installed one.
 std::string assets_dir();
+// The helper scripts (plots, reports): $ISC3_SCRIPTS_DIR, else the source tree's, else the installed one.
+std::string scripts_dir();
 
 }  // namespace isc3

@@ -427,3 +427,42 @@ TEST(Render, VideoWriterReportsFfmpegFailures) {
   EXPECT_FALSE(fs::exists(path));
   EXPECT_FALSE(fs::exists(path + ".partial"));
 }
+
+TEST(Render, VideoFramesDecodeBackToTheRenderedImageUprightAndInOrder) {
+  // Decoding the MP4 with ffmpeg must give back the rendered frames (not upside down, not shuffled),
+  // up to H.264's loss.
+  const std::string path = out_dir() + "/decode.mp4";
+  Renderer r(kWidth, kHeight);
+  r.set_robot(make_bar_robot());
+  std::vector<std::vector<uint8_t>> rendered;
+  {
+    VideoWriter video(path, kWidth, kHeight, 10);  // (with bottom_up = false this test fails: checked)
+    FrameState s;
+    s.camera = top_view();
+    for (int i = 0; i < 6; ++i) {
+      s.link_poses = bar_poses(0.5 * i);
+      r.draw(s);
+      rendered.push_back(rgb_of(r));
+      video.add_frame_rgba(r.rgba_bottom_up());
+    }
+    video.finish();
+  }
+  const std::string command = "ffmpeg -hide_banner -loglevel error -i '" + path + "' -f rawvideo -pix_fmt rgb24 -";
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::vector<uint8_t> decoded(size_t(kWidth) * kHeight * 3);
+  for (size_t f = 0; f < rendered.size(); ++f) {
+    ASSERT_EQ(std::fread(decoded.data(), 1, decoded.size(), pipe), decoded.size()) << "frame " << f;
+    double same = 0, other = 0;  // mean absolute difference to this frame and to the next one
+    const auto& next = rendered[(f + 1) % rendered.size()];
+    for (size_t i = 0; i < decoded.size(); ++i) {
+      same += std::abs(int(decoded[i]) - int(rendered[f][i]));
+      other += std::abs(int(decoded[i]) - int(next[i]));
+    }
+    same /= double(decoded.size());
+    other /= double(decoded.size());
+    EXPECT_LT(same, 2.5) << "frame " << f;
+    EXPECT_LT(same, 0.5 * other) << "frame " << f;
+  }
+  pclose(pipe);
+}

@@ -24,11 +24,29 @@ Activation activation_from_name(std::string_view name) {
   throw Error("nn: unknown activation '" + std::string(name) + "' (identity, relu, tanh, sigmoid)");
 }
 
+// ReLU as plain column loops: Eigen's select() over Ref blocks was not vectorised (6 ns per element).
+template <typename S>
+void relu_forward(Eigen::Ref<MatX<S>> y) {
+  for (Eigen::Index j = 0; j < y.cols(); ++j) {
+    S* c = y.data() + j * y.outerStride();
+    for (Eigen::Index i = 0; i < y.rows(); ++i) c[i] = c[i] > S(0) ? c[i] : S(0);
+  }
+}
+
+template <typename S>
+void relu_backward(const Eigen::Ref<const MatX<S>>& y, Eigen::Ref<MatX<S>> dy) {
+  for (Eigen::Index j = 0; j < y.cols(); ++j) {
+    const S* yc = y.data() + j * y.outerStride();
+    S* dc = dy.data() + j * dy.outerStride();
+    for (Eigen::Index i = 0; i < y.rows(); ++i) dc[i] = yc[i] > S(0) ? dc[i] : S(0);
+  }
+}
+
 template <typename S>
 void activate(Activation a, Eigen::Ref<MatX<S>> y) {
   switch (a) {
     case Activation::Identity: return;
-    case Activation::Relu: y = y.cwiseMax(S(0)); return;
+    case Activation::Relu: relu_forward<S>(y); return;
     case Activation::Tanh: y = y.array().tanh().matrix(); return;
     case Activation::Sigmoid: y = y.array().logistic().matrix(); return;
   }
@@ -38,7 +56,7 @@ template <typename S>
 void activation_backward(Activation a, const Eigen::Ref<const MatX<S>>& y, Eigen::Ref<MatX<S>> dy) {
   switch (a) {
     case Activation::Identity: return;
-    case Activation::Relu: dy = (y.array() > S(0)).select(dy, S(0)); return;
+    case Activation::Relu: relu_backward<S>(y, dy); return;
     case Activation::Tanh: dy.array() *= S(1) - y.array().square(); return;
     case Activation::Sigmoid: dy.array() *= y.array() * (S(1) - y.array()); return;
   }
@@ -68,7 +86,7 @@ template <typename S>
 void Dense<S>::backward_params(Parameters<S>& p, const Eigen::Ref<const MatX<S>>& x,
                                const Eigen::Ref<const MatX<S>>& dy) const {
   detail::gemm<S>(true, dy, false, x, true, p.grad(weight_));
-  p.grad(bias_).col(0) += dy.rowwise().sum();
+  detail::add_row_sums<S>(dy, p.grad(bias_));
 }
 
 template <typename S>

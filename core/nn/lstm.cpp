@@ -252,8 +252,8 @@ void LstmStack<S>::accumulate_param_grads(Parameters<S>& p, int layer) {
   const Eigen::Index TB = Eigen::Index(steps_) * batch_;
   detail::gemm<S>(true, L.dG, false, layer_input(layer), true, p.grad(L.w_ih));
   detail::gemm<S>(true, L.dG, false, L.Hs.leftCols(TB), true, p.grad(L.w_hh));
-  p.grad(L.b_ih).col(0) += L.dG.rowwise().sum();
-  p.grad(L.b_hh).col(0) += L.dG.rowwise().sum();
+  detail::add_row_sums<S>(L.dG, p.grad(L.b_ih));
+  detail::add_row_sums<S>(L.dG, p.grad(L.b_hh));
 }
 
 template <typename S>

@@ -1,0 +1,33 @@
+#pragma once
+// Internal to core/nn (not part of the API): the matrix products of the layers, C (=|+=) op(A) op(B).
+// For float on CPUs with AVX2 and FMA it uses the packed kernels of gemm.cpp, chosen at run time so that
+// the library itself stays built for the baseline x86-64 (the project compiles without -march flags,
+// and Eigen alone would then use SSE2 only); otherwise, and for double, Eigen's products.
+#include "core/nn/parameters.hpp"
+
+namespace isc3::nn::detail {
+
+// C (m x n, column-major, leading dimension ldc) = A B (AVX-512 tiles when available, else AVX2) (+ C if accumulate), with
+// A(i, p) = a[i·a_rs + p·a_cs] (m x k) and B(p, j) = b[p·b_rs + j·b_cs] (k x n).
+void gemm_f32_avx2(int m, int n, int k, const float* a, long a_rs, long a_cs, const float* b, long b_rs, long b_cs,
+                   float* c, long ldc, bool accumulate);
+bool has_avx2_fma();
+bool has_avx512f();
+
+template <typename S>
+void gemm(bool accumulate, const Eigen::Ref<const MatX<S>>& a, bool trans_a, const Eigen::Ref<const MatX<S>>& b,
+          bool trans_b, Eigen::Ref<MatX<S>> c);
+
+// out (m x 1) += Σ_j a(:, j): bias gradients. A product with a ones vector, because Eigen's rowwise().sum()
+// of a column-major matrix walks it with a stride.
+template <typename S>
+void add_row_sums(const Eigen::Ref<const MatX<S>>& a, Eigen::Ref<MatX<S>> out);
+
+extern template void add_row_sums<float>(const Eigen::Ref<const MatX<float>>&, Eigen::Ref<MatX<float>>);
+extern template void add_row_sums<double>(const Eigen::Ref<const MatX<double>>&, Eigen::Ref<MatX<double>>);
+extern template void gemm<float>(bool, const Eigen::Ref<const MatX<float>>&, bool, const Eigen::Ref<const MatX<float>>&,
+                                 bool, Eigen::Ref<MatX<float>>);
+extern template void gemm<double>(bool, const Eigen::Ref<const MatX<double>>&, bool,
+                                  const Eigen::Ref<const MatX<double>>&, bool, Eigen::Ref<MatX<double>>);
+
+}  // namespace isc3::nn::detail

@@ -1,0 +1,76 @@
+// The float product kernels (AVX-512 / AVX2, chosen at run time) against double-precision Eigen, for every
+// transpose case and for shapes that cross every tile and block edge; and a float network against the same
+// network in double.
+#include <gtest/gtest.h>
+
+#include "core/nn/gemm.hpp"
+#include "core/nn/nn.hpp"
+#include "core/rng.hpp"
+#include "gradcheck.hpp"
+
+namespace isc3::nn {
+namespace {
+
+TEST(NnGemm, FloatKernelsMatchDoubleProducts) {
+  Rng rng(1);
+  const int shapes[][3] = {{1, 1, 1},   {16, 6, 3},   {17, 7, 5},    {33, 13, 300},  {256, 1, 64},
+                           {3, 1, 80},  {255, 1030, 9}, {64, 5, 1030}, {300, 40, 257}, {5, 2000, 3}};
+  for (const auto& s : shapes) {
+    const int m = s[0], n = s[1], k = s[2];
+    for (int ta = 0; ta < 2; ++ta) {
+      for (int tb = 0; tb < 2; ++tb) {
+        for (int acc = 0; acc < 2; ++acc) {
+          const MatX<double> a = testing::random_matrix(ta ? k : m, ta ? m : k, rng);
+          const MatX<double> b = testing::random_matrix(tb ? n : k, tb ? k : n, rng);
+          const MatX<double> c0 = testing::random_matrix(m, n, rng);
+          const MatX<double> opa = ta ? MatX<double>(a.transpose()) : a;
+          const MatX<double> opb = tb ? MatX<double>(b.transpose()) : b;
+          const MatX<double> expected = (acc ? c0 : MatX<double>::Zero(m, n)) + opa * opb;
+          MatX<float> c = c0.cast<float>();
+          detail::gemm<float>(acc, a.cast<float>(), ta, b.cast<float>(), tb, c);
+          const double err = (c.cast<double>() - expected).cwiseAbs().maxCoeff();
+          EXPECT_LT(err, 1e-5 * std::sqrt(double(k)) * 4)
+              << m << "x" << n << "x" << k << " ta=" << ta << " tb=" << tb << " acc=" << acc;
+        }
+      }
+    }
+  }
+}
+
+TEST(NnGemm, ProductIntoBlocksLeavesNeighboursAlone) {
+  Rng rng(2);
+  MatX<float> big = MatX<float>::Constant(40, 30, 7.0f);
+  const MatX<double> a = testing::random_matrix(20, 9, rng), b = testing::random_matrix(9, 11, rng);
+  detail::gemm<float>(false, a.cast<float>(), false, b.cast<float>(), false, big.block(3, 4, 20, 11));
+  EXPECT_LT((big.block(3, 4, 20, 11).cast<double>() - a * b).cwiseAbs().maxCoeff(), 1e-5);
+  big.block(3, 4, 20, 11).setConstant(7.0f);
+  EXPECT_EQ((big.array() == 7.0f).count(), 40 * 30);
+}
+
+TEST(NnGemm, FloatEncoderDecoderMatchesDouble) {
+  EncoderDecoderConfig cfg;
+  cfg.hidden_size = 20;
+  cfg.num_layers = 2;
+  cfg.input_steps = 12;
+  cfg.output_steps = 6;
+  Rng r1(3), r2(3);
+  LstmEncoderDecoder<double> d(cfg, r1);
+  LstmEncoderDecoder<float> f(cfg, r2);
+  f.params().values() = d.params().values().cast<float>();
+  Rng rng(4);
+  const int B = 37;
+  const MatX<double> x = testing::random_matrix(3, cfg.input_steps * B, rng);
+  const MatX<double> R = testing::random_matrix(3, cfg.output_steps * B, rng);
+  const MatX<double> yd = d.forward(x, B);
+  const MatX<float> yf = f.forward(x.cast<float>(), B);
+  EXPECT_LT((yf.cast<double>() - yd).cwiseAbs().maxCoeff(), 1e-4);
+  d.params().zero_grad();
+  f.params().zero_grad();
+  const MatX<double> dxd = d.backward(R);
+  const MatX<float> dxf = f.backward(R.cast<float>());
+  EXPECT_LT(testing::relative_error(f.params().grads().cast<double>(), d.params().grads()), 1e-4);
+  EXPECT_LT((dxf.cast<double>() - dxd).cwiseAbs().maxCoeff() / dxd.cwiseAbs().maxCoeff(), 1e-4);
+}
+
+}  // namespace
+}  // namespace isc3::nn

@@ -630,7 +630,8 @@ void Renderer::draw(const FrameState& state) {
   if (!state.overlay_lines.empty()) {
     const StrokeFont& font = StrokeFont::default_font();
     std::vector<Eigen::Vector2f> segments;
-    const float cap = o.text_cap_px, left = 0.8f * cap;
+    const float cap = o.text_cap_px > 0 ? o.text_cap_px : std::max(8.0f, 14.0f * float(m.height) / 480.0f);
+    const float left = 0.8f * cap;
     for (size_t i = 0; i < state.overlay_lines.size(); ++i)
       font.layout(state.overlay_lines[i], Eigen::Vector2f(left, 1.8f * cap * float(i + 1)), cap, segments);
     for (size_t k = 0; k + 1 < segments.size(); k += 2)

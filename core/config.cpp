@@ -68,6 +68,7 @@ void visit(Config& c, V& v) {
   v.field("sfe", "batch", f.batch, 1, 1000000, "batch size");
   v.field("sfe", "steps", f.steps, 1, 100000000, "training steps");
   v.field("sfe", "ema_gamma", f.ema_gamma, 1e-6, 1.0, "moving-average weight for E[e^T]");
+  v.field("sfe", "max_lag_slots", f.max_lag_slots, 1, 100000, "training pairs are tau in [1, max] slots apart (log-uniform)");
 
   auto& r = c.sfr;
   v.field("sfr", "history", r.history, 1, 10000, "T: input window (slots)");
@@ -78,6 +79,8 @@ void visit(Config& c, V& v) {
   v.field("sfr", "lr", r.lr, 1e-7, 1.0, "Adam learning rate");
   v.field("sfr", "batch", r.batch, 1, 1000000, "batch size");
   v.field("sfr", "steps", r.steps, 1, 100000000, "training steps");
+  v.choice("sfr", "receiver", r.receiver, {"streaming", "windowed"}, "per-slot SFR: stateful encoder, or re-encode the last T");
+  v.field("sfr", "long_window_slots", r.long_window_slots, 0, 100000, "half the training batches read T..this slots (0: always T)");
 
   auto& a = c.agents;
   v.field("agents", "gamma", a.gamma, 0.0, 1.0, "discount factor");

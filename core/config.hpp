@@ -66,11 +66,12 @@ struct EpisodeConfig {
 };
 
 struct SfeConfig {
-  double velocity_scale_mm = 5.0;  // V / scale enters the MINE network
+  double velocity_scale_mm = 1.0;  // V / scale enters the MINE network (docs/si.md)
   double lr = 1e-3;
   int64_t batch = 512;
   int64_t steps = 3000;
   double ema_gamma = 0.01;         // moving-average weight of E[e^T] for the bias correction
+  int64_t max_lag_slots = 120;     // training pairs (V_i, V_i-tau), tau log-uniform in [1, max]
 };
 
 struct SfrConfig {
@@ -78,10 +79,12 @@ struct SfrConfig {
   int64_t horizon = 20;    // M
   int64_t layers = 3;
   int64_t hidden = 64;
-  double velocity_scale_mm = 5.0;
+  double velocity_scale_mm = 1.0;
   double lr = 1e-3;
   int64_t batch = 64;
   int64_t steps = 2000;
+  std::string receiver = "streaming";  // streaming (stateful encoder) | windowed (re-encode T per slot)
+  int64_t long_window_slots = 240;     // half the batches read a window of T..this (0: always T)
 };
 
 struct AgentsConfig {

@@ -1,0 +1,281 @@
+// The semantic modules (agents/sfe_mine, agents/sfr_lstm): MINE on Gaussians with known mutual
+// information, the SFE statistic on operator data, the SFR against classic predictors, the streaming
+// receiver against the windowed one, model files, and resumable training.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+
+#include <unistd.h>
+
+#include "agents/semantic_models.hpp"
+#include "agents/sfe_mine.hpp"
+#include "agents/sfr_lstm.hpp"
+#include "core/dataset.hpp"
+#include "core/error.hpp"
+#include "core/fsutil.hpp"
+#include "core/synth_operator.hpp"
+
+using namespace isc3;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string models_dir() { return std::string(ISC3_SOURCE_DIR) + "/assets/models"; }
+
+std::string temp_dir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("isc3_test_si_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p.string();
+}
+
+// Held-out operator paths: seeds the committed models never saw (they were trained on seed 1's data).
+std::vector<std::vector<Eigen::Vector3d>> heldout_paths(const Config& cfg, int count, int64_t samples) {
+  std::vector<Trajectory> trajs;
+  for (int k = 0; k < count; ++k)
+    trajs.push_back(synthesize_trajectory(cfg, OperatorKind::mixed, samples, 90210, uint64_t(k)).recorded);
+  return sensed_paths(trajs, cfg, 90210, "heldout");
+}
+
+std::string read_bytes(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+// x ~ N(0, I_d), z = ρ x + sqrt(1 − ρ²) n: I(X; Z) = −(d/2) ln(1 − ρ²).
+void gaussian_pairs(int d, double rho, int B, Rng& rng, MatXf& x, MatXf& z) {
+  x.resize(d, B);
+  z.resize(d, B);
+  const double s = std::sqrt(1 - rho * rho);
+  for (int j = 0; j < B; ++j)
+    for (int i = 0; i < d; ++i) {
+      const double a = rng.normal();
+      x(i, j) = float(a);
+      z(i, j) = float(rho * a + s * rng.normal());
+    }
+}
+
+double mine_on_gaussians(double rho, int steps) {
+  Rng init = Rng::stream(3, "mine-test-init");
+  Rng data = Rng::stream(3, "mine-test-data", uint64_t(rho * 100));
+  Mine mine(3, init, {.lr = 1e-3}, 0.01);
+  MatXf x, z;
+  for (int s = 0; s < steps; ++s) {
+    gaussian_pairs(3, rho, 256, data, x, z);
+    mine.train_step(x, z, data);
+  }
+  gaussian_pairs(3, rho, 40000, data, x, z);  // held-out samples
+  return mine.dv_bound(x, z, data, 4);
+}
+
+}  // namespace
+
+TEST(SiMine, CorrelatedGaussiansWithinTenPercent) {
+  for (double rho : {0.5, 0.9}) {
+    const double truth = -1.5 * std::log(1 - rho * rho);
+    const double est = mine_on_gaussians(rho, 1500);
+    std::printf("rho %.1f: I = %.4f nats, MINE %.4f (%.1f %%)\n", rho, truth, est, 100 * (est - truth) / truth);
+    EXPECT_NEAR(est, truth, 0.10 * truth) << "rho " << rho;
+  }
+}
+
+TEST(SiMine, IndependentVariablesGiveNearZero) {
+  Rng init = Rng::stream(4, "mine-test-init");
+  Rng data = Rng::stream(4, "mine-test-data");
+  Mine mine(3, init, {.lr = 1e-3}, 0.01);
+  MatXf x, z;
+  for (int s = 0; s < 300; ++s) {
+    gaussian_pairs(3, 0.0, 256, data, x, z);
+    mine.train_step(x, z, data);
+  }
+  gaussian_pairs(3, 0.0, 40000, data, x, z);
+  const double est = mine.dv_bound(x, z, data, 4);
+  EXPECT_LT(std::abs(est), 0.03);
+}
+
+TEST(SiMine, BadBatchesAreRefused) {
+  Rng init(1);
+  Mine mine(3, init);
+  MatXf x = MatXf::Zero(3, 8), z = MatXf::Zero(2, 8);
+  EXPECT_THROW(mine.train_step(x, z, init), Error);
+}
+
+TEST(SiSfe, StatisticFallsWithTimeSinceTransmission) {
+  const Config cfg;
+  const auto sfe = load_sfe(models_dir() + "/sfe_mine.isc3nn", cfg);
+  const auto paths = heldout_paths(cfg, 3, 6000);
+  std::vector<std::vector<Eigen::Vector3d>> vel;
+  for (const auto& p : paths) vel.push_back(velocities_mm(p));
+  const VelocityPairSampler pairs(vel, cfg.sfe.velocity_scale_mm, 120);
+  const std::vector<int> lags{1, 3, 10, 30, 100};
+  std::vector<double> mean_m;
+  for (int lag : lags) {
+    Rng rng = Rng::stream(11, "sfe-lag-test", uint64_t(lag));
+    MatXf x, z;
+    pairs.sample(8000, rng, x, z, lag);
+    double s = 0;
+    for (Eigen::Index j = 0; j < x.cols(); ++j)  // through the online interface, in mm per slot
+      s += sfe->statistic(x.col(j).cast<double>() * cfg.sfe.velocity_scale_mm,
+                          z.col(j).cast<double>() * cfg.sfe.velocity_scale_mm);
+    mean_m.push_back(s / double(x.cols()));
+    std::printf("tau = %3d slots: mean m_i = %.4f\n", lag, mean_m.back());
+  }
+  for (size_t k = 1; k < lags.size(); ++k) EXPECT_LT(mean_m[k], mean_m[k - 1] - 0.02) << "tau " << lags[k];
+  EXPECT_GT(mean_m.front() - mean_m.back(), 0.5);
+}
+
+TEST(SiSfe, ModelFileChecks) {
+  const Config cfg;
+  const std::string sfe = models_dir() + "/sfe_mine.isc3nn", sfr = models_dir() + "/sfr_lstm.isc3nn";
+  // The other kind of file.
+  try {
+    load_sfe(sfr, cfg);
+    FAIL() << "an SFR file loaded as SFE";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not an SFE"), std::string::npos) << e.what();
+  }
+  try {
+    load_sfr(sfe, cfg);
+    FAIL() << "an SFE file loaded as SFR";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not an SFR"), std::string::npos) << e.what();
+  }
+  // A config that disagrees with what the network was trained on.
+  Config other;
+  other.sfe.velocity_scale_mm = 2.5;
+  EXPECT_THROW(load_sfe(sfe, other), Error);
+  other = Config{};
+  other.sfr.history = 40;
+  EXPECT_THROW(load_sfr(sfr, other), Error);
+  // A truncated file.
+  const std::string dir = temp_dir("files");
+  const std::string bytes = read_bytes(sfe);
+  write_file_atomic(dir + "/cut.isc3nn", bytes.substr(0, bytes.size() / 2));
+  try {
+    load_sfe(dir + "/cut.isc3nn", cfg);
+    FAIL() << "a truncated file loaded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cut.isc3nn"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+TEST(SiSfr, StreamingEqualsWindowedForTheFirstTSlotsAndClonesCarryState) {
+  Config cfg;
+  const auto model = std::make_shared<const SfrModel>(SfrModel::load(models_dir() + "/sfr_lstm.isc3nn"));
+  SfrStreamingReconstructor stream(model);
+  SfrWindowedReconstructor window(model);
+  Rng rng(5);
+  std::vector<Eigen::Vector3d> v;
+  for (int i = 0; i < 120; ++i) v.push_back(Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()) * 3.0);
+  for (int i = 0; i < model->history(); ++i) {
+    stream.push(v[size_t(i)]);
+    window.push(v[size_t(i)]);
+    ASSERT_LT((stream.predict() - window.predict()).norm(), 1e-4 * (1 + window.predict().norm())) << "slot " << i;
+  }
+  // Clones continue identically; reset returns to the start.
+  auto s2 = stream.clone();
+  auto w2 = window.clone();
+  for (int i = model->history(); i < 120; ++i) {
+    stream.push(v[size_t(i)]);
+    s2->push(v[size_t(i)]);
+    window.push(v[size_t(i)]);
+    w2->push(v[size_t(i)]);
+    EXPECT_EQ(stream.predict(), s2->predict());
+    EXPECT_EQ(window.predict(), w2->predict());
+  }
+  SfrStreamingReconstructor fresh(model);
+  fresh.push(v[0]);
+  stream.reset();
+  stream.push(v[0]);
+  EXPECT_EQ(stream.predict(), fresh.predict());
+  // load_sfr follows sfr.receiver.
+  EXPECT_EQ(load_sfr(models_dir() + "/sfr_lstm.isc3nn", cfg)->name(), "sfr-lstm-streaming");
+  cfg.sfr.receiver = "windowed";
+  EXPECT_EQ(load_sfr(models_dir() + "/sfr_lstm.isc3nn", cfg)->name(), "sfr-lstm-windowed");
+}
+
+TEST(SiSfr, BeatsHoldAndConstantVelocityAtHorizonsFiveAndMore) {
+  const Config cfg;
+  const auto model = std::make_shared<const SfrModel>(SfrModel::load(models_dir() + "/sfr_lstm.isc3nn"));
+  const auto test = heldout_paths(cfg, 4, 4000);
+  SfrEvalOptions opt;
+  opt.anchors_per_path = 150;
+  opt.kalman_q_grid = {1e-2};
+  const SfrEvalTable t = evaluate_sfr(model, test, test, cfg, opt);
+  std::printf("%s", t.markdown().c_str());
+  for (double psnr : {20.0, 30.0, 40.0})
+    for (int h : {5, 10, 20})
+      for (const char* sfr : {"sfr-win", "sfr-stream"}) {
+        EXPECT_LT(t.err(sfr, psnr, h), t.err("hold", psnr, h)) << sfr << " " << psnr << " dB h=" << h;
+        EXPECT_LT(t.err(sfr, psnr, h), t.err("const-vel", psnr, h)) << sfr << " " << psnr << " dB h=" << h;
+        EXPECT_LT(t.err(sfr, psnr, h, true), t.err("hold", psnr, h, true)) << sfr << " " << psnr << " dB h=" << h;
+      }
+}
+
+TEST(SiTraining, ResumedRunsEqualUninterruptedRuns) {
+  const std::string dir = temp_dir("resume");
+  Config cfg;
+  cfg.sfr.history = 12;
+  cfg.sfr.horizon = 4;
+  cfg.sfr.layers = 1;
+  cfg.sfr.hidden = 8;
+  cfg.sfr.batch = 8;
+  cfg.sfr.long_window_slots = 20;
+  cfg.sfe.batch = 32;
+  cfg.sfe.max_lag_slots = 20;
+  DatasetRequest req;
+  req.train_samples = 1200;
+  req.test_samples = 600;
+  req.trajectory_samples = 600;
+  req.seed = 3;
+  generate_dataset(cfg, req, dir + "/data");
+
+  SfrTrainOptions r;
+  r.data_dir = dir + "/data";
+  r.steps = 30;
+  r.checkpoint_every = 10;
+  r.log_every = 5;
+  r.evaluate = false;
+  r.model_path = dir + "/whole.isc3nn";
+  ASSERT_TRUE(train_sfr(cfg, r).finished);
+  r.model_path = dir + "/parts.isc3nn";
+  r.stop_after = 13;  // stops between checkpoints: the stop writes its own
+  const SfrTrainResult first = train_sfr(cfg, r);
+  EXPECT_FALSE(first.finished);
+  EXPECT_TRUE(fs::exists(checkpoint_path(r.model_path)));
+  r.stop_after = 0;
+  const SfrTrainResult second = train_sfr(cfg, r);
+  EXPECT_TRUE(second.finished);
+  EXPECT_EQ(second.resumed_from, 13);
+  EXPECT_FALSE(fs::exists(checkpoint_path(r.model_path)));
+  EXPECT_EQ(read_bytes(dir + "/whole.isc3nn"), read_bytes(dir + "/parts.isc3nn"));
+  EXPECT_EQ(read_bytes(dir + "/whole.loss.csv"), read_bytes(dir + "/parts.loss.csv"));
+
+  SfeTrainOptions e;
+  e.data_dir = dir + "/data";
+  e.steps = 24;
+  e.checkpoint_every = 8;
+  e.quiet = true;
+  e.model_path = dir + "/sfe_whole.isc3nn";
+  ASSERT_TRUE(train_sfe(cfg, e).finished);
+  e.model_path = dir + "/sfe_parts.isc3nn";
+  e.stop_after = 11;
+  EXPECT_FALSE(train_sfe(cfg, e).finished);
+  e.stop_after = 0;
+  EXPECT_EQ(train_sfe(cfg, e).resumed_from, 11);
+  EXPECT_EQ(read_bytes(dir + "/sfe_whole.isc3nn"), read_bytes(dir + "/sfe_parts.isc3nn"));
+
+  // A checkpoint from other settings is refused, not silently mixed in.
+  e.stop_after = 5;
+  e.model_path = dir + "/sfe_other.isc3nn";
+  train_sfe(cfg, e);
+  Config changed = cfg;
+  changed.sfe.lr = 5e-4;
+  e.stop_after = 0;
+  EXPECT_THROW(train_sfe(changed, e), Error);
+  fs::remove_all(dir);
+}

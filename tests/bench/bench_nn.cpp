@@ -72,6 +72,9 @@ void lstm_train(benchmark::State& state, int B) {
   Adam<float> adam(sfr.params());
   const Mat x = random_matrix(3, 80 * B, rng), y = random_matrix(3, 20 * B, rng);
   Mat grad;
+  // One untimed step first: it sizes the caches (about 1 GB at batch 1024, first touch is page faults).
+  mse_loss<float>(sfr.forward(x, B), y, &grad);
+  sfr.backward(grad);
   for (auto _ : state) {
     mse_loss<float>(sfr.forward(x, B), y, &grad);
     sfr.params().zero_grad();
@@ -123,7 +126,7 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("mlp_b1024_train/isc3", mlp_b1024_train)->Unit(benchmark::kMicrosecond)->MeasureProcessCPUTime();
   benchmark::RegisterBenchmark("lstm_b1_forward/isc3", lstm_b1_forward)->Unit(benchmark::kMicrosecond)->MeasureProcessCPUTime();
   benchmark::RegisterBenchmark("lstm_b1_train/isc3", lstm_b1_train)->Unit(benchmark::kMicrosecond)->MeasureProcessCPUTime();
-  benchmark::RegisterBenchmark("lstm_b1024_train/isc3", lstm_b1024_train)->Unit(benchmark::kMicrosecond)->MeasureProcessCPUTime()->MinWarmUpTime(1.0)->Iterations(3);
+  benchmark::RegisterBenchmark("lstm_b1024_train/isc3", lstm_b1024_train)->Unit(benchmark::kMicrosecond)->MeasureProcessCPUTime()->Iterations(3);
 #ifdef ISC3_BENCH_WITH_TORCH
   register_torch_nn_benchmarks();
 #endif

@@ -69,6 +69,7 @@ void torch_lstm_train(benchmark::State& state, int B) {
   auto net = std::make_shared<EncoderDecoder>();
   torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(1e-3));
   auto x = torch::rand({80, B, 3}), y = torch::rand({20, B, 3});
+  torch::mse_loss(net->forward(x), y).backward();  // one untimed step, as on the isc3 side
   for (auto _ : state) {
     adam.zero_grad();
     auto loss = torch::mse_loss(net->forward(x), y);
@@ -91,5 +92,5 @@ void register_torch_nn_benchmarks() {
   benchmark::RegisterBenchmark("lstm_b1_train/torch", torch_lstm_b1_train)->Unit(benchmark::kMicrosecond)->MeasureProcessCPUTime();
   benchmark::RegisterBenchmark("lstm_b1024_train/torch", torch_lstm_b1024_train)
       ->Unit(benchmark::kMicrosecond)->MeasureProcessCPUTime()
-      ->MinWarmUpTime(1.0)->Iterations(3);
+      ->Iterations(3);
 }

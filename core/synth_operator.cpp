@@ -204,11 +204,13 @@ class Planner {
       // A block of one activity lasts 8-25 s; pure kinds simply chain blocks.
       const int64_t until = static_cast<int64_t>(planned_.size()) +
                             static_cast<int64_t>(rng_.uniform(8.0, 25.0) / dt_s_);
+      const int64_t before = size();
       switch (block) {
         case OperatorKind::text: text_block(until); break;
         case OperatorKind::shapes: shapes_block(until); break;
         default: gestures_block(until); break;
       }
+      if (size() == before) hold(0.5);  // a block that found nothing to do must not stall the loop
     }
     planned_.t_s.resize(static_cast<size_t>(target_));
     planned_.pos_mm.resize(static_cast<size_t>(target_));
@@ -532,7 +534,9 @@ class Planner {
         for (int a = 0; a < 3; ++a) mid[a] = 0.5 * (lo_[a] + hi_[a]);
         pts = {cur_, lerp(cur_, mid, 0.5)};
       }
+      const int64_t before = size();
       move_along(std::move(pts), false);
+      if (size() == before) hold(0.2);  // nowhere to go from here (at the centre already): rest
       maybe_pause();
     }
   }

@@ -64,6 +64,43 @@ __attribute__((target("avx2,fma"))) void kernel_16x6(int kc, const float* A, con
     for (int i = 0; i < mv; ++i) c[i + j * ldc] = overwrite ? tile[j][i] : c[i + j * ldc] + tile[j][i];
 }
 
+// y (+)= A x where A's rows are contiguous (A(i, p) = a[i·lda + p], a transposed weight): dot products,
+// four rows at a time. The batch-1 backward product.
+__attribute__((target("avx2,fma"))) void gemv_rows(int m, int k, const float* a, long lda, const float* x, float* y,
+                                                   bool accumulate) {
+  auto hsum = [](__m256 v) __attribute__((target("avx2,fma"))) {
+    const __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+    const __m128 t = _mm_add_ps(s, _mm_movehl_ps(s, s));
+    return _mm_cvtss_f32(_mm_add_ss(t, _mm_shuffle_ps(t, t, 1)));
+  };
+  int i = 0;
+  for (; i + 4 <= m; i += 4) {
+    const float *r0 = a + i * lda, *r1 = r0 + lda, *r2 = r1 + lda, *r3 = r2 + lda;
+    __m256 s0 = _mm256_setzero_ps(), s1 = s0, s2 = s0, s3 = s0;
+    int p = 0;
+    for (; p + 8 <= k; p += 8) {
+      const __m256 xv = _mm256_loadu_ps(x + p);
+      s0 = _mm256_fmadd_ps(_mm256_loadu_ps(r0 + p), xv, s0);
+      s1 = _mm256_fmadd_ps(_mm256_loadu_ps(r1 + p), xv, s1);
+      s2 = _mm256_fmadd_ps(_mm256_loadu_ps(r2 + p), xv, s2);
+      s3 = _mm256_fmadd_ps(_mm256_loadu_ps(r3 + p), xv, s3);
+    }
+    float d[4] = {hsum(s0), hsum(s1), hsum(s2), hsum(s3)};
+    for (; p < k; ++p) {
+      d[0] += r0[p] * x[p];
+      d[1] += r1[p] * x[p];
+      d[2] += r2[p] * x[p];
+      d[3] += r3[p] * x[p];
+    }
+    for (int r = 0; r < 4; ++r) y[i + r] = accumulate ? y[i + r] + d[r] : d[r];
+  }
+  for (; i < m; ++i) {
+    float d = 0;
+    for (int p = 0; p < k; ++p) d += a[i * lda + p] * x[p];
+    y[i] = accumulate ? y[i] + d : d;
+  }
+}
+
 // The AVX-512 tile: 2 registers of 16 rows x 12 columns (24 accumulators of 32).
 __attribute__((target("avx512f"))) void kernel_32x12(int kc, const float* A, const float* B, float* c, long ldc,
                                                      int mv, int nv, bool overwrite) {
@@ -220,6 +257,10 @@ void gemm_f32_avx2(int m, int n, int k, const float* a, long a_rs, long a_cs, co
   }
   if (n == 1 && a_rs == 1) {
     gemv_colmajor(m, k, a, a_cs, b, b_rs, c, accumulate);
+    return;
+  }
+  if (n == 1 && a_cs == 1 && b_rs == 1) {
+    gemv_rows(m, k, a, a_rs, b, c, accumulate);
     return;
   }
   if (has_avx512f())

@@ -14,7 +14,7 @@ namespace {
 TEST(NnGemm, FloatKernelsMatchDoubleProducts) {
   Rng rng(1);
   const int shapes[][3] = {{1, 1, 1},   {16, 6, 3},   {17, 7, 5},    {33, 13, 300},  {256, 1, 64},
-                           {3, 1, 80},  {255, 1030, 9}, {64, 5, 1030}, {300, 40, 257}, {5, 2000, 3}};
+                           {3, 1, 80},  {64, 1, 256}, {7, 1, 13},  {255, 1030, 9}, {64, 5, 1030}, {300, 40, 257}, {5, 2000, 3}};
   for (const auto& s : shapes) {
     const int m = s[0], n = s[1], k = s[2];
     for (int ta = 0; ta < 2; ++ta) {

@@ -607,23 +607,35 @@ void Renderer::draw(const FrameState& state) {
     m.draw_lines(lines, view_projection, 1.5f);
     lines.clear();
   }
-  m.draw_trail(state.pen_trail, o.pen_rgba, view_projection);
-  m.draw_trail(state.hand_trail, o.hand_rgba, view_projection);
-
-  // Markers: transmitted samples, then the current pen and hand positions on top.
+  // Trails and transmitted markers: visible parts first, then the parts hidden behind the arm (the hand
+  // sits right above the path it follows) blended at 45 % so the path never disappears.
   glEnable(GL_PROGRAM_POINT_SIZE);
   std::vector<LineVertex> points;
-  for (const auto& p : state.sent_markers_m)
-    points.push_back({{float(p.x()), float(p.y()), float(p.z())}, {o.sent_rgba[0], o.sent_rgba[1], o.sent_rgba[2], o.sent_rgba[3]}});
-  m.draw_points(points, view_projection, o.marker_px);
+  for (const auto& p : state.sent_markers_m) push_vertex(points, p, o.sent_rgba);
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 1) {
+      glDepthFunc(GL_GREATER);
+      glDepthMask(GL_FALSE);
+      glEnable(GL_BLEND);
+      glBlendColor(0, 0, 0, 0.45f);
+      glBlendFunc(GL_CONSTANT_ALPHA, GL_ONE_MINUS_CONSTANT_ALPHA);
+    }
+    // The hand's (wider when predicted) under the pen's, so both stay visible where they coincide.
+    m.draw_trail(state.hand_trail, o.hand_rgba, view_projection);
+    m.draw_trail(state.pen_trail, o.pen_rgba, view_projection);
+    m.draw_points(points, view_projection, o.marker_px);
+  }
+  glDisable(GL_BLEND);
+  glDepthMask(GL_TRUE);
+  glDepthFunc(GL_LEQUAL);
   points.clear();
+
+  // The current pen and hand positions on top of everything.
   for (const auto* trail : {&state.pen_trail, &state.hand_trail}) {
     if (trail->points_m.empty()) continue;
-    const auto& p = trail->points_m.back();
-    const auto& c = trail == &state.pen_trail ? o.pen_rgba : o.hand_rgba;
-    points.push_back({{float(p.x()), float(p.y()), float(p.z())}, {c[0], c[1], c[2], c[3]}});
+    push_vertex(points, trail->points_m.back(), trail == &state.pen_trail ? o.pen_rgba : o.hand_rgba);
   }
-  glDisable(GL_DEPTH_TEST);  // the current positions stay visible through the arm
+  glDisable(GL_DEPTH_TEST);
   m.draw_points(points, view_projection, 2.0f * o.marker_px);
 
   // Overlay text in pixel coordinates (y down).

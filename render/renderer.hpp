@@ -64,7 +64,7 @@ struct RenderOptions {
   std::array<float, 4> predicted_rgba{0.75f, 0.10f, 0.75f, 1.0f};  // segments the receiver predicted
   std::array<float, 4> sent_rgba{0.05f, 0.65f, 0.25f, 1.0f};
   std::array<float, 4> text_rgba{0.08f, 0.08f, 0.10f, 1.0f};
-  float trail_width_px = 2.5f, predicted_width_px = 4.0f, marker_px = 6.0f;
+  float trail_width_px = 2.5f, predicted_width_px = 4.0f, marker_px = 4.5f;
   float text_cap_px = 0;                                  // letter height; 0: 14 px per 480 rows (at least 8)
 };
 

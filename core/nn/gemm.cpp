@@ -3,6 +3,9 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <atomic>
+#include <cstdlib>
+#include <cstring>
 #include <type_traits>
 #include <vector>
 
@@ -237,14 +240,26 @@ void gemm_packed(int m, int n, int k, const float* a, long a_rs, long a_cs, cons
 
 }  // namespace
 
+namespace {
+std::atomic<bool>& simd_enabled() {
+  static std::atomic<bool> enabled{[] {
+    const char* e = std::getenv("ISC3_NN_SIMD");
+    return !(e && std::strcmp(e, "0") == 0);
+  }()};
+  return enabled;
+}
+}  // namespace
+
+void set_simd_kernels_enabled(bool enabled) { simd_enabled().store(enabled); }
+
 bool has_avx2_fma() {
-  static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return yes;
+  static const bool cpu = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return cpu && simd_enabled().load(std::memory_order_relaxed);
 }
 
 bool has_avx512f() {
-  static const bool yes = __builtin_cpu_supports("avx512f");
-  return yes;
+  static const bool cpu = __builtin_cpu_supports("avx512f");
+  return cpu && simd_enabled().load(std::memory_order_relaxed);
 }
 
 void gemm_f32_avx2(int m, int n, int k, const float* a, long a_rs, long a_cs, const float* b, long b_rs, long b_cs,

@@ -11,8 +11,11 @@ namespace isc3::nn::detail {
 // A(i, p) = a[i·a_rs + p·a_cs] (m x k) and B(p, j) = b[p·b_rs + j·b_cs] (k x n).
 void gemm_f32_avx2(int m, int n, int k, const float* a, long a_rs, long a_cs, const float* b, long b_rs, long b_cs,
                    float* c, long ldc, bool accumulate);
-bool has_avx2_fma();
+bool has_avx2_fma();  // CPU support and kernels enabled
 bool has_avx512f();
+// Switches the SIMD kernels off (Eigen's products instead), e.g. to test the fallback of CPUs without AVX2.
+// The environment variable ISC3_NN_SIMD=0 does the same from the start.
+void set_simd_kernels_enabled(bool enabled);
 
 template <typename S>
 void gemm(bool accumulate, const Eigen::Ref<const MatX<S>>& a, bool trans_a, const Eigen::Ref<const MatX<S>>& b,

@@ -11,7 +11,7 @@
 namespace isc3::nn {
 namespace {
 
-TEST(NnGemm, FloatKernelsMatchDoubleProducts) {
+void check_products_against_double() {
   Rng rng(1);
   const int shapes[][3] = {{1, 1, 1},   {16, 6, 3},   {17, 7, 5},    {33, 13, 300},  {256, 1, 64},
                            {3, 1, 80},  {64, 1, 256}, {7, 1, 13},  {255, 1030, 9}, {64, 5, 1030}, {300, 40, 257}, {5, 2000, 3}};
@@ -37,6 +37,8 @@ TEST(NnGemm, FloatKernelsMatchDoubleProducts) {
   }
 }
 
+TEST(NnGemm, FloatKernelsMatchDoubleProducts) { check_products_against_double(); }
+
 TEST(NnGemm, ProductIntoBlocksLeavesNeighboursAlone) {
   Rng rng(2);
   MatX<float> big = MatX<float>::Constant(40, 30, 7.0f);
@@ -47,7 +49,7 @@ TEST(NnGemm, ProductIntoBlocksLeavesNeighboursAlone) {
   EXPECT_EQ((big.array() == 7.0f).count(), 40 * 30);
 }
 
-TEST(NnGemm, FloatEncoderDecoderMatchesDouble) {
+void check_float_network_against_double() {
   EncoderDecoderConfig cfg;
   cfg.hidden_size = 20;
   cfg.num_layers = 2;
@@ -70,6 +72,17 @@ TEST(NnGemm, FloatEncoderDecoderMatchesDouble) {
   const MatX<float> dxf = f.backward(R.cast<float>());
   EXPECT_LT(testing::relative_error(f.params().grads().cast<double>(), d.params().grads()), 1e-4);
   EXPECT_LT((dxf.cast<double>() - dxd).cwiseAbs().maxCoeff() / dxd.cwiseAbs().maxCoeff(), 1e-4);
+}
+
+TEST(NnGemm, FloatEncoderDecoderMatchesDouble) { check_float_network_against_double(); }
+
+// What a CPU without AVX2 runs: Eigen's float products.
+TEST(NnGemm, EigenFallbackMatchesToo) {
+  detail::set_simd_kernels_enabled(false);
+  EXPECT_FALSE(detail::has_avx2_fma());
+  check_products_against_double();
+  check_float_network_against_double();
+  detail::set_simd_kernels_enabled(true);
 }
 
 }  // namespace

@@ -306,8 +306,8 @@ TEST(Render, PngRoundTripAndAtomicWrite) {
   EXPECT_EQ(image.width, kWidth);
   EXPECT_EQ(image.height, kHeight);
   EXPECT_EQ(image.rgb, rgb_of(r));
-  for (const auto& entry : fs::directory_iterator(out_dir()))  // no temporaries left behind
-    EXPECT_EQ(entry.path().string().find(".tmp"), std::string::npos) << entry.path();
+  for (const auto& entry : fs::directory_iterator(out_dir()))  // no temporary of this file left behind
+    EXPECT_NE(entry.path().filename().string().rfind("bar.png.", 0), 0u) << entry.path();
   EXPECT_THROW(read_png_rgb(out_dir() + "/missing.png"), Error);
   EXPECT_THROW(r.save_png("/proc/not/writable.png"), Error);
 }

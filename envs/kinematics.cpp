@@ -135,13 +135,15 @@ void ArmKinematics::gravity_torque(const Eigen::VectorXd& q, const Eigen::Vector
 }
 
 Eigen::MatrixXd ArmKinematics::mass_matrix(const Eigen::VectorXd& q) const {
-  std::vector<Eigen::Isometry3d> frames;
+  thread_local std::vector<Eigen::Isometry3d> frames;
   forward(q, &frames);
   Eigen::MatrixXd m = Eigen::MatrixXd::Zero(dof_, dof_);
   for (int k = 0; k < dof_; ++k) {
     const Eigen::Vector3d c = frames[k] * segments_[k].com;
-    Eigen::Matrix<double, 3, Eigen::Dynamic> jv = Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, dof_);
-    Eigen::Matrix<double, 3, Eigen::Dynamic> jw = Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, dof_);
+    // Fixed-capacity columns: no heap allocation for arms up to 16 joints (the drive calls this per slot).
+    using Columns = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 16>;
+    Columns jv = Columns::Zero(3, dof_);
+    Columns jw = Columns::Zero(3, dof_);
     for (int i = 0; i <= k; ++i) {
       const Eigen::Vector3d z = frames[i].linear() * axes_[i];
       if (joints_[i]->type == JointModel::Type::Revolute) {
@@ -152,7 +154,9 @@ Eigen::MatrixXd ArmKinematics::mass_matrix(const Eigen::VectorXd& q) const {
       }
     }
     const Eigen::Matrix3d r = frames[k].linear();
-    m += segments_[k].mass * jv.transpose() * jv + jw.transpose() * (r * segments_[k].inertia * r.transpose()) * jw;
+    const Eigen::Matrix3d inertia_world = r * segments_[k].inertia * r.transpose();
+    m.noalias() += segments_[k].mass * (jv.transpose() * jv);
+    m.noalias() += jw.transpose() * (inertia_world * jw);
   }
   return m;
 }

@@ -19,7 +19,8 @@ target_include_directories(isc3_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SO
 file(GLOB ISC3_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(isc3_cli ${ISC3_CLI_SOURCES})
 set_target_properties(isc3_cli PROPERTIES OUTPUT_NAME isc3)
-target_link_libraries(isc3_cli PRIVATE isc3_core isc3_nn isc3_robot isc3_envs isc3_agents isc3_render CLI11::CLI11 Threads::Threads)
+target_link_libraries(isc3_cli PRIVATE isc3_core isc3_nn isc3_robot isc3_envs isc3_agents isc3_render CLI11::CLI11
+  tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads)
 if(ISC3_WITH_MPI)
   find_package(MPI COMPONENTS CXX)
   if(MPI_CXX_FOUND)
@@ -38,6 +39,7 @@ install(TARGETS isc3 EXPORT isc3Targets
 install(TARGETS isc3_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/isc3 DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/isc3/assets)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/scripts/ DESTINATION ${CMAKE_INSTALL_DATADIR}/isc3/scripts USE_SOURCE_PERMISSIONS)
 install(EXPORT isc3Targets NAMESPACE isc3:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/isc3)
 configure_package_config_file(${CMAKE_CURRENT_SOURCE_DIR}/isc3Config.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/isc3Config.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/isc3)

@@ -1,0 +1,68 @@
+#include "capi/cli/simulate.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "agents/schemes.hpp"
+#include "capi/cli/cmd_render.hpp"
+#include "core/error.hpp"
+
+namespace isc3::cli {
+
+SimulatedRun simulate_scheme(const Config& cfg_in, const std::string& scheme, double psnr_db, const Trajectory& traj_in,
+                             uint64_t seed, const std::string& models_dir) {
+  SchemeBuild build = build_scheme(scheme, cfg_in, models_dir.empty() ? default_models_dir() : models_dir);
+  Config cfg = build.cfg;
+  Trajectory traj = traj_in;
+  if (traj.size() >= 2) {
+    const double rate = double(traj.size() - 1) / traj.duration_s();
+    if (std::abs(rate - cfg.time.slot_hz) > 1e-3 * cfg.time.slot_hz) traj = resample(traj, cfg.time.slot_hz);
+  }
+  cfg.episode.length_slots = static_cast<int64_t>(traj.size());
+  cfg.episode.max_steps = 0;
+  TeleopEnv env(cfg, std::make_shared<TrajectorySource>(cfg, "synthetic"));
+  build.install(env);
+  env.reset(seed, psnr_db, traj);
+  SimulatedRun run;
+  run.modules = build.modules;
+  SlotSeries& s = run.series;
+  s.psnr_db = {psnr_db};
+  while (!env.needs_reset()) {
+    const SlotInfo info = env.step_auto();
+    s.pen_mm.push_back(info.x_hat_b);
+    s.hand_mm.push_back(info.x_bar);
+    s.q.push_back(env.plant().joint_positions());
+    s.sent.push_back(static_cast<uint8_t>(info.a));
+    s.predicted.push_back(static_cast<uint8_t>(!info.delivered));
+    s.error_mm.push_back(info.e_mm);
+    if (info.fault) throw Error("simulate: the physics faulted at slot " + std::to_string(info.slot));
+  }
+  run.summary = env.summary();
+  return run;
+}
+
+int render_command(const Global& g, const RenderCommandArgs& a) {
+  Config cfg = g.load_config();
+  if (a.seed) cfg.seed = *a.seed;
+  Trajectory traj = read_trajectory_csv(a.trajectory);
+  if (a.seconds > 0 && traj.duration_s() > a.seconds) {
+    size_t n = 0;
+    while (n < traj.size() && traj.t_s[n] - traj.t_s[0] <= a.seconds) ++n;
+    traj.t_s.resize(n);
+    traj.pos_mm.resize(n);
+  }
+  const SimulatedRun run = simulate_scheme(cfg, a.scheme, a.psnr_db, traj, cfg.seed);
+  std::printf("%s at %.1f dB on %s: %lld slots, DC %.3f, S_e %.2f mm (p95 %.2f, max %.2f)\n", a.scheme.c_str(),
+              a.psnr_db, a.trajectory.c_str(), static_cast<long long>(run.summary.slots), run.summary.dc,
+              run.summary.error.mean, run.summary.error.p95, run.summary.error.max);
+  RenderArgs ra;
+  ra.out = a.out;
+  ra.scheme = a.scheme;
+  parse_render_size(a.size, ra);
+  ra.fps = a.fps;
+  ra.meshes_dir = a.meshes_dir;
+  ra.anti_alias = a.anti_alias;
+  return render_slots(g, ra, run.series);
+}
+
+}  // namespace isc3::cli

@@ -1,0 +1,450 @@
+#include "agents/evaluation.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "agents/schemes.hpp"
+#include "core/error.hpp"
+#include "core/fsutil.hpp"
+#include "core/rng.hpp"
+#include "envs/teleop_env.hpp"
+
+namespace isc3 {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string stem_of(const std::string& path) { return fs::path(path).stem().string(); }
+
+Trajectory load_at_slot_rate(const std::string& path, double slot_hz) {
+  Trajectory t = read_trajectory_csv(path);
+  if (t.size() >= 2) {
+    const double rate = double(t.size() - 1) / t.duration_s();
+    if (std::abs(rate - slot_hz) > 1e-3 * slot_hz) t = resample(t, slot_hz);
+  }
+  if (t.size() < 2) throw Error(path + ": trajectory has fewer than 2 samples");
+  return t;
+}
+
+// The env seed of a row: from the seed and the trajectory's name only (not the scheme, the PSNR or
+// who runs it), so schemes are compared on the same noise and any split of the grid agrees.
+uint64_t episode_seed(uint64_t seed, const std::string& trajectory) {
+  uint64_t x = seed * 0x9E3779B97F4A7C15ull ^ hash_name(trajectory);
+  return splitmix64(x);
+}
+
+Trajectory segment_of(const Trajectory& t, int64_t slots, uint64_t env_seed) {
+  const int64_t len = int64_t(t.size());
+  if (slots <= 0 || len <= slots) return t;
+  Rng r = Rng::stream(env_seed, "eval-segment");
+  const int64_t start = int64_t(r.below(uint64_t(len - slots + 1)));
+  Trajectory s;
+  s.reserve(size_t(slots));
+  for (int64_t i = start; i < start + slots; ++i) s.push(t.t_s[size_t(i)], t.pos_mm[size_t(i)]);
+  return s;
+}
+
+std::string fmt(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+std::string psnr_text(double p) { return fmt("%g", p); }
+
+// Two-sided 97.5 % Student t quantiles for 1..30 degrees of freedom.
+double t975(int64_t dof) {
+  static const double t[] = {12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+                             2.201,  2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
+                             2.080,  2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042};
+  if (dof < 1) return 0;
+  if (dof <= 30) return t[dof - 1];
+  return 1.96 + 2.4 / double(dof);  // close to the t quantile above 30
+}
+
+void write_trace(const std::string& path, const std::vector<SlotInfo>& slots) {
+  std::ostringstream o;
+  o << "slot,a,delivered,xhat_x,xhat_y,xhat_z,xtilde_x,xtilde_y,xtilde_z,xbar_x,xbar_y,xbar_z,e_mm,gain_K\n";
+  for (const auto& s : slots) {
+    o << s.slot << ',' << s.a << ',' << int(s.delivered);
+    for (const Vec3* v : {&s.x_hat_b, &s.x_tilde, &s.x_bar})
+      for (int k = 0; k < 3; ++k) o << ',' << fmt("%.4f", (*v)[k]);
+    o << ',' << fmt("%.4f", s.e_mm) << ',' << fmt("%.3f", s.gain_K) << '\n';
+  }
+  write_file_atomic(path, o.str());
+}
+
+std::string safe_name(std::string s) {
+  for (char& c : s)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') c = '_';
+  return s;
+}
+
+}  // namespace
+
+std::vector<EvalTask> make_tasks(const EvalRequest& req, size_t num_schemes) {
+  std::vector<EvalTask> t;
+  for (size_t s = 0; s < num_schemes; ++s)
+    for (size_t p = 0; p < req.psnr_db.size(); ++p)
+      for (size_t k = 0; k < size_t(std::max(req.seeds, 0)); ++k)
+        for (size_t j = 0; j < req.trajectory_paths.size(); ++j) t.push_back({s, p, k, j});
+  return t;
+}
+
+EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, size_t offset, size_t stride) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (req.schemes.empty()) throw Error("eval: no schemes given");
+  if (req.psnr_db.empty()) throw Error("eval: no PSNR values given");
+  if (req.trajectory_paths.empty()) throw Error("eval: no trajectory files given");
+  if (req.seeds < 1) throw Error("eval: seeds must be >= 1");
+  if (stride < 1 || offset >= stride) throw Error("eval: bad task split");
+  for (double p : req.psnr_db)
+    if (!std::isfinite(p) || p < -20 || p > 120) throw Error("eval: PSNR " + psnr_text(p) + " dB outside [-20, 120]");
+  req.cfg.validate();
+
+  EvalResult res;
+  // Build every scheme once; the prototypes are cloned into each episode's env.
+  std::vector<std::shared_ptr<const SchemeBuild>> builds;
+  for (const auto& name : req.schemes) {
+    try {
+      builds.push_back(std::make_shared<SchemeBuild>(build_scheme(name, req.cfg, req.models_dir)));
+      res.schemes_run.push_back(name);
+    } catch (const SchemeUnavailable& e) {
+      if (!req.skip_unavailable) throw;
+      res.unavailable.push_back(e.what());
+    }
+  }
+  std::vector<Trajectory> trajs;
+  std::vector<std::string> names;
+  for (const auto& p : req.trajectory_paths) {
+    trajs.push_back(load_at_slot_rate(p, req.cfg.time.slot_hz));
+    names.push_back(stem_of(p));
+  }
+  const int64_t slots = req.slots < 0 ? req.cfg.episode.length_slots : req.slots;
+  if (!req.trace_dir.empty()) make_dirs(req.trace_dir);
+
+  const std::vector<EvalTask> all = make_tasks(req, builds.size());
+  std::vector<size_t> mine;
+  for (size_t i = offset; i < all.size(); i += stride) mine.push_back(i);
+  std::vector<EvalRow> rows(mine.size());
+  std::vector<std::string> errors(mine.size());
+  std::atomic<size_t> next{0};
+  std::atomic<int64_t> done{0};
+  std::mutex progress_mutex;
+  auto shared_source = std::make_shared<const TrajectorySource>(req.cfg, "synthetic");
+
+  auto worker = [&] {
+    for (;;) {
+      const size_t k = next.fetch_add(1);
+      if (k >= mine.size()) return;
+      const EvalTask& t = all[mine[k]];
+      const SchemeBuild& b = *builds[t.scheme];
+      EvalRow& row = rows[k];
+      try {
+        const uint64_t seed = req.cfg.seed + t.seed;
+        const uint64_t env_seed = episode_seed(seed, names[t.trajectory]);
+        const double psnr = req.psnr_db[t.psnr];
+        TeleopEnv env(b.cfg, shared_source);
+        b.install(env);
+        // The noise-free bound: a PSNR so high that the channel adds nothing (sensing noise stays).
+        env.reset(env_seed, b.noise_free ? 300.0 : psnr, segment_of(trajs[t.trajectory], slots, env_seed));
+        const bool trace = !req.trace_dir.empty() && t.seed == 0 && t.trajectory == 0 && std::abs(psnr - req.trace_psnr_db) < 1e-9;
+        std::vector<SlotInfo> trace_slots;
+        SlotInfo info;
+        do {
+          info = env.step_auto();
+          if (trace) trace_slots.push_back(info);
+        } while (!info.terminated && !info.truncated);
+        const EpisodeSummary s = env.summary();
+        row.scheme = b.name;
+        row.psnr_db = psnr;
+        row.seed = seed;
+        row.trajectory = names[t.trajectory];
+        row.slots = s.slots;
+        row.dc = s.dc;
+        row.dc_after_warmup = s.dc_after_warmup;
+        row.se_mm = s.error.mean;
+        row.p95_mm = s.error.p95;
+        row.max_mm = s.error.max;
+        row.fault = info.fault;
+        if (trace)
+          write_trace(req.trace_dir + "/" + safe_name(b.name) + "_" + psnr_text(psnr) + "dB.csv", trace_slots);
+      } catch (const std::exception& e) {
+        errors[k] = b.name + " at " + psnr_text(req.psnr_db[t.psnr]) + " dB on " + names[t.trajectory] + ": " + e.what();
+      }
+      const int64_t d = ++done;
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(d, int64_t(mine.size()));
+      }
+    }
+  };
+  const int n_threads = std::clamp(req.threads, 1, 64);
+  if (n_threads == 1) {
+    worker();
+  } else {
+    std::vector<std::thread> pool;
+    for (int i = 0; i < n_threads; ++i) pool.emplace_back(worker);
+    for (auto& th : pool) th.join();
+  }
+  for (const auto& e : errors)
+    if (!e.empty()) throw Error("eval: " + e);
+  res.rows = std::move(rows);
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+// ---------------------------------------------------------------- CSV
+
+std::string results_csv_header() {
+  return "scheme,psnr_db,seed,trajectory,slots,dc,se_mm,p95_mm,max_mm,dc_after_warmup,fault";
+}
+
+std::string format_row(const EvalRow& r) {
+  std::ostringstream o;
+  o << r.scheme << ',' << psnr_text(r.psnr_db) << ',' << r.seed << ',' << r.trajectory << ',' << r.slots << ','
+    << fmt("%.6f", r.dc) << ',' << fmt("%.6f", r.se_mm) << ',' << fmt("%.6f", r.p95_mm) << ',' << fmt("%.6f", r.max_mm)
+    << ',' << fmt("%.6f", r.dc_after_warmup) << ',' << int(r.fault);
+  return o.str();
+}
+
+std::string results_csv(const std::vector<EvalRow>& rows) {
+  std::string s = results_csv_header() + "\n";
+  for (const auto& r : rows) s += format_row(r) + "\n";
+  return s;
+}
+
+void write_results_csv(const std::string& path, const std::vector<EvalRow>& rows) {
+  write_file_atomic(path, results_csv(rows));
+}
+
+std::vector<EvalRow> read_results_csv(const std::string& path) {
+  const std::string text = read_file(path, size_t(1) << 30);
+  std::istringstream in(text);
+  std::string line;
+  if (!std::getline(in, line)) throw Error(path + ": empty file (expected the header " + results_csv_header() + ")");
+  std::map<std::string, int> col;
+  {
+    std::stringstream ss(line);
+    std::string c;
+    int i = 0;
+    while (std::getline(ss, c, ',')) col[c] = i++;
+  }
+  for (const char* need : {"scheme", "psnr_db", "seed", "trajectory", "slots", "dc", "se_mm", "p95_mm", "max_mm"})
+    if (!col.count(need)) throw Error(path + ":1: missing column \"" + std::string(need) + "\"");
+  std::vector<EvalRow> rows;
+  int lineno = 1;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.empty()) continue;
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) f.push_back(c);
+    if (f.size() < col.size()) throw Error(path + ":" + std::to_string(lineno) + ": " + std::to_string(f.size()) + " fields, expected " + std::to_string(col.size()));
+    auto num = [&](const char* name) {
+      const std::string& v = f[size_t(col.at(name))];
+      size_t used = 0;
+      double d = 0;
+      try {
+        d = std::stod(v, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != v.size()) throw Error(path + ":" + std::to_string(lineno) + ": " + name + " = \"" + v + "\" is not a number");
+      return d;
+    };
+    EvalRow r;
+    r.scheme = f[size_t(col["scheme"])];
+    r.psnr_db = num("psnr_db");
+    r.seed = uint64_t(num("seed"));
+    r.trajectory = f[size_t(col["trajectory"])];
+    r.slots = int64_t(num("slots"));
+    r.dc = num("dc");
+    r.se_mm = num("se_mm");
+    r.p95_mm = num("p95_mm");
+    r.max_mm = num("max_mm");
+    if (col.count("dc_after_warmup")) r.dc_after_warmup = num("dc_after_warmup");
+    if (col.count("fault")) r.fault = num("fault") != 0;
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+// ---------------------------------------------------------------- summaries
+
+MeanCi mean_ci(const std::vector<double>& x) {
+  MeanCi m;
+  m.n = int64_t(x.size());
+  if (x.empty()) return m;
+  double s = 0;
+  for (double v : x) s += v;
+  m.mean = s / double(x.size());
+  if (x.size() < 2) return m;
+  double ss = 0;
+  for (double v : x) ss += (v - m.mean) * (v - m.mean);
+  const double sd = std::sqrt(ss / double(x.size() - 1));
+  m.ci95 = t975(m.n - 1) * sd / std::sqrt(double(x.size()));
+  return m;
+}
+
+std::vector<SummaryRow> summarize(const std::vector<EvalRow>& rows) {
+  std::vector<std::pair<std::string, double>> order;
+  std::map<std::pair<std::string, double>, std::vector<const EvalRow*>> groups;
+  for (const auto& r : rows) {
+    auto key = std::make_pair(r.scheme, r.psnr_db);
+    if (!groups.count(key)) order.push_back(key);
+    groups[key].push_back(&r);
+  }
+  std::vector<SummaryRow> out;
+  for (const auto& key : order) {
+    const auto& g = groups[key];
+    auto col = [&](double EvalRow::*f) {
+      std::vector<double> v;
+      for (const auto* r : g) v.push_back(r->*f);
+      return mean_ci(v);
+    };
+    SummaryRow s;
+    s.scheme = key.first;
+    s.psnr_db = key.second;
+    s.episodes = int64_t(g.size());
+    s.dc = col(&EvalRow::dc);
+    s.dc_after_warmup = col(&EvalRow::dc_after_warmup);
+    s.se_mm = col(&EvalRow::se_mm);
+    s.p95_mm = col(&EvalRow::p95_mm);
+    s.max_mm = col(&EvalRow::max_mm);
+    out.push_back(s);
+  }
+  return out;
+}
+
+std::string summary_csv(const std::vector<SummaryRow>& s) {
+  std::ostringstream o;
+  o << "scheme,psnr_db,episodes,dc,dc_ci95,dc_after_warmup,dc_after_warmup_ci95,se_mm,se_ci95,p95_mm,p95_ci95,max_mm,max_ci95\n";
+  for (const auto& r : s) {
+    o << r.scheme << ',' << psnr_text(r.psnr_db) << ',' << r.episodes;
+    for (const MeanCi* m : {&r.dc, &r.dc_after_warmup, &r.se_mm, &r.p95_mm, &r.max_mm})
+      o << ',' << fmt("%.6f", m->mean) << ',' << fmt("%.6f", m->ci95);
+    o << '\n';
+  }
+  return o.str();
+}
+
+void write_summary_csv(const std::string& path, const std::vector<SummaryRow>& s) { write_file_atomic(path, summary_csv(s)); }
+
+std::string summary_table(const std::vector<SummaryRow>& s) {
+  std::ostringstream o;
+  char b[256];
+  std::snprintf(b, sizeof b, "%-24s %6s %4s %16s %16s %18s %10s\n", "scheme", "PSNR", "n", "DC (95% CI)", "DC no warm-up",
+                "S_e mm (95% CI)", "p95 mm");
+  o << b;
+  for (const auto& r : s) {
+    std::snprintf(b, sizeof b, "%-24s %6g %4lld %8.3f ± %-5.3f %8.3f ± %-5.3f %9.2f ± %-6.2f %10.2f\n", r.scheme.c_str(),
+                  r.psnr_db, static_cast<long long>(r.episodes), r.dc.mean, r.dc.ci95, r.dc_after_warmup.mean,
+                  r.dc_after_warmup.ci95, r.se_mm.mean, r.se_mm.ci95, r.p95_mm.mean);
+    o << b;
+  }
+  return o.str();
+}
+
+// ---------------------------------------------------------------- tuning
+
+std::vector<std::string> tuning_schemes(const std::string& base_spec, const std::string& param, const std::vector<double>& values) {
+  if (param.empty()) throw Error("tune: give the parameter to sweep (e.g. k for deadband_hold)");
+  if (values.empty()) throw Error("tune: give the values to sweep");
+  std::vector<std::string> out;
+  const char sep = base_spec.find(':') == std::string::npos ? ':' : ',';
+  for (double v : values) out.push_back(base_spec + sep + param + "=" + fmt("%g", v));
+  return out;
+}
+
+std::vector<TunePoint> tuning_curve(const std::vector<EvalRow>& rows, const std::string& base_spec, const std::string& param,
+                                    const std::vector<double>& values) {
+  const auto names = tuning_schemes(base_spec, param, values);
+  std::vector<TunePoint> pts;
+  for (size_t i = 0; i < names.size(); ++i) {
+    std::vector<double> dc, se;
+    std::map<double, std::pair<std::vector<double>, std::vector<double>>> per;
+    for (const auto& r : rows)
+      if (r.scheme == names[i]) {
+        dc.push_back(r.dc);
+        se.push_back(r.se_mm);
+        per[r.psnr_db].first.push_back(r.dc);
+        per[r.psnr_db].second.push_back(r.se_mm);
+      }
+    if (dc.empty()) continue;
+    pts.push_back({names[i], values[i], std::nan(""), mean_ci(dc), mean_ci(se)});
+    for (const auto& [p, v] : per) pts.push_back({names[i], values[i], p, mean_ci(v.first), mean_ci(v.second)});
+  }
+  return pts;
+}
+
+std::string tuning_csv(const std::vector<TunePoint>& pts, const std::string& param) {
+  std::ostringstream o;
+  o << "scheme,param,value,psnr_db,dc,dc_ci95,se_mm,se_ci95\n";
+  for (const auto& p : pts)
+    o << p.scheme << ',' << param << ',' << fmt("%g", p.value) << ',' << (std::isnan(p.psnr_db) ? "all" : psnr_text(p.psnr_db))
+      << ',' << fmt("%.6f", p.dc.mean) << ',' << fmt("%.6f", p.dc.ci95) << ',' << fmt("%.6f", p.se_mm.mean) << ','
+      << fmt("%.6f", p.se_mm.ci95) << '\n';
+  return o.str();
+}
+
+// ---------------------------------------------------------------- report
+
+namespace {
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) {
+    if (c == '\'') q += "'\\''";
+    else q += c;
+  }
+  return q + "'";
+}
+}  // namespace
+
+std::string write_report(const ReportRequest& req) {
+  if (!fs::is_regular_file(req.results_csv)) throw Error("report: " + req.results_csv + ": no such results file");
+  read_results_csv(req.results_csv);  // fails early with file:line on a bad file
+  std::string script = req.script;
+  if (script.empty()) {
+    const char* env = std::getenv("ISC3_SCRIPTS_DIR");
+    script = (env && *env ? std::string(env) : assets_dir() + "/../scripts") + "/plot_results.py";
+  }
+  if (!fs::is_regular_file(script)) throw Error("report: plotting script " + script + " not found (set ISC3_SCRIPTS_DIR)");
+  if (!fs::exists(req.python)) throw Error("report: " + req.python + " not found (needs Python 3 with numpy and matplotlib)");
+  make_dirs(req.out_dir);
+  std::string traces = req.traces_dir;
+  if (traces.empty()) {
+    const fs::path t = fs::path(req.results_csv).parent_path() / "traces";
+    if (fs::is_directory(t)) traces = t.string();
+  }
+  std::string cmd = shell_quote(req.python) + " " + shell_quote(script) + " --results " + shell_quote(req.results_csv) +
+                    " --out " + shell_quote(req.out_dir) + " --models " +
+                    shell_quote(req.models_dir.empty() ? default_models_dir() : req.models_dir);
+  if (!traces.empty()) cmd += " --traces " + shell_quote(traces);
+  if (!req.tuning_csv.empty()) cmd += " --tuning " + shell_quote(req.tuning_csv);
+  cmd += " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) throw Error("report: cannot run " + req.python);
+  std::string out;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  const int rc = pclose(p);
+  if (rc != 0) {
+    if (out.size() > 2000) out = "..." + out.substr(out.size() - 2000);
+    throw Error("report: " + script + " failed: " + out);
+  }
+  return req.out_dir + "/report.md";
+}
+
+}  // namespace isc3

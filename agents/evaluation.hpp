@@ -1,0 +1,124 @@
+#pragma once
+// The evaluation harness (SPEC §4): every (scheme, PSNR, seed, trajectory) is one episode; one row
+// each. A row depends only on its own four keys (and the config): the env seed is derived from the
+// seed and the trajectory's name, so any split of the grid over threads, processes or MPI ranks gives
+// the same rows. Schemes share the noise of a (seed, trajectory): a paired comparison.
+//
+//   EvalRequest req;  req.cfg = cfg;  req.schemes = {"case1", "kalman"};  req.psnr_db = {10, 30, 50};
+//   req.trajectory_paths = expand_csv_paths({"data/test"});  req.seeds = 2;
+//   auto res = run_evaluation(req);                   // rows in task order, unavailable schemes listed
+//   write_results_csv("results.csv", res.rows);       // atomic
+//   write_summary_csv("results.summary.csv", summarize(res.rows));
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/config.hpp"
+#include "core/signal.hpp"
+#include "core/trajectory.hpp"
+
+namespace isc3 {
+
+struct EvalRequest {
+  Config cfg;
+  std::vector<std::string> schemes;           // names for build_scheme (agents/schemes.hpp)
+  std::vector<double> psnr_db;
+  std::vector<std::string> trajectory_paths;  // CSV files (expand_csv_paths for directories)
+  int seeds = 1;                              // seeds cfg.seed, cfg.seed + 1, ...
+  int64_t slots = -1;                         // slots per episode: <0 [episode] length_slots, 0 whole file
+  std::string models_dir;                     // empty: assets/models
+  int threads = 1;
+  bool skip_unavailable = true;               // learned schemes without files: listed, not run
+  std::string trace_dir;                      // if set: per-slot traces of seed 0, trajectory 0 at trace_psnr_db
+  double trace_psnr_db = 20;
+};
+
+struct EvalRow {
+  std::string scheme;
+  double psnr_db = 0;
+  uint64_t seed = 0;
+  std::string trajectory;      // file stem
+  int64_t slots = 0;
+  double dc = 0;               // warm-up included
+  double se_mm = 0, p95_mm = 0, max_mm = 0;   // after warm-up
+  double dc_after_warmup = 0;
+  bool fault = false;          // the physics faulted: the episode was cut
+};
+
+struct EvalTask {
+  size_t scheme = 0, psnr = 0, seed = 0, trajectory = 0;
+};
+
+struct EvalResult {
+  std::vector<EvalRow> rows;
+  std::vector<std::string> unavailable;  // "scheme: reason"
+  std::vector<std::string> schemes_run;
+  double seconds = 0;
+};
+
+// (done, total) after each finished task; called from worker threads one at a time.
+using EvalProgress = std::function<void(int64_t done, int64_t total)>;
+
+// The tasks of a request in the canonical order (scheme, PSNR, seed, trajectory), each index fastest last.
+std::vector<EvalTask> make_tasks(const EvalRequest& req, size_t num_schemes);
+// Runs the tasks whose index i satisfies i % stride == offset (offset 0, stride 1: all) and returns
+// their rows in task order. The MPI sweep gives each rank its own offset.
+EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress = {}, size_t offset = 0, size_t stride = 1);
+
+// results.csv: scheme,psnr_db,seed,trajectory,slots,dc,se_mm,p95_mm,max_mm,dc_after_warmup,fault
+std::string results_csv_header();
+std::string format_row(const EvalRow& r);
+std::string results_csv(const std::vector<EvalRow>& rows);
+void write_results_csv(const std::string& path, const std::vector<EvalRow>& rows);
+std::vector<EvalRow> read_results_csv(const std::string& path);
+
+// Mean and 95 % confidence interval (Student t, over the rows of a group).
+struct MeanCi {
+  double mean = 0, ci95 = 0;
+  int64_t n = 0;
+};
+MeanCi mean_ci(const std::vector<double>& x);
+
+struct SummaryRow {
+  std::string scheme;
+  double psnr_db = 0;
+  int64_t episodes = 0;
+  MeanCi dc, dc_after_warmup, se_mm, p95_mm, max_mm;
+};
+// Grouped by (scheme, PSNR), in the rows' first-appearance order.
+std::vector<SummaryRow> summarize(const std::vector<EvalRow>& rows);
+std::string summary_csv(const std::vector<SummaryRow>& s);
+void write_summary_csv(const std::string& path, const std::vector<SummaryRow>& s);
+std::string summary_table(const std::vector<SummaryRow>& s);  // fixed-width text for the terminal
+
+// Tuning: the error-versus-DC curve of one baseline over a parameter, e.g. ("deadband_hold", "k",
+// {0.005, 0.01, 0.02}) evaluates "deadband_hold:k=0.005", ... Each point averages over the request's
+// PSNRs, seeds and trajectories (and per PSNR in per_psnr).
+struct TunePoint {
+  std::string scheme;
+  double value = 0;
+  double psnr_db = 0;    // NaN for the average over PSNRs
+  MeanCi dc, se_mm;
+};
+std::vector<std::string> tuning_schemes(const std::string& base_spec, const std::string& param, const std::vector<double>& values);
+std::vector<TunePoint> tuning_curve(const std::vector<EvalRow>& rows, const std::string& base_spec,
+                                    const std::string& param, const std::vector<double>& values);
+std::string tuning_csv(const std::vector<TunePoint>& pts, const std::string& param);
+
+// The report: runs scripts/plot_results.py with /usr/bin/python3 (figures as PNG and report.md in
+// out_dir). models_dir gives the training curves; traces_dir the 20 dB paths (may be empty).
+struct ReportRequest {
+  std::string results_csv;
+  std::string out_dir;
+  std::string models_dir;    // empty: assets/models
+  std::string traces_dir;    // empty: <results dir>/traces if it exists
+  std::string tuning_csv;    // optional error-vs-DC curves from tuning runs
+  std::string python = "/usr/bin/python3";
+  std::string script;        // empty: <source>/scripts/plot_results.py
+};
+// Returns the path of report.md. Throws isc3::Error with the script's message on failure.
+std::string write_report(const ReportRequest& req);
+
+}  // namespace isc3

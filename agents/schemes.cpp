@@ -1,0 +1,266 @@
+#include "agents/schemes.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <sstream>
+
+#include "agents/baselines_classic.hpp"
+#include "agents/policy_models.hpp"
+#include "agents/scpc.hpp"
+#include "agents/semantic_models.hpp"
+#include "agents/semccc.hpp"
+#include "core/fsutil.hpp"
+
+namespace isc3 {
+
+namespace fs = std::filesystem;
+
+const std::vector<SchemeInfo>& scheme_catalog() {
+  static const std::vector<SchemeInfo> c = {
+      {"case1", "paper", false, "", "send every sample, fixed gain (Case 1)"},
+      {"case2", "paper", false, "s=2", "send every S samples, the Rx holds, fixed gain (Case 2)"},
+      {"case3", "paper", true, "", "send every sample, gain by TD3 (Case 3)"},
+      {"case4", "paper", true, "", "proposed without SFR: the Rx holds the last value (Case 4)"},
+      {"case5", "paper", true, "", "proposed without F: fixed gain, T by D3QN (Case 5)"},
+      {"case6", "paper", true, "", "HR-MADRL with F trained by SAC (Case 6)"},
+      {"case7", "paper", true, "", "T and F trained by PPO (Case 7)"},
+      {"hr-madrl", "paper", true, "", "the proposed method: SFE, T by D3QN, SFR, F by TD3"},
+      {"hr-madrl_ff", "reference", true, "", "the proposed method with the Rx velocity fed forward"},
+      {"scpc", "paper", true, "", "SCPC after Meng et al. 2023: learned interval S and horizon H"},
+      {"semccc", "paper", true, "thr=2 h=40", "SemCCC after Girgis et al. 2024: Koopman autoencoder predictor, mirrored trigger"},
+      {"deadband_hold", "reference", false, "k=0.02 thr=0.5", "perceptual deadband (Weber fraction k), the Rx holds"},
+      {"deadband_pred", "reference", false, "k=0.02 thr=0.5 h=20", "perceptual deadband with linear prediction at both ends"},
+      {"send_on_delta", "reference", false, "delta=3", "send when the position moved by more than delta mm, the Rx holds"},
+      {"kalman", "reference", false, "accel=0.1", "every sample, constant-velocity Kalman filter at the Rx"},
+      {"kalman_ff", "reference", false, "accel=0.1", "kalman with its velocity fed forward in the controller"},
+      {"mirror", "reference", false, "thr=3 h=20", "Tx mirrors the Rx's linear predictor, sends when off by thr mm"},
+      {"noise_free", "bound", false, "", "every sample over a noise-free channel, fixed gain (the bound)"},
+  };
+  return c;
+}
+
+std::vector<std::string> all_scheme_names() {
+  std::vector<std::string> n;
+  for (const auto& s : scheme_catalog()) {
+    if (s.name == "case2") {
+      for (int S : {2, 3, 4}) n.push_back("case2:s=" + std::to_string(S));
+    } else {
+      n.push_back(s.name);
+    }
+  }
+  return n;
+}
+
+std::string default_models_dir() { return assets_dir() + "/models"; }
+
+std::string parse_scheme_spec(const std::string& spec, std::map<std::string, double>* params) {
+  const auto colon = spec.find(':');
+  const std::string base = spec.substr(0, colon);
+  if (base.empty()) throw Error("scheme \"" + spec + "\": empty name");
+  if (colon == std::string::npos) return base;
+  std::stringstream ss(spec.substr(colon + 1));
+  std::string kv;
+  while (std::getline(ss, kv, ',')) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == kv.size())
+      throw Error("scheme \"" + spec + "\": parameter \"" + kv + "\" is not name=value");
+    const std::string key = kv.substr(0, eq), val = kv.substr(eq + 1);
+    size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(val, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != val.size() || !std::isfinite(v)) throw Error("scheme \"" + spec + "\": " + key + " = \"" + val + "\" is not a number");
+    (*params)[key] = v;
+  }
+  return base;
+}
+
+void SchemeBuild::install(TeleopEnv& env) const {
+  env.set_update_policy(update ? update->clone() : nullptr);
+  env.set_gain_policy(gain ? gain->clone() : nullptr);
+  if (rx) env.set_receiver(rx->clone());
+  if (sfe) env.set_extractor(sfe->clone());
+}
+
+namespace {
+
+struct Params {
+  std::string spec;
+  std::map<std::string, double> values;
+  std::map<std::string, bool> used;
+  double get(const std::string& k, double def) {
+    used[k] = true;
+    auto it = values.find(k);
+    return it == values.end() ? def : it->second;
+  }
+  void check_all_used() const {
+    for (const auto& [k, v] : values)
+      if (!used.count(k)) {
+        std::string known;
+        for (const auto& [u, _] : used) known += (known.empty() ? "" : ", ") + u;
+        throw Error("scheme \"" + spec + "\": unknown parameter \"" + k + "\" (known: " + (known.empty() ? "none" : known) + ")");
+      }
+  }
+};
+
+std::string find_model(const std::string& dir, const std::vector<std::string>& candidates) {
+  for (const auto& c : candidates) {
+    const std::string p = dir + "/" + c;
+    if (fs::is_regular_file(p)) return p;
+  }
+  return {};
+}
+
+std::string require_model(const std::string& scheme, const std::string& dir, const std::vector<std::string>& candidates,
+                          const std::string& what) {
+  const std::string p = find_model(dir, candidates);
+  if (p.empty())
+    throw SchemeUnavailable("scheme " + scheme + ": needs " + what + " (" + dir + "/" + candidates.front() +
+                            " not found; train it first, see docs/baselines.md)");
+  return p;
+}
+
+// T and F of a trained case, and the SI modules it runs with.
+void load_learned(SchemeBuild& b, const std::string& scheme, const std::string& case_name, bool update, bool gain,
+                  bool sfr, const std::string& dir) {
+  const auto files = [&](const std::string& what) {
+    return std::vector<std::string>{case_name + "_" + what + ".isc3nn", case_name + "/" + case_name + "_" + what + ".isc3nn"};
+  };
+  std::string mods;
+  if (update) {
+    const std::string p = require_model(scheme, dir, files("update"), "the trained update policy T of " + case_name);
+    b.update = load_update_policy(p, b.cfg);
+    mods += " T=" + p;
+  }
+  if (gain) {
+    const std::string p = require_model(scheme, dir, files("gain"), "the trained gain policy F of " + case_name);
+    b.gain = load_gain_policy(p, b.cfg);
+    mods += " F=" + p;
+  }
+  if (update) {
+    const std::string p = require_model(scheme, dir, {"sfe_mine.isc3nn"}, "the SFE (MINE) model");
+    b.sfe = load_sfe(p, b.cfg);
+    mods += " SFE=" + p;
+  }
+  if (sfr) {
+    const std::string p = require_model(scheme, dir, {"sfr_lstm.isc3nn"}, "the SFR (LSTM) model");
+    b.rx = std::make_unique<SelectorReceiver>(load_sfr(p, b.cfg));
+    mods += " SFR=" + p;
+  } else {
+    b.rx = std::make_unique<SelectorReceiver>(std::make_unique<HoldReconstructor>());
+    mods += " Rx=hold";
+  }
+  b.modules = mods.empty() ? mods : mods.substr(1);
+}
+
+}  // namespace
+
+SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::string& models_dir) {
+  Params p;
+  p.spec = spec;
+  const std::string base = parse_scheme_spec(spec, &p.values);
+  SchemeBuild b;
+  b.name = spec;
+  b.cfg = cfg;
+  b.cfg.control.feedforward = false;
+  const std::string dir = models_dir.empty() ? default_models_dir() : models_dir;
+  const double K = cfg.control.fixed_gain;
+  auto fixed_gain = [&] { return std::make_unique<FixedGain>(p.get("gain", K), cfg.control.k_max); };
+  auto hold_rx = [] { return std::make_unique<SelectorReceiver>(std::make_unique<HoldReconstructor>()); };
+  std::ostringstream mods;
+
+  if (base == "case1" || base == "noise_free") {
+    b.update = std::make_unique<AlwaysSend>();
+    b.gain = fixed_gain();
+    b.rx = hold_rx();
+    b.noise_free = base == "noise_free";
+    mods << "Tx=always Rx=hold K=" << p.get("gain", K) << (b.noise_free ? " channel noise-free" : "");
+  } else if (base == "case2") {
+    const double S = p.get("s", 2);
+    if (S < 1 || S > 1000 || S != std::floor(S)) throw Error("scheme \"" + spec + "\": s must be an integer in [1, 1000]");
+    b.update = std::make_unique<EverySSend>(long(S));
+    b.gain = fixed_gain();
+    b.rx = hold_rx();
+    mods << "Tx=every " << long(S) << " Rx=hold K=" << p.get("gain", K);
+  } else if (base == "deadband_hold" || base == "deadband_pred" || base == "send_on_delta" || base == "mirror") {
+    TriggerRule rule;
+    std::unique_ptr<RxPredictor> pred;
+    if (base == "send_on_delta") {
+      rule.threshold_mm = p.get("delta", 3.0);
+    } else if (base == "mirror") {
+      rule.threshold_mm = p.get("thr", 3.0);
+    } else {
+      rule.weber_k = p.get("k", 0.02);
+      rule.threshold_mm = p.get("thr", 0.5);
+    }
+    if (rule.weber_k < 0 || rule.weber_k > 10 || rule.threshold_mm < 0 || rule.threshold_mm > 1e4)
+      throw Error("scheme \"" + spec + "\": k must be in [0, 10] and the threshold in [0, 10000] mm");
+    if (base == "deadband_pred" || base == "mirror") {
+      const double h = p.get("h", 20);
+      if (h < 0 || h > 1e5) throw Error("scheme \"" + spec + "\": h must be in [0, 100000] slots");
+      pred = std::make_unique<LinearPredictor>(long(h));
+    } else {
+      pred = std::make_unique<HoldPredictor>();
+    }
+    b.rx = std::make_unique<PredictorReceiver>(pred->clone());
+    mods << "Tx=mirror(" << pred->name() << ") k=" << rule.weber_k << " thr=" << rule.threshold_mm << "mm";
+    b.update = std::make_unique<MirrorTrigger>(std::move(pred), rule, base);
+    b.gain = fixed_gain();
+    mods << " K=" << p.get("gain", K);
+  } else if (base == "kalman" || base == "kalman_ff") {
+    const double accel = p.get("accel", 0.1);
+    if (!(accel > 0) || accel > 1e3) throw Error("scheme \"" + spec + "\": accel must be in (0, 1000] mm/slot^2");
+    b.update = std::make_unique<AlwaysSend>();
+    b.gain = fixed_gain();
+    b.rx = std::make_unique<PredictorReceiver>(std::make_unique<KalmanPredictor>(accel));
+    b.cfg.control.feedforward = base == "kalman_ff";
+    mods << "Tx=always Rx=kalman(accel=" << accel << " mm/slot^2) K=" << p.get("gain", K) << (b.cfg.control.feedforward ? " feed-forward" : "");
+  } else if (base == "scpc") {
+    const std::string path = require_model(spec, dir, {"scpc.json"}, "the SCPC model (isc3 baselines train scpc)");
+    auto model = std::make_shared<const ScpcModel>(ScpcModel::load(path));
+    b.update = std::make_unique<ScpcUpdate>(model);
+    b.rx = std::make_unique<PredictorReceiver>(std::make_unique<ScpcPredictor>(model));
+    b.gain = fixed_gain();
+    mods << "SCPC=" << path << " K=" << p.get("gain", K);
+  } else if (base == "semccc") {
+    const std::string path = require_model(spec, dir, {"semccc.json"}, "the SemCCC model (isc3 baselines train semccc)");
+    auto model = std::make_shared<const KoopmanAE>(KoopmanAE::load(path));
+    const double thr = p.get("thr", 2.0), h = p.get("h", 40);
+    if (thr < 0 || h < 0) throw Error("scheme \"" + spec + "\": thr and h must be >= 0");
+    TriggerRule rule;
+    rule.threshold_mm = thr;
+    b.rx = std::make_unique<PredictorReceiver>(std::make_unique<KoopmanPredictor>(model, long(h)));
+    b.update = std::make_unique<MirrorTrigger>(std::make_unique<KoopmanPredictor>(model, long(h)), rule, "semccc");
+    b.gain = fixed_gain();
+    mods << "SemCCC=" << path << " thr=" << thr << "mm h=" << long(h) << " K=" << p.get("gain", K);
+  } else if (base == "case3") {
+    b.update = std::make_unique<AlwaysSend>();
+    load_learned(b, spec, "case3", false, true, false, dir);
+    mods << "Tx=always " << b.modules;
+  } else if (base == "case4") {
+    load_learned(b, spec, "hr-madrl", true, true, false, dir);
+    mods << b.modules;
+  } else if (base == "case5") {
+    load_learned(b, spec, "case5", true, false, true, dir);
+    b.gain = fixed_gain();
+    mods << b.modules << " K=" << p.get("gain", K);
+  } else if (base == "case6" || base == "case7" || base == "hr-madrl" || base == "hr-madrl_ff") {
+    const std::string c = base == "hr-madrl_ff" ? "hr-madrl" : base;
+    load_learned(b, spec, c, true, true, true, dir);
+    b.cfg.control.feedforward = base == "hr-madrl_ff";
+    mods << b.modules << (b.cfg.control.feedforward ? " feed-forward" : "");
+  } else {
+    std::string known;
+    for (const auto& s : scheme_catalog()) known += (known.empty() ? "" : ", ") + s.name;
+    throw Error("scheme \"" + spec + "\": unknown (known: " + known + ")");
+  }
+  p.check_all_used();
+  b.modules = mods.str();
+  return b;
+}
+
+}  // namespace isc3

@@ -1,0 +1,336 @@
+#!/usr/bin/python3
+"""The paper's figures (SPEC section 8) from an isc3 results CSV, and a Markdown report embedding them.
+
+  /usr/bin/python3 scripts/plot_results.py --results results.csv --out DIR \
+      [--models assets/models] [--traces DIR] [--tuning results.tuning.csv]
+
+Called by `isc3 report`. Needs numpy and matplotlib (Debian's /usr/bin/python3). Figures that need
+inputs that do not exist (training curves, traces, runs with other T and delta_l) are listed in the
+report as missing, with what would produce them; nothing is invented.
+"""
+import argparse
+import csv
+import math
+import os
+import re
+import sys
+from collections import OrderedDict, defaultdict
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
+        2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
+
+PAPER = ["case1", "case2:s=2", "case2:s=3", "case2:s=4", "case3", "case4", "case5", "case6", "case7", "hr-madrl"]
+LEARNED_PROPOSED = ["hr-madrl", "hr-madrl_ff", "case6", "case7", "case5", "case4", "case3"]
+
+
+def save(fig, path):
+    """PNG written whole or not at all (temp file, then rename)."""
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp, dpi=110)
+    os.replace(tmp, path)
+
+
+def mean_ci(x):
+    x = np.asarray(x, dtype=float)
+    if len(x) == 0:
+        return float("nan"), 0.0
+    m = float(x.mean())
+    if len(x) < 2:
+        return m, 0.0
+    t = T975[len(x) - 2] if len(x) - 1 <= 30 else 1.96
+    return m, float(t * x.std(ddof=1) / math.sqrt(len(x)))
+
+
+def read_results(path):
+    rows = []
+    with open(path, newline="") as f:
+        for i, r in enumerate(csv.DictReader(f), start=2):
+            try:
+                rows.append({"scheme": r["scheme"], "psnr": float(r["psnr_db"]), "dc": float(r["dc"]),
+                             "se": float(r["se_mm"]), "p95": float(r["p95_mm"]), "max": float(r["max_mm"]),
+                             "dcw": float(r.get("dc_after_warmup", "nan") or "nan")})
+            except (KeyError, ValueError) as e:
+                sys.exit(f"{path}:{i}: bad row ({e})")
+    if not rows:
+        sys.exit(f"{path}: no rows")
+    return rows
+
+
+def group(rows):
+    g = OrderedDict()
+    for r in rows:
+        g.setdefault(r["scheme"], defaultdict(list))[r["psnr"]].append(r)
+    return g
+
+
+def style(name, i):
+    markers = "osD^v<>pPX*h"
+    return dict(marker=markers[i % len(markers)], linestyle="-" if name in PAPER else "--", markersize=5)
+
+
+def plot_vs_psnr(g, key, ylabel, path, title, logy=False, only=None):
+    fig, ax = plt.subplots(figsize=(8, 5.2))
+    for i, (name, per) in enumerate(g.items()):
+        if only and name not in only:
+            continue
+        ps = sorted(per)
+        m = [mean_ci([r[key] for r in per[p]]) for p in ps]
+        ax.errorbar(ps, [a for a, _ in m], yerr=[b for _, b in m], label=name, capsize=2, **style(name, i))
+    ax.set_xlabel("PSNR (dB)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    if logy:
+        ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    save(fig, path)
+    plt.close(fig)
+
+
+def plot_error_vs_dc(g, tuning, path):
+    psnrs = sorted({p for per in g.values() for p in per})
+    n = len(psnrs)
+    cols = min(n, 3)
+    rowsn = int(math.ceil(n / cols))
+    fig, axes = plt.subplots(rowsn, cols, figsize=(5.2 * cols, 4.3 * rowsn), squeeze=False)
+    for k, p in enumerate(psnrs):
+        ax = axes[k // cols][k % cols]
+        for i, (name, per) in enumerate(g.items()):
+            if p not in per:
+                continue
+            dc = mean_ci([r["dc"] for r in per[p]])[0]
+            se = mean_ci([r["se"] for r in per[p]])[0]
+            st = style(name, i)
+            ax.plot([dc], [se], st["marker"], label=name, markersize=6)
+            ax.annotate(name, (dc, se), fontsize=6, xytext=(3, 3), textcoords="offset points")
+        for base, pts in tuning.items():
+            sel = sorted((float(t["dc"]), float(t["se_mm"])) for t in pts if t["psnr_db"] != "all" and float(t["psnr_db"]) == p)
+            if sel:
+                ax.plot([a for a, _ in sel], [b for _, b in sel], "-", lw=1, alpha=0.7, label=f"{base} (tuned)")
+        ax.set_title(f"{p:g} dB")
+        ax.set_xlabel("duty cycle")
+        ax.set_ylabel("S_e (mm)")
+        ax.set_yscale("log")
+        ax.set_xlim(-0.03, 1.05)
+        ax.grid(True, which="both", alpha=0.3)
+    for k in range(n, rowsn * cols):
+        axes[k // cols][k % cols].axis("off")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=6, fontsize=7)
+    fig.suptitle("Control error versus duty cycle (every scheme; lower left is better)")
+    fig.tight_layout(rect=(0, 0.08, 1, 0.96))
+    save(fig, path)
+    plt.close(fig)
+
+
+def find_curve(models, name):
+    for c in (f"{name}_curve.csv", f"{name}/curve.csv", f"rl/{name}/curve.csv"):
+        p = os.path.join(models, c)
+        if os.path.isfile(p):
+            return p
+    return None
+
+
+def plot_training(models, path):
+    found = OrderedDict()
+    for name in ("hr-madrl", "case6", "case7"):
+        p = find_curve(models, name)
+        if p:
+            with open(p, newline="") as f:
+                found[name] = list(csv.DictReader(f))
+    if not found:
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for name, rows in found.items():
+        ep = np.array([float(r["episode"]) for r in rows])
+        for ax, key, label in ((axes[0], "return_r", "episode return of T (sum r_i)"), (axes[1], "mean_v", "mean Huber loss v_i (mm^2)")):
+            if key not in rows[0]:
+                continue
+            y = np.array([float(r[key]) for r in rows])
+            w = max(1, len(y) // 20)
+            smooth = np.convolve(y, np.ones(w) / w, mode="valid")
+            ax.plot(ep, y, alpha=0.25)
+            ax.plot(ep[w - 1:], smooth, label=name)
+            ax.set_xlabel("episode")
+            ax.set_ylabel(label)
+            ax.grid(True, alpha=0.3)
+    axes[0].legend()
+    axes[1].legend()
+    fig.suptitle("Training curves (moving average over 5 % of the episodes)")
+    fig.tight_layout()
+    save(fig, path)
+    plt.close(fig)
+    return list(found)
+
+
+def read_trace(p):
+    with open(p, newline="") as f:
+        rows = list(csv.DictReader(f))
+    a = lambda k: np.array([float(r[k]) for r in rows])  # noqa: E731
+    return {k: a(k) for k in rows[0].keys()}
+
+
+def plot_paths(traces, path, psnr):
+    if not traces or not os.path.isdir(traces):
+        return None
+    files = {}
+    for fn in sorted(os.listdir(traces)):
+        m = re.match(r"(.+)_([0-9.]+)dB\.csv$", fn)
+        if m and abs(float(m.group(2)) - psnr) < 1e-9:
+            files[m.group(1)] = os.path.join(traces, fn)
+    if not files:
+        return None
+    shown = ["case1"] if "case1" in files else []
+    for cand in LEARNED_PROPOSED + ["kalman", "scpc", "semccc", "deadband_pred", "noise_free"]:
+        if cand in files and cand not in shown:
+            shown.append(cand)
+        if len(shown) == 3:
+            break
+    if not shown:
+        shown = list(files)[:3]
+    fig, axes = plt.subplots(1, len(shown) + 1, figsize=(4.6 * (len(shown) + 1), 4.4))
+    for ax, name in zip(axes, shown):
+        t = read_trace(files[name])
+        ax.plot(t["xhat_x"], t["xhat_y"], "k-", lw=1.2, label="pen (sensed target)")
+        ax.plot(t["xbar_x"], t["xbar_y"], "-", lw=0.9, color="tab:red", alpha=0.8, label="Panda hand")
+        sent = t["a"] > 0.5
+        ax.plot(t["xhat_x"][sent], t["xhat_y"][sent], ".", ms=2, color="tab:blue", alpha=0.5, label="sent")
+        ax.set_title(f"{name} at {psnr:g} dB (DC {sent.mean():.2f})")
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.legend(fontsize=7)
+    ax = axes[-1]
+    for name in shown:
+        t = read_trace(files[name])
+        ax.plot(t["slot"] / 120.0, t["e_mm"], lw=0.8, label=name)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("error |x_bar - x_hat_b| (mm)")
+    ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    save(fig, path)
+    plt.close(fig)
+    return shown
+
+
+def plot_compare(g, path):
+    names = [n for n in ("hr-madrl", "scpc", "semccc", "case1") if n in g]
+    if not any(n in g for n in ("scpc", "semccc")):
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for i, name in enumerate(names):
+        per = g[name]
+        ps = sorted(per)
+        for ax, key in ((axes[0], "se"), (axes[1], "dc")):
+            m = [mean_ci([r[key] for r in per[p]]) for p in ps]
+            ax.errorbar(ps, [a for a, _ in m], yerr=[b for _, b in m], label=name, capsize=2, **style(name, i))
+    axes[0].set_ylabel("S_e (mm)")
+    axes[0].set_yscale("log")
+    axes[1].set_ylabel("duty cycle")
+    for ax in axes:
+        ax.set_xlabel("PSNR (dB)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Comparison with SCPC and SemCCC")
+    fig.tight_layout()
+    save(fig, path)
+    plt.close(fig)
+    return names
+
+
+def table(g, key, fmt):
+    psnrs = sorted({p for per in g.values() for p in per})
+    out = ["| scheme | " + " | ".join(f"{p:g} dB" for p in psnrs) + " |", "|---|" + "---|" * len(psnrs)]
+    for name, per in g.items():
+        cells = []
+        for p in psnrs:
+            if p in per:
+                m, c = mean_ci([r[key] for r in per[p]])
+                cells.append(fmt.format(m, c))
+            else:
+                cells.append("")
+        out.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--results", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--models", default="assets/models")
+    ap.add_argument("--traces", default="")
+    ap.add_argument("--tuning", default="")
+    ap.add_argument("--trace-psnr", type=float, default=20.0)
+    a = ap.parse_args()
+    os.makedirs(a.out, exist_ok=True)
+    rows = read_results(a.results)
+    g = group(rows)
+    tuning = defaultdict(list)
+    if a.tuning:
+        with open(a.tuning, newline="") as f:
+            for r in csv.DictReader(f):
+                tuning[r["scheme"].split(":")[0]].append(r)
+
+    md = ["# isc3 evaluation report", "",
+          f"Results: `{a.results}` ({len(rows)} episodes, {len(g)} schemes, PSNR "
+          f"{min(r['psnr'] for r in rows):g}-{max(r['psnr'] for r in rows):g} dB). Means with 95 % confidence "
+          "intervals (Student t over seeds x trajectories). S_e is the mean of |x_hat_b - x_bar| after the warm-up, "
+          "DC includes the warm-up slots (SPEC section 4).", ""]
+    plot_vs_psnr(g, "se", "S_e (mm)", os.path.join(a.out, "error_vs_psnr.png"), "Control error versus PSNR", logy=True)
+    plot_vs_psnr(g, "dc", "duty cycle", os.path.join(a.out, "dc_vs_psnr.png"), "Duty cycle versus PSNR")
+    plot_error_vs_dc(g, tuning, os.path.join(a.out, "error_vs_dc.png"))
+    md += ["## Control error versus PSNR", "", "![error vs PSNR](error_vs_psnr.png)", "",
+           table(g, "se", "{:.2f} ± {:.2f}"), "",
+           "## Duty cycle versus PSNR", "", "![DC vs PSNR](dc_vs_psnr.png)", "", table(g, "dc", "{:.3f}"), "",
+           "## Error versus duty cycle", "", "![error vs DC](error_vs_dc.png)", ""]
+    if tuning:
+        md += ["Lines: tuning sweeps of " + ", ".join(tuning) + f" (`{a.tuning}`).", ""]
+
+    md += ["## Training curves (Cases 6, 7 and the proposed method)", ""]
+    tr = plot_training(a.models, os.path.join(a.out, "training_curves.png"))
+    if tr:
+        md += [f"From the trainers' curve files in `{a.models}` ({', '.join(tr)}).", "", "![training](training_curves.png)", ""]
+    else:
+        md += [f"Missing: no curve files (`<case>_curve.csv` or `<case>/curve.csv`) in `{a.models}`; "
+               "`isc3 train hr-madrl|case6|case7` writes them.", ""]
+
+    md += [f"## The hand's path against the pen's at {a.trace_psnr:g} dB", ""]
+    shown = plot_paths(a.traces, os.path.join(a.out, "path_20db.png"), a.trace_psnr)
+    if shown:
+        md += [f"Schemes: {', '.join(shown)} (seed 0, first trajectory; traces from `{a.traces}`).", "",
+               "![paths](path_20db.png)", ""]
+    else:
+        md += [f"Missing: no traces at {a.trace_psnr:g} dB; run `isc3 eval ... --traces DIR` with {a.trace_psnr:g} in --psnr.", ""]
+
+    md += ["## Effect of T and delta_l", ""]
+    tl = [n for n in g if re.search(r"(^|[:,])(T|delta_l)=", n)]
+    if tl:
+        plot_vs_psnr(g, "se", "S_e (mm)", os.path.join(a.out, "effect_T_delta.png"), "Effect of T and delta_l", True, tl)
+        md += ["![T and delta_l](effect_T_delta.png)", ""]
+    else:
+        md += ["Missing: this needs policies trained with other T and delta_l (the HR-MADRL issue); "
+               "none are in the results.", ""]
+
+    md += ["## Comparison with SCPC and SemCCC", ""]
+    cmp = plot_compare(g, os.path.join(a.out, "compare_scpc_semccc.png"))
+    if cmp:
+        md += [f"Schemes: {', '.join(cmp)}.", "", "![SCPC and SemCCC](compare_scpc_semccc.png)", ""]
+    else:
+        md += ["Missing: neither scpc nor semccc is in the results.", ""]
+
+    with open(os.path.join(a.out, "report.md.tmp"), "w") as f:
+        f.write("\n".join(md) + "\n")
+    os.replace(os.path.join(a.out, "report.md.tmp"), os.path.join(a.out, "report.md"))
+
+
+if __name__ == "__main__":
+    main()

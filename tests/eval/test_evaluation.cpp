@@ -1,0 +1,183 @@
+// The evaluation harness: rows do not depend on who runs them (threads, task splits, MPI ranks),
+// CSV round trips, confidence intervals, tuning curves, and `mpirun -np 2 isc3 sweep`.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+
+#include "agents/evaluation.hpp"
+#include "core/error.hpp"
+#include "core/fsutil.hpp"
+#include "core/synth_operator.hpp"
+#include "core/trajectory.hpp"
+
+using namespace isc3;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string temp_dir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("isc3_eval_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p.string();
+}
+
+std::vector<std::string> write_trajectories(const std::string& dir, int n, long samples) {
+  Config cfg;
+  std::vector<std::string> paths;
+  for (int i = 0; i < n; ++i) {
+    const std::string p = dir + "/traj_" + std::to_string(i) + ".csv";
+    write_trajectory_csv(p, synthesize_trajectory(cfg, OperatorKind::mixed, samples, 3, uint64_t(i)).recorded);
+    paths.push_back(p);
+  }
+  return paths;
+}
+
+EvalRequest small_request(const std::vector<std::string>& trajs) {
+  EvalRequest r;
+  r.cfg.episode.warmup_slots = 20;
+  r.schemes = {"case1", "case2:s=3", "kalman", "deadband_hold"};
+  r.psnr_db = {15, 35};
+  r.trajectory_paths = trajs;
+  r.seeds = 2;
+  r.slots = 150;
+  r.models_dir = "/nonexistent";
+  return r;
+}
+
+}  // namespace
+
+TEST(Evaluation, RowsDoNotDependOnThreadsOrTaskSplit) {
+  const std::string dir = temp_dir("split");
+  const auto trajs = write_trajectories(dir, 2, 400);
+  EvalRequest req = small_request(trajs);
+  const EvalResult full = run_evaluation(req);
+  ASSERT_EQ(full.rows.size(), 4u * 2 * 2 * 2);
+  // Two "ranks" of a split, interleaved back, equal the full run byte for byte.
+  const EvalResult r0 = run_evaluation(req, {}, 0, 2), r1 = run_evaluation(req, {}, 1, 2);
+  std::vector<EvalRow> merged;
+  for (size_t i = 0; i < full.rows.size(); ++i) merged.push_back(i % 2 == 0 ? r0.rows[i / 2] : r1.rows[i / 2]);
+  EXPECT_EQ(results_csv(merged), results_csv(full.rows));
+  req.threads = 2;
+  EXPECT_EQ(results_csv(run_evaluation(req).rows), results_csv(full.rows));
+  // A row does not depend on which other schemes are in the grid.
+  EvalRequest one = small_request(trajs);
+  one.schemes = {"kalman"};
+  const EvalResult k = run_evaluation(one);
+  for (const auto& row : k.rows) {
+    bool found = false;
+    for (const auto& f : full.rows)
+      if (format_row(f) == format_row(row)) found = true;
+    EXPECT_TRUE(found) << format_row(row);
+  }
+  // Sanity of the numbers: Case 1 sends everything, Case 2 a third after warm-up.
+  for (const auto& r : full.rows) {
+    if (r.scheme == "case1") EXPECT_DOUBLE_EQ(r.dc, 1.0);
+    if (r.scheme == "case2:s=3") EXPECT_NEAR(r.dc_after_warmup, 1.0 / 3.0, 0.01);
+    EXPECT_EQ(r.slots, 150);
+    EXPECT_GT(r.se_mm, 0);
+    EXPECT_GE(r.p95_mm, r.se_mm * 0.5);
+    EXPECT_GE(r.max_mm, r.p95_mm);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(Evaluation, CsvRoundTripSummaryAndErrors) {
+  const std::string dir = temp_dir("csv");
+  const auto trajs = write_trajectories(dir, 1, 300);
+  EvalRequest req = small_request(trajs);
+  req.schemes = {"case1", "hr-madrl"};
+  const EvalResult res = run_evaluation(req);
+  ASSERT_EQ(res.unavailable.size(), 1u);
+  EXPECT_NE(res.unavailable[0].find("hr-madrl"), std::string::npos);
+  write_results_csv(dir + "/r.csv", res.rows);
+  const auto back = read_results_csv(dir + "/r.csv");
+  EXPECT_EQ(results_csv(back), results_csv(res.rows));
+  const auto sum = summarize(back);
+  ASSERT_EQ(sum.size(), 2u);  // case1 at two PSNRs
+  EXPECT_EQ(sum[0].episodes, 2);
+  // Bad files name the line.
+  write_file_atomic(dir + "/bad.csv", results_csv_header() + "\ncase1,x,1,t,10,1,1,1,1,1,0\n");
+  try {
+    read_results_csv(dir + "/bad.csv");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.csv:2"), std::string::npos) << e.what();
+  }
+  req.skip_unavailable = false;
+  EXPECT_THROW(run_evaluation(req), Error);
+  EvalRequest bad = small_request(trajs);
+  bad.psnr_db = {};
+  EXPECT_THROW(run_evaluation(bad), Error);
+  fs::remove_all(dir);
+}
+
+TEST(Evaluation, MeanCiUsesStudentT) {
+  const MeanCi m = mean_ci({1, 2, 3, 4});
+  EXPECT_DOUBLE_EQ(m.mean, 2.5);
+  // sd = 1.2910, t(3) = 3.182: 3.182 * 1.2910 / 2 = 2.054
+  EXPECT_NEAR(m.ci95, 2.054, 1e-3);
+  EXPECT_EQ(mean_ci({5}).ci95, 0.0);
+}
+
+TEST(Evaluation, TuningTracesTheErrorVersusDcCurve) {
+  const std::string dir = temp_dir("tune");
+  const auto trajs = write_trajectories(dir, 1, 400);
+  EvalRequest req = small_request(trajs);
+  req.psnr_db = {40};
+  req.seeds = 1;
+  req.slots = 250;
+  const std::vector<double> deltas{0.5, 2, 8};
+  req.schemes = tuning_schemes("send_on_delta", "delta", deltas);
+  EXPECT_EQ(req.schemes[1], "send_on_delta:delta=2");
+  const auto res = run_evaluation(req);
+  const auto pts = tuning_curve(res.rows, "send_on_delta", "delta", deltas);
+  std::vector<const TunePoint*> all;
+  for (const auto& p : pts)
+    if (std::isnan(p.psnr_db)) all.push_back(&p);
+  ASSERT_EQ(all.size(), 3u);
+  // A larger delta sends less and errs more.
+  EXPECT_GT(all[0]->dc.mean, all[1]->dc.mean);
+  EXPECT_GT(all[1]->dc.mean, all[2]->dc.mean);
+  EXPECT_LT(all[0]->se_mm.mean, all[2]->se_mm.mean);
+  fs::remove_all(dir);
+}
+
+TEST(Sweep, MpiTwoRanksWriteTheSameFileAsOneProcess) {
+  const std::string bin = std::string(ISC3_BIN_DIR) + "/isc3";
+  if (!fs::exists(bin)) GTEST_SKIP() << bin << " not built (build the isc3_cli target)";
+  if (std::system("command -v mpirun >/dev/null 2>&1") != 0) GTEST_SKIP() << "mpirun not installed";
+  const std::string dir = temp_dir("mpi");
+  write_trajectories(dir, 2, 300);
+  for (const char* name : {"one", "two"}) {
+    std::string toml = "schemes = [\"case1\", \"send_on_delta:delta=2\", \"kalman\"]\npsnr_db = [20, 40]\n"
+                       "trajectories = [\"" + dir + "\"]\nseeds = 2\nslots = 120\nmodels = \"/nonexistent\"\n"
+                       "out = \"" + dir + "/" + name + ".csv\"\n";
+    write_file_atomic(dir + "/" + name + ".toml", toml);
+  }
+  // The trajectories directory holds the .toml files too: only *.csv are read, and the output CSVs
+  // are written after the inputs were listed... keep them apart to be safe.
+  const std::string data = dir + "/data";
+  fs::create_directories(data);
+  for (int i = 0; i < 2; ++i) fs::rename(dir + "/traj_" + std::to_string(i) + ".csv", data + "/traj_" + std::to_string(i) + ".csv");
+  for (const char* name : {"one", "two"}) {
+    std::string t = read_file(dir + "/" + name + ".toml");
+    t.replace(t.find(dir + "\"]"), dir.size(), data);
+    write_file_atomic(dir + "/" + name + ".toml", t);
+  }
+  const std::string one = bin + " sweep " + dir + "/one.toml > " + dir + "/one.log 2>&1";
+  const std::string two = "mpirun --allow-run-as-root --oversubscribe -np 2 " + bin + " sweep " + dir + "/two.toml > " + dir +
+                          "/two.log 2>&1";
+  ASSERT_EQ(std::system(one.c_str()), 0) << read_file(dir + "/one.log");
+  ASSERT_EQ(std::system(two.c_str()), 0) << read_file(dir + "/two.log");
+  const std::string a = read_file(dir + "/one.csv"), b = read_file(dir + "/two.csv");
+  EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 1 + 3 * 2 * 2 * 2);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(read_file(dir + "/two.log").find("from 2 ranks"), std::string::npos) << read_file(dir + "/two.log");
+  fs::remove_all(dir);
+}

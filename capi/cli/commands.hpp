@@ -37,4 +37,36 @@ struct DemoArgs {
 };
 int demo(const Global& g, const DemoArgs& a);
 
+// `isc3 eval`, `isc3 report`, `isc3 sweep`, `isc3 train scpc|semccc`, `isc3 baselines`
+// (capi/cli/cmd_eval.cpp; docs/baselines.md, docs/results.md, docs/cluster.md).
+struct EvalArgs {
+  std::string schemes = "all";            // comma list (scheme parameters: name:k=v,k2=v2) or "all"
+  std::string psnr = "10,20,30,40,50";    // dB, comma list
+  std::vector<std::string> trajectories;  // CSV files or directories
+  int seeds = 1;
+  std::string out = "results.csv";        // also <stem>.summary.csv (and <stem>.tuning.csv)
+  int64_t slots = -1;                     // per episode; <0 [episode] length_slots, 0 whole file
+  std::string models_dir;                 // default assets/models
+  int threads = 1;
+  std::optional<uint64_t> seed;
+  std::string traces_dir;                 // per-slot traces of seed 0, trajectory 0 at trace_psnr
+  double trace_psnr = 20;
+  std::string tune, tune_param, tune_values;  // tuning mode: one scheme, one parameter, its values
+  bool strict = false;                    // unavailable learned schemes are an error
+};
+int eval(const Global& g, const EvalArgs& a);
+struct ReportArgs {
+  std::string results, out_dir, models_dir, traces_dir, tuning;
+};
+int report(const Global& g, const ReportArgs& a);
+int sweep(const Global& g, const std::string& sweep_path);
+struct TrainBaselineArgs {
+  std::string scheme;  // scpc | semccc
+  std::string data_dir, out;
+  std::optional<uint64_t> seed;
+  std::optional<int64_t> steps;
+};
+int train_baseline(const Global& g, const TrainBaselineArgs& a);
+int baselines_list();
+
 }  // namespace isc3::cli

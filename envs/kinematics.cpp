@@ -205,8 +205,9 @@ ArmKinematics::IkResult ArmKinematics::solve_pose(const Eigen::Isometry3d& targe
     const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(a);
     Eigen::VectorXd dq = j.transpose() * llt.solve(error);
     // Null-space pull towards the posture, so the redundant joint settles somewhere sensible. The damped
-    // projection leaks a little into the task, so the pull stops once the hand is within 0.1 mm.
-    const double pull_gain = result.position_error_m > 1e-4 ? 0.1 : 0.0;
+    // projection leaks a little into the task, so the pull stops once the hand is within 0.1 mm (or after
+    // a quarter of the iterations: near a stretched-arm singularity the leak would balance the task).
+    const double pull_gain = result.position_error_m > 1e-4 && result.iterations < max_iterations / 4 ? 0.1 : 0.0;
     const Eigen::VectorXd pull = pull_gain * (q_posture - result.q);
     dq += pull - j.transpose() * llt.solve(j * pull);
     const double norm = dq.norm();

@@ -256,7 +256,8 @@ Eigen::VectorXd PandaDrive::solve_hand_mm(const Eigen::Vector3d& hand_mm) const 
   Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
   target.linear() = m.hand_orientation;
   target.translation() = m.origin_m + hand_mm * 1e-3;
-  const auto ik = m.kin.solve_pose(target, m.q_home, m.q_home, m.params.limit_margin_rad, 3000, 1e-6, !m.params.hold_yaw);
+  // Half the IK margin, as the joint controller allows: the far top corners of the Panda box need it.
+  const auto ik = m.kin.solve_pose(target, m.q_home, m.q_home, 0.5 * m.params.limit_margin_rad, 3000, 1e-6, !m.params.hold_yaw);
   if (!ik.converged)
     throw Error("PandaDrive: the hand position (" + std::to_string(hand_mm.x()) + ", " + std::to_string(hand_mm.y()) +
                 ", " + std::to_string(hand_mm.z()) + ") mm is out of reach with the hand pointing down (IK residual " +

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "agents/policy_models.hpp"
+#include "agents/semantic_models.hpp"
 #include "capi/capi_internal.hpp"
 #include "core/signal.hpp"
 
@@ -51,10 +53,26 @@ EnvSetup setup_from_def(const isc3_env_def& def) {
 std::unique_ptr<TeleopEnv> make_env(const EnvSetup& setup, int) {
   auto env = std::make_unique<TeleopEnv>(setup.cfg, setup.source);
   const EnvConfig& ec = setup.cfg.env;
-  if (ec.update_policy == "model" || ec.gain_policy == "model" || !ec.sfe_model.empty() || !ec.sfr_model.empty())
-    throw capi::ConfigError(
-        "env: trained model files and model policies are not available in this build yet "
-        "(sfe_model, sfr_model, update_policy = \"model\", gain_policy = \"model\")");
+  // Model files named in [env]: a missing or bad file is a configuration error naming the key.
+  auto need_file = [](const std::string& key, const std::string& path) {
+    if (path.empty()) throw capi::ConfigError(key + " must name a model file when the policy is \"model\"");
+  };
+  try {
+    if (!ec.sfe_model.empty()) env->set_extractor(load_sfe(ec.sfe_model, setup.cfg));
+    if (!ec.sfr_model.empty()) env->set_reconstructor(load_sfr(ec.sfr_model, setup.cfg));
+    if (ec.update_policy == "model") {
+      need_file("env.update_model", ec.update_model);
+      env->set_update_policy(load_update_policy(ec.update_model, setup.cfg));
+    }
+    if (ec.gain_policy == "model") {
+      need_file("env.gain_model", ec.gain_model);
+      env->set_gain_policy(load_gain_policy(ec.gain_model, setup.cfg));
+    }
+  } catch (const capi::ConfigError&) {
+    throw;
+  } catch (const Error& e) {
+    throw capi::ConfigError(e.what());
+  }
   return env;
 }
 

@@ -63,6 +63,10 @@ static void test_create_errors(void) {
   def.psnr_db = 500.0;
   CHECK_STATUS(isc3_env_create(&def, &env), ISC3_ERR_CONFIG);
   CHECK_MSG("psnr_db");
+  CHECK_STATUS(isc3_env_create_toml("[env]\nupdate_policy = \"model\"\n", &env), ISC3_ERR_CONFIG);
+  CHECK_MSG("env.update_model");
+  CHECK_STATUS(isc3_env_create_toml("[env]\nsfe_model = \"/nonexistent/sfe.isc3nn\"\n", &env), ISC3_ERR_CONFIG);
+  CHECK_MSG("/nonexistent/sfe.isc3nn");
   def = isc3_default_env_def();
   def.config_path = "/nonexistent/isc3.toml";
   CHECK_STATUS(isc3_env_create(&def, &env), ISC3_ERR_CONFIG);

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <mutex>
 
+#include <Eigen/Eigenvalues>
 #include <ode/ode.h>
 
 #include "core/error.hpp"
@@ -144,6 +145,14 @@ OdeArm::OdeArm(const RobotModel& model, const ArmKinematics& kin, const OdeArmOp
     const Eigen::Matrix3d& in = seg.inertia;
     // Body origin = centre of mass (ODE requires it), axes = the segment frame's.
     dMassSetParameters(&mass, seg.mass, 0, 0, 0, in(0, 0), in(1, 1), in(2, 2), in(0, 1), in(0, 2), in(1, 2));
+    // A rigid body's principal moments are positive and obey the triangle inequality; ODE only checks
+    // positive definiteness and would integrate an impossible body without complaint.
+    const Eigen::Vector3d moments = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(in).eigenvalues();
+    const double slack = 1e-9 * std::max(1e-12, moments.maxCoeff());
+    if (!(moments.minCoeff() > 0) || moments[2] > moments[0] + moments[1] + slack)
+      throw Error("OdeArm: the inertia of the segment moved by '" + kin.joints()[i]->name +
+                  "' is not a rigid body's (principal moments " + std::to_string(moments[0]) + ", " +
+                  std::to_string(moments[1]) + ", " + std::to_string(moments[2]) + " kg m^2)");
     if (!dMassCheck(&mass))
       throw Error("OdeArm: the inertia of segment '" + kin.joints()[i]->name + "' is not physically valid");
     dBodySetMass(body, &mass);

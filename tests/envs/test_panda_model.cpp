@@ -115,6 +115,24 @@ TEST(PandaModel, BadInputGivesClearErrors) {
   EXPECT_THROW(ArmKinematics(panda(), "no_such_link"), Error);
 }
 
+TEST(PandaModel, AnImpossibleInertiaIsAnErrorNotAnAbort) {
+  // A one-joint arm whose link inertia breaks the triangle inequality: ODE would abort in dBodySetMass;
+  // the builder must refuse it with an isc3::Error that names the joint.
+  const std::string xml =
+      "<robot name='bad'><link name='base'/><link name='arm'><inertial><origin xyz='0 0 0'/><mass value='1'/>"
+      "<inertia ixx='1' iyy='0.01' izz='0.01' ixy='0' ixz='0' iyz='0'/></inertial></link>"
+      "<joint name='j' type='revolute'><parent link='base'/><child link='arm'/><axis xyz='0 0 1'/>"
+      "<limit lower='-1' upper='1' velocity='1' effort='1'/></joint></robot>";
+  const RobotModel m = RobotModel::from_urdf_string(xml, "/tmp");
+  const ArmKinematics kin(m, "arm");
+  try {
+    OdeArm arm(m, kin);
+    FAIL() << "no error for an impossible inertia";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'j'"), std::string::npos) << e.what();
+  }
+}
+
 TEST(PandaModel, ForwardKinematicsEqualsTheDhProduct) {
   const ArmKinematics kin(panda(), "panda_hand_tcp");
   uint64_t state = 7;

@@ -27,6 +27,9 @@ std::unique_ptr<Reconstructor> load_sfr(const std::string& path, const Config& c
   if (std::abs(model->velocity_scale_mm() - cfg.sfr.velocity_scale_mm) > 1e-9 * cfg.sfr.velocity_scale_mm)
     throw Error(path + ": SFR model was trained with sfr.velocity_scale_mm = " + std::to_string(model->velocity_scale_mm()) +
                 ", the config says " + std::to_string(cfg.sfr.velocity_scale_mm));
+  if (std::abs(model->input_scale_mm() - cfg.sfr.input_scale_mm) > 1e-9 * cfg.sfr.input_scale_mm)
+    throw Error(path + ": SFR model was trained with sfr.input_scale_mm = " + std::to_string(model->input_scale_mm()) +
+                ", the config says " + std::to_string(cfg.sfr.input_scale_mm));
   if (model->history() != cfg.sfr.history)
     throw Error(path + ": SFR model reads T = " + std::to_string(model->history()) + " slots, the config says sfr.history = " +
                 std::to_string(cfg.sfr.history));

@@ -37,25 +37,28 @@ nn::EncoderDecoderConfig net_config(const SfrShape& s) {
 }  // namespace
 
 SfrShape SfrShape::from_config(const Config& cfg) {
-  return {int(cfg.sfr.history), int(cfg.sfr.horizon), int(cfg.sfr.layers), int(cfg.sfr.hidden), cfg.sfr.velocity_scale_mm};
+  return {int(cfg.sfr.history), int(cfg.sfr.horizon), int(cfg.sfr.layers), int(cfg.sfr.hidden), cfg.sfr.velocity_scale_mm,
+          cfg.sfr.input_scale_mm};
 }
 
 // ------------------------------------------------------------------------------------------------
 SfrModel::SfrModel(const SfrShape& shape, Rng& init_rng)
     : shape_(shape), scale_(shape.velocity_scale_mm), net_(net_config(shape), init_rng) {
-  if (!(scale_ > 0)) throw Error("sfr: velocity scale must be positive, got " + std::to_string(scale_));
+  if (!(scale_ > 0) || !(shape.input_scale_mm > 0)) throw Error("sfr: velocity scale must be positive, got " + std::to_string(scale_));
 }
 
 Eigen::Vector3f SfrModel::input_feature(const Eigen::Vector3d& v_mm) const {
-  return Eigen::Vector3f(float(std::asinh(v_mm[0] / scale_)), float(std::asinh(v_mm[1] / scale_)),
-                         float(std::asinh(v_mm[2] / scale_)));
+  const double s = shape_.input_scale_mm;
+  return Eigen::Vector3f(float(std::asinh(v_mm[0] / s)), float(std::asinh(v_mm[1] / s)), float(std::asinh(v_mm[2] / s)));
 }
 
 void SfrModel::save(const std::string& path) const {
-  nn::TensorFileWriter out(std::string(kSfrKind) + " " + net_.description() + " scale_mm=" + std::to_string(scale_) +
-                           " input=asinh(v/scale) output=v/scale");
+  nn::TensorFileWriter out(std::string(kSfrKind) + " " + net_.description() + " output_scale_mm=" + std::to_string(scale_) +
+                           " input_scale_mm=" + std::to_string(shape_.input_scale_mm) +
+                           " input=asinh(v/input_scale) output=v/output_scale");
   net_.params().save_into(out, "net.");
-  save_values(out, "meta", {double(shape_.history), double(shape_.horizon), double(shape_.layers), double(shape_.hidden), scale_});
+  save_values(out, "meta", {double(shape_.history), double(shape_.horizon), double(shape_.layers), double(shape_.hidden), scale_,
+                            shape_.input_scale_mm});
   out.write(path);
 }
 
@@ -63,12 +66,13 @@ SfrModel SfrModel::load(const std::string& path) {
   const nn::TensorFileReader in(path);
   if (in.description().rfind(kSfrKind, 0) != 0)
     throw Error(path + ": not an SFR (LSTM) model file (it holds: " + in.description() + ")");
-  const auto m = load_values(in, "meta", 5);
+  const auto m = load_values(in, "meta", 6);
   for (int k = 0; k < 4; ++k)
     if (!(m[size_t(k)] >= 1 && m[size_t(k)] <= 100000))
       throw Error(path + ": SFR model has a bad shape value " + std::to_string(m[size_t(k)]) + " in 'meta'");
-  if (!(m[4] > 0) || !std::isfinite(m[4])) throw Error(path + ": SFR model has a bad velocity scale");
-  const SfrShape shape{int(m[0]), int(m[1]), int(m[2]), int(m[3]), m[4]};
+  if (!(m[4] > 0) || !std::isfinite(m[4]) || !(m[5] > 0) || !std::isfinite(m[5]))
+    throw Error(path + ": SFR model has a bad velocity scale");
+  const SfrShape shape{int(m[0]), int(m[1]), int(m[2]), int(m[3]), m[4], m[5]};
   Rng unused(0);
   SfrModel model(shape, unused);
   model.net_.params().load_from(in, "net.");
@@ -511,7 +515,7 @@ SfrTrainResult train_sfr(const Config& cfg, const SfrTrainOptions& opt) {
 
   LossLog log{{"step", "train_mse", "val_mse"}, {}};
   const std::vector<double> fingerprint{double(opt.seed), double(batch), c.lr, c.velocity_scale_mm, double(shape.history),
-                                        double(shape.horizon), double(shape.layers), double(shape.hidden),
+                                        double(shape.horizon), double(shape.layers), double(shape.hidden), shape.input_scale_mm,
                                         double(long_window), lo, hi, double(total_steps)};
   const std::string ckpt = checkpoint_path(opt.model_path);
   int64_t step = 0;

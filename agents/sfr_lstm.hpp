@@ -3,12 +3,14 @@
 //
 // The network (core/nn LstmEncoderDecoder, 3 layers x 64 units in the encoder and in the decoder) reads
 // T = 80 received velocities and predicts the next M = 20; the receiver uses y_1. Features:
-//   input  u = asinh(V / s)  per axis, V the received velocity (mm per slot), s = [sfr] velocity_scale_mm
-//   output y = V / s         (linear), the predicted noise-free velocity
+//   input  u = asinh(V / s_in) per axis, V the received velocity (mm per slot), s_in = [sfr] input_scale_mm
+//   output y = V / s_out       (linear), the predicted noise-free velocity, s_out = [sfr] velocity_scale_mm
 // The inputs are received positions' differences, so at 10-50 dB they carry channel noise of
-// √2·σ = 1-300 mm per slot against a motion of about 0.2-2 mm per slot; asinh keeps that range inside
-// the LSTM's working range (≈ linear below s, logarithmic above) without clipping anything. The
-// decoder is not residual: holding the last (noisy) input would be the wrong zero.
+// √2·σ = 1-300 mm per slot against a motion of about 0.2-2 mm per slot. With s_in = 20 mm/slot the map
+// is nearly linear up to the noise of 30 dB (so sums of inputs still telescope to displacements, which
+// is how a window of noisy differences tells the velocity) and logarithmic beyond, keeping the hopeless
+// 10-20 dB inputs inside the LSTM's working range without clipping. The decoder is not residual:
+// holding the last (noisy) input would be the wrong zero.
 //
 // Training (Algorithm 2): windows of sensed Panda-space paths; per window a PSNR uniform in the
 // training range ([channel] train_psnr_lo/hi_db) gives σ² and channel noise N(0, σ_c²) is added to the
@@ -41,7 +43,8 @@ struct SfrShape {
   int horizon = 20;   // M
   int layers = 3;
   int hidden = 64;
-  double velocity_scale_mm = 1.0;
+  double velocity_scale_mm = 1.0;  // outputs y = V / this
+  double input_scale_mm = 20.0;    // inputs u = asinh(V / this)
   static SfrShape from_config(const Config& cfg);
 };
 
@@ -61,6 +64,7 @@ class SfrModel {
   int history() const { return shape_.history; }
   int horizon() const { return shape_.horizon; }
   double velocity_scale_mm() const { return scale_; }
+  double input_scale_mm() const { return shape_.input_scale_mm; }
 
  private:
   SfrShape shape_;

@@ -75,7 +75,8 @@ void visit(Config& c, V& v) {
   v.field("sfr", "horizon", r.horizon, 1, 10000, "M: predicted slots");
   v.field("sfr", "layers", r.layers, 1, 16, "LSTM layers in encoder and decoder");
   v.field("sfr", "hidden", r.hidden, 1, 4096, "LSTM hidden units");
-  v.field("sfr", "velocity_scale_mm", r.velocity_scale_mm, 1e-6, 1e4, "velocities (mm/slot) are divided by this");
+  v.field("sfr", "velocity_scale_mm", r.velocity_scale_mm, 1e-6, 1e4, "predicted velocities (mm/slot) are divided by this");
+  v.field("sfr", "input_scale_mm", r.input_scale_mm, 1e-6, 1e4, "received velocities enter as asinh(V / this) (mm/slot)");
   v.field("sfr", "lr", r.lr, 1e-7, 1.0, "Adam learning rate");
   v.field("sfr", "batch", r.batch, 1, 1000000, "batch size");
   v.field("sfr", "steps", r.steps, 1, 100000000, "training steps");

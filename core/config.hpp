@@ -79,7 +79,8 @@ struct SfrConfig {
   int64_t horizon = 20;    // M
   int64_t layers = 3;
   int64_t hidden = 64;
-  double velocity_scale_mm = 1.0;
+  double velocity_scale_mm = 1.0;     // outputs: y = V / scale
+  double input_scale_mm = 20.0;       // inputs: asinh(V_received / scale) (docs/si.md)
   double lr = 1e-3;
   int64_t batch = 64;
   int64_t steps = 2000;

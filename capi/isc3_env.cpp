@@ -7,7 +7,11 @@
 
 #include "capi/capi_internal.hpp"
 #include "capi/env_factory.hpp"
+#include "core/fsutil.hpp"
+#include "core/robot/robot_model.hpp"
 #include "envs/vector_env.hpp"
+#include "render/renderer.hpp"
+#include "render/trajectory_video.hpp"
 
 using namespace isc3;
 using isc3::capi::guard;
@@ -65,8 +69,37 @@ class Registry {
   std::vector<uint32_t> free_;
 };
 
-Registry<TeleopEnv>& envs() {
-  static Registry<TeleopEnv> r;
+// An environment with what rendering needs: the recent slots (trails) and a lazily made renderer.
+struct EnvEntry {
+  std::unique_ptr<TeleopEnv> env;
+  SlotSeries history;  // the last kHistorySlots slots of the current episode
+  std::unique_ptr<RobotModel> robot;
+  std::unique_ptr<Renderer> renderer;
+  static constexpr size_t kHistorySlots = 240;  // 2 s of trail at 120 Hz
+
+  void clear_history() { history = SlotSeries{}; }
+  void record(const SlotInfo& s) {
+    if (history.size() >= kHistorySlots) {
+      const auto drop = [](auto& v) { v.erase(v.begin()); };
+      drop(history.pen_mm);
+      drop(history.hand_mm);
+      drop(history.q);
+      drop(history.sent);
+      drop(history.predicted);
+      drop(history.error_mm);
+    }
+    history.pen_mm.push_back(s.x_hat_b);
+    history.hand_mm.push_back(s.x_bar);
+    history.q.push_back(env->plant().joint_positions());
+    history.sent.push_back(uint8_t(s.a));
+    history.predicted.push_back(uint8_t(!s.delivered));
+    history.error_mm.push_back(s.e_mm);
+    history.psnr_db = {s.psnr_db};
+  }
+};
+
+Registry<EnvEntry>& envs() {
+  static Registry<EnvEntry> r;
   return r;
 }
 Registry<VectorEnv>& vecs() {
@@ -81,13 +114,14 @@ struct Stale : Error {
   using Error::Error;
 };
 
-TeleopEnv& env_of(isc3_env_id id) {
+EnvEntry& entry_of(isc3_env_id id) {
   if (id.index == 0 && id.generation == 0) throw Stale("null environment handle");
-  TeleopEnv* e = envs().get(id.index, id.generation);
+  EnvEntry* e = envs().get(id.index, id.generation);
   if (!e) throw Stale("stale or destroyed environment handle {" + std::to_string(id.index) + ", " +
                       std::to_string(id.generation) + "}");
   return *e;
 }
+TeleopEnv& env_of(isc3_env_id id) { return *entry_of(id).env; }
 VectorEnv& vec_of(isc3_vec_id id) {
   if (id.index == 0 && id.generation == 0) throw Stale("null vector environment handle");
   VectorEnv* v = vecs().get(id.index, id.generation);
@@ -174,7 +208,9 @@ isc3_status isc3_env_create(const isc3_env_def* def, isc3_env_id* out) {
       return ISC3_ERR_ABI_MISMATCH;
     }
     const EnvSetup setup = setup_from_def(*def);
-    auto [idx, gen] = envs().add(make_env(setup, 0));
+    auto entry = std::make_unique<EnvEntry>();
+    entry->env = make_env(setup, 0);
+    auto [idx, gen] = envs().add(std::move(entry));
     *out = isc3_env_id{idx, gen};
     return ISC3_OK;
   });
@@ -208,8 +244,9 @@ isc3_status isc3_env_spec(isc3_env_id id, int agent, isc3_space_spec* obs, isc3_
 
 isc3_status isc3_env_reset(isc3_env_id id, uint64_t seed, float* update_obs) {
   return call("isc3_env_reset", [&] {
-    TeleopEnv& e = env_of(id);
-    const UpdateObs o = e.reset(seed);
+    EnvEntry& en = entry_of(id);
+    const UpdateObs o = en.env->reset(seed);
+    en.clear_history();
     if (update_obs) write_update_obs(o, update_obs);
     return ISC3_OK;
   });
@@ -231,7 +268,8 @@ isc3_status isc3_env_step_update(isc3_env_id id, int32_t a, float* gain_obs) {
 
 isc3_status isc3_env_step_gain(isc3_env_id id, float k, isc3_step_info* info, float* update_obs) {
   return call("isc3_env_step_gain", [&] {
-    TeleopEnv& e = env_of(id);
+    EnvEntry& en = entry_of(id);
+    TeleopEnv& e = *en.env;
     if (!e.awaiting_gain())
       throw StateError(e.needs_reset() ? "the episode has ended or not started: call isc3_env_reset"
                                        : "the update action of this slot is due first: call isc3_env_step_update");
@@ -239,6 +277,7 @@ isc3_status isc3_env_step_gain(isc3_env_id id, float k, isc3_step_info* info, fl
     if (e.gain_policy()) kk = e.gain_policy()->act(e.gain_obs());
     else need(std::isfinite(k), "gain action k is NaN or infinite");
     const SlotInfo s = e.act_gain(kk);
+    if (!s.fault) en.record(s);
     if (info) fill_info(s, info);
     if (update_obs) write_update_obs(e.update_obs(), update_obs);
     return ISC3_OK;
@@ -250,6 +289,33 @@ isc3_status isc3_env_step(isc3_env_id id, int32_t a, float k, isc3_step_info* in
   const isc3_status s = isc3_env_step_update(id, a, gain_obs);
   if (s != ISC3_OK) return s;
   return isc3_env_step_gain(id, k, info, update_obs);
+}
+
+isc3_status isc3_env_render(isc3_env_id id, uint8_t* rgb, int32_t width, int32_t height) {
+  return call("isc3_env_render", [&] {
+    EnvEntry& en = entry_of(id);
+    need(rgb != nullptr, "rgb is NULL");
+    need(width >= 16 && width <= 8192 && height >= 16 && height <= 8192,
+         "size " + std::to_string(width) + "x" + std::to_string(height) + " is out of range [16, 8192] per side");
+    if (en.history.size() == 0) throw StateError("nothing to render yet: reset and step the environment first");
+    if (!en.robot) en.robot = std::make_unique<RobotModel>(RobotModel::load_urdf(assets_dir() + "/panda/panda.urdf"));
+    if (!en.renderer || en.renderer->width() != width || en.renderer->height() != height) {
+      en.renderer = std::make_unique<Renderer>(width, height);
+      en.renderer->set_robot(*en.robot);
+    }
+    TrajectoryVideoOptions o;
+    o.width = width;
+    o.height = height;
+    o.slot_hz = en.env->config().time.slot_hz;
+    o.workspace_origin_m = Eigen::Vector3d(en.env->config().spaces.workspace_origin_m[0],
+                                           en.env->config().spaces.workspace_origin_m[1],
+                                           en.env->config().spaces.workspace_origin_m[2]);
+    o.trail_s = 0;  // the whole recorded history (the last 2 s)
+    const FrameState st = trajectory_frame(*en.robot, en.history, int64_t(en.history.size()) - 1, o);
+    en.renderer->draw(st);
+    en.renderer->read_rgb(rgb);
+    return ISC3_OK;
+  });
 }
 
 isc3_status isc3_env_episode_slots(isc3_env_id id, int64_t* out) {

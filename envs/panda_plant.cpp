@@ -21,24 +21,9 @@ std::shared_ptr<const RobotModel> panda_model() {
 
 class PandaPlant final : public Plant {
  public:
-  explicit PandaPlant(const Config& cfg) : model_(panda_model()), drive_(cfg, *model_) {
-    home_pose_ = [&] {
-      drive_.reset();
-      return drive_.hand_pose();
-    }();
-  }
+  explicit PandaPlant(const Config& cfg) : model_(panda_model()), drive_(cfg, *model_) {}
 
-  void reset(const Eigen::Vector3d& hand_mm) override {
-    Eigen::Isometry3d target = home_pose_;
-    target.translation() = drive_.workspace_origin_m() + hand_mm / 1000.0;
-    const auto& kin = drive_.kinematics();
-    const auto ik = kin.solve_pose(target, drive_.q_home(), drive_.q_home());
-    if (!ik.converged || ik.position_error_m > 1e-4)
-      throw Error("Panda reset: the hand position (" + std::to_string(hand_mm.x()) + ", " + std::to_string(hand_mm.y()) +
-                  ", " + std::to_string(hand_mm.z()) + ") mm is not reachable pointing down (IK error " +
-                  std::to_string(ik.position_error_m * 1000) + " mm)");
-    drive_.reset(ik.q);
-  }
+  void reset(const Eigen::Vector3d& hand_mm) override { drive_.reset_hand_mm(hand_mm); }
   Eigen::Vector3d hand_mm() const override { return drive_.hand_position_mm(); }
   void step_slot(const Eigen::Vector3d& v, const Eigen::Vector3d& f) override { drive_.step_slot(v, f); }
   bool healthy() const override { return drive_.healthy(); }
@@ -48,7 +33,6 @@ class PandaPlant final : public Plant {
  private:
   std::shared_ptr<const RobotModel> model_;
   PandaDrive drive_;
-  Eigen::Isometry3d home_pose_;
 };
 
 }  // namespace

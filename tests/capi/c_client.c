@@ -159,6 +159,31 @@ static void test_single_env(void) {
   }
 }
 
+static void test_render(void) {
+  enum { W = 96, H = 72 };
+  static uint8_t img[W * H * 3], img2[W * H * 3];
+  isc3_env_id env;
+  float uo[3], go[5];
+  isc3_step_info info;
+  int i, differs = 0;
+  CHECK_STATUS(isc3_env_create_toml(kSmall, &env), ISC3_OK);
+  CHECK_STATUS(isc3_env_render(env, img, W, H), ISC3_ERR_STATE); /* nothing stepped yet */
+  CHECK_STATUS(isc3_env_reset(env, 2, uo), ISC3_OK);
+  for (i = 0; i < 30; ++i) CHECK_STATUS(isc3_env_step(env, 1, 0.0f, &info, uo, go), ISC3_OK);
+  CHECK_STATUS(isc3_env_render(env, NULL, W, H), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_STATUS(isc3_env_render(env, img, 4, H), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_MSG("out of range");
+  CHECK_STATUS(isc3_env_render(env, img, W, H), ISC3_OK);
+  CHECK_STATUS(isc3_env_render(env, img2, W, H), ISC3_OK);
+  CHECK(memcmp(img, img2, sizeof img) == 0); /* same state, same bytes */
+  for (i = 1; i < W * H * 3; ++i) differs |= img[i] != img[0];
+  CHECK(differs); /* not a blank image */
+  for (i = 0; i < 60; ++i) CHECK_STATUS(isc3_env_step(env, 1, 1.0f, &info, uo, go), ISC3_OK);
+  CHECK_STATUS(isc3_env_render(env, img2, W, H), ISC3_OK);
+  CHECK(memcmp(img, img2, sizeof img) != 0); /* the arm and the trails moved */
+  CHECK_STATUS(isc3_env_destroy(env), ISC3_OK);
+}
+
 static void test_builtin_policies(void) {
   /* Case 2 (every S = 3) with a fixed gain: the actions passed are ignored. */
   isc3_env_id env;
@@ -238,6 +263,7 @@ int main(void) {
   test_create_errors();
   test_single_env();
   test_builtin_policies();
+  test_render();
   test_vector_env();
   if (failures) {
     fprintf(stderr, "c_client: %d failures\n", failures);

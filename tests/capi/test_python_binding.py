@@ -87,6 +87,25 @@ class ParallelApi(unittest.TestCase):
         self.assertIn("a = 3", str(cm.exception))
 
 
+class Render(unittest.TestCase):
+    def test_rgb_array(self):
+        env = isc3.ParallelEnv(SMALL, render_mode="rgb_array", render_size=(80, 60))
+        env.reset(seed=2)
+        for _ in range(20):
+            env.step({"update": 1, "gain": [0.0]})
+        img = env.render()
+        img2 = env.render()
+        if isc3._np is not None:
+            self.assertEqual(img.shape, (60, 80, 3))
+            self.assertEqual(img.dtype.name, "uint8")
+            self.assertGreater(int(img.max()) - int(img.min()), 50)  # not blank
+            self.assertTrue((img == img2).all())
+        else:
+            self.assertEqual(len(img), 80 * 60 * 3)
+        self.assertIsNone(isc3.ParallelEnv(SMALL).render())
+        env.close()
+
+
 class GymnasiumApi(unittest.TestCase):
     def check_env(self, env):
         obs, info = env.reset(seed=11)

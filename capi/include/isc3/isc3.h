@@ -145,6 +145,10 @@ ISC3_API isc3_status isc3_env_step_gain(isc3_env_id env, float k, isc3_step_info
  * observation the slot used. */
 ISC3_API isc3_status isc3_env_step(isc3_env_id env, int32_t a, float k, isc3_step_info* info, float* update_obs,
                                    float* gain_obs);
+/* Renders the current state off-screen (OSMesa): the arm, the last 2 s of the pen's and the hand's
+ * paths, sent samples and predicted stretches. rgb: caller buffer of width * height * 3 bytes, rows
+ * top-down (an "rgb_array"). width, height in [16, 8192]. Needs at least one stepped slot. */
+ISC3_API isc3_status isc3_env_render(isc3_env_id env, uint8_t* rgb, int32_t width, int32_t height);
 /* Number of slots of the current episode. */
 ISC3_API isc3_status isc3_env_episode_slots(isc3_env_id env, int64_t* out);
 

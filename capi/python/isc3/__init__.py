@@ -103,6 +103,7 @@ def load_library(path: str | None = None):
         "isc3_env_step_update": ([_Id, C.c_int32, C.POINTER(C.c_float)], st),
         "isc3_env_step_gain": ([_Id, C.c_float, C.POINTER(_Info), C.POINTER(C.c_float)], st),
         "isc3_env_episode_slots": ([_Id, C.POINTER(C.c_int64)], st),
+        "isc3_env_render": ([_Id, C.POINTER(C.c_uint8), C.c_int32, C.c_int32], st),
     }
     for name, (args, res) in sig.items():
         fn = getattr(lib, name)
@@ -229,6 +230,13 @@ class _Handle:
         _check(_lib.isc3_env_step_gain(self.id, float(k), C.byref(self.info), self.uo))
         return _array(self.uo, UPDATE_OBS_DIM), self.info
 
+    def render(self, width, height):
+        buf = (C.c_uint8 * (width * height * 3))()
+        _check(_lib.isc3_env_render(self.id, buf, int(width), int(height)))
+        if _np is not None:
+            return _np.frombuffer(bytes(buf), dtype=_np.uint8).reshape(height, width, 3)
+        return bytes(buf)
+
     def info_dict(self):
         i = self.info
         return {"slot": i.slot, "a": i.a, "delivered": bool(i.delivered), "warmup": bool(i.warmup),
@@ -266,10 +274,14 @@ class ParallelEnv:
     calls, which ``SingleAgentEnv`` and the C API offer.)
     """
 
-    metadata = {"name": "isc3_teleop_v0", "render_modes": []}
+    metadata = {"name": "isc3_teleop_v0", "render_modes": ["rgb_array"]}
     possible_agents = list(AGENTS)
 
-    def __init__(self, config_toml=None, *, config_path=None, psnr_db=None, episode_slots=None):
+    def __init__(self, config_toml=None, *, config_path=None, psnr_db=None, episode_slots=None,
+                 render_mode=None, render_size=(640, 480)):
+        if render_mode not in (None, "rgb_array"):
+            raise Isc3Error(1, f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode, self.render_size = render_mode, tuple(render_size)
         self._h = _Handle(config_toml, config_path, psnr_db, episode_slots)
         self.agents = []
         self._gain_obs = None
@@ -313,6 +325,13 @@ class ParallelEnv:
             self.agents = []
         return obs, rewards, terms, truncs, infos
 
+    def render(self):
+        """An (H, W, 3) uint8 array (bytes without numpy) of the current state: the arm and the last
+        2 s of the pen's and hand's paths. Needs at least one step."""
+        if self.render_mode != "rgb_array":
+            return None
+        return self._h.render(*self.render_size)
+
     def close(self):
         self._h.close()
 
@@ -322,10 +341,11 @@ class SingleAgentEnv:
     ([env] update_policy or gain_policy, e.g. "always" / "fixed"). The gain agent here observes the
     exact same-slot observation (two-phase stepping)."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(self, agent="gain", config_toml=None, *, config_path=None, psnr_db=None, episode_slots=None,
-                 other_policy=None):
+                 other_policy=None, render_mode=None, render_size=(640, 480)):
+        self.render_mode, self.render_size = render_mode, tuple(render_size)
         if agent not in AGENTS:
             raise Isc3Error(1, f"agent must be 'update' or 'gain', got {agent!r}")
         self.agent = agent
@@ -366,6 +386,11 @@ class SingleAgentEnv:
         elif self.agent == "gain":
             obs = self._last_gain = self._h.step_update(1)
         return obs, reward, term, trunc, d
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        return self._h.render(*self.render_size)
 
     def close(self):
         self._h.close()

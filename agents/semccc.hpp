@@ -52,8 +52,9 @@ struct SemcccTrainOptions {
   int window = 4, hidden = 32, latent = 12, rollout = 10;
   int steps = 3000, batch = 256;
   double lr = 2e-3;
-  double psnr_lo_db = 10, psnr_hi_db = 50;   // status noise on the inputs, PSNR uniform per window
-  double clean_fraction = 0.25;              // share of windows without channel noise
+  double psnr_lo_db = 35, psnr_hi_db = 50;   // status noise on the inputs, PSNR uniform per window (below
+                                             // 35 dB a 4-slot window holds no usable velocity)
+  double clean_fraction = 0.5;               // share of windows without channel noise
   uint64_t seed = 1;
 };
 struct SemcccTrainResult {

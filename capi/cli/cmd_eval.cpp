@@ -354,7 +354,7 @@ int sweep(const Global& g0, const std::string& sweep_path) {
   else
     for (const auto& r : res.rows) mine += format_row(r) + "\n";
   int len = int(mine.size());
-  std::vector<int> lens(size_t(size)), offs(size_t(size));
+  std::vector<int> lens(static_cast<size_t>(size)), offs(static_cast<size_t>(size));
   MPI_Gather(&len, 1, MPI_INT, lens.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
   std::string all;
   if (rank == 0) {
@@ -366,7 +366,7 @@ int sweep(const Global& g0, const std::string& sweep_path) {
   int rc = 0;
   if (rank == 0) {
     // Rank r ran tasks r, r + size, ...: interleave back into task order.
-    std::vector<std::vector<std::string>> per(size_t(size));
+    std::vector<std::vector<std::string>> per(static_cast<size_t>(size));
     for (int i = 0; i < size; ++i) {
       std::istringstream in(all.substr(size_t(offs[size_t(i)]), size_t(lens[size_t(i)])));
       std::string line;

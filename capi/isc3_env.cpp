@@ -299,11 +299,15 @@ isc3_status isc3_env_render(isc3_env_id id, uint8_t* rgb, int32_t width, int32_t
          "size " + std::to_string(width) + "x" + std::to_string(height) + " is out of range [16, 8192] per side");
     if (en.history.size() == 0) throw StateError("nothing to render yet: reset and step the environment first");
     if (!en.robot) en.robot = std::make_unique<RobotModel>(RobotModel::load_urdf(assets_dir() + "/panda/panda.urdf"));
+    const auto& sp = en.env->config().spaces;
+    TrajectoryVideoOptions o;
+    o.render.workspace_origin_m = Eigen::Vector3d(sp.workspace_origin_m[0], sp.workspace_origin_m[1], sp.workspace_origin_m[2]);
+    o.render.workspace_lo_mm = Eigen::Vector3d(sp.panda_lo_mm[0], sp.panda_lo_mm[1], sp.panda_lo_mm[2]);
+    o.render.workspace_hi_mm = Eigen::Vector3d(sp.panda_hi_mm[0], sp.panda_hi_mm[1], sp.panda_hi_mm[2]);
     if (!en.renderer || en.renderer->width() != width || en.renderer->height() != height) {
-      en.renderer = std::make_unique<Renderer>(width, height);
+      en.renderer = std::make_unique<Renderer>(width, height, o.render);
       en.renderer->set_robot(*en.robot);
     }
-    TrajectoryVideoOptions o;
     o.width = width;
     o.height = height;
     o.slot_hz = en.env->config().time.slot_hz;

@@ -23,7 +23,18 @@ class PandaPlant final : public Plant {
  public:
   explicit PandaPlant(const Config& cfg) : model_(panda_model()), drive_(cfg, *model_) {}
 
-  void reset(const Eigen::Vector3d& hand_mm) override { drive_.reset_hand_mm(hand_mm); }
+  // At rest with the hand on hand_mm; where that is out of reach pointing down (a corner of the Panda
+  // box, docs/panda.md), at the nearest reachable point on the way from the workspace origin.
+  void reset(const Eigen::Vector3d& hand_mm) override {
+    for (int i = 10; i >= 0; --i) {
+      try {
+        drive_.reset_hand_mm(hand_mm * (i / 10.0));
+        return;
+      } catch (const Error&) {
+        if (i == 0) throw;
+      }
+    }
+  }
   Eigen::Vector3d hand_mm() const override { return drive_.hand_position_mm(); }
   void step_slot(const Eigen::Vector3d& v, const Eigen::Vector3d& f) override { drive_.step_slot(v, f); }
   bool healthy() const override { return drive_.healthy(); }

@@ -150,7 +150,8 @@ def plot_training(models, path):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for name, rows in found.items():
         ep = np.array([float(r["episode"]) for r in rows])
-        for ax, key, label in ((axes[0], "return_r", "episode return of T (sum r_i)"), (axes[1], "mean_v", "mean Huber loss v_i (mm^2)")):
+        huber_key = "mean_v_mm2" if "mean_v_mm2" in rows[0] else "mean_v"
+        for ax, key, label in ((axes[0], "return_r", "episode return of T (sum r_i)"), (axes[1], huber_key, "mean Huber loss v_i (mm^2)")):
             if key not in rows[0]:
                 continue
             y = np.array([float(r[key]) for r in rows])

@@ -1,0 +1,92 @@
+// `isc3 data generate` and `isc3 data stats` end to end: exit codes (0 ok, 1 failure, 2 usage),
+// one-line errors, the files written and the statistics printed.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "core/dataset.hpp"
+#include "core/fsutil.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliRun {
+  int code = -1;
+  std::string out, err;
+};
+
+// Run the CLI with a shell command line (arguments are test constants, no user input).
+CliRun run_isc3(const std::string& args) {
+  static int counter = 0;
+  const std::string base = (fs::temp_directory_path() / ("isc3_cli_" + std::to_string(getpid()) + "_" +
+                                                          std::to_string(counter++))).string();
+  const std::string cmd = std::string(ISC3_BIN_DIR) + "/isc3 " + args + " >" + base + ".out 2>" + base + ".err";
+  CliRun r;
+  const int status = std::system(cmd.c_str());
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = isc3::read_file(base + ".out");
+  r.err = isc3::read_file(base + ".err");
+  fs::remove(base + ".out");
+  fs::remove(base + ".err");
+  return r;
+}
+
+class CliData : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("isc3_cli_data_" + std::to_string(getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+}  // namespace
+
+TEST_F(CliData, GenerateWritesTheSplitAndStatsReadsIt) {
+  const CliRun g = run_isc3("data generate --out " + path("ds") + " --samples 6000 --test-fraction 0.2 --seed 4 --kind shapes");
+  ASSERT_EQ(g.code, 0) << g.err;
+  EXPECT_NE(g.out.find("4800 samples"), std::string::npos) << g.out;
+  EXPECT_NE(g.out.find("1200 samples"), std::string::npos) << g.out;
+  const isc3::DatasetManifest m = isc3::read_dataset_manifest(path("ds"));
+  EXPECT_EQ(m.kind, "shapes");
+  EXPECT_EQ(m.seed, 4u);
+  int64_t train = 0;
+  for (const auto& f : m.train) train += f.samples;
+  EXPECT_EQ(train, 4800);
+
+  const CliRun s = run_isc3("data stats " + path("ds/test"));
+  ASSERT_EQ(s.code, 0) << s.err;
+  EXPECT_NE(s.out.find("traj_0000.csv"), std::string::npos) << s.out;
+  const CliRun j = run_isc3("data stats --json " + path("ds/test/traj_0000.csv"));
+  ASSERT_EQ(j.code, 0) << j.err;
+  EXPECT_NE(j.out.find("\"samples\":1200"), std::string::npos) << j.out;
+  EXPECT_NE(j.out.find("\"tremor_band_rms_mm\""), std::string::npos) << j.out;
+}
+
+TEST_F(CliData, BadCsvIsAOneLineErrorWithFileAndLine) {
+  std::ofstream(path("bad.csv")) << "t,x,y,z\n0,1,2,3\n0.1,1,nan,3\n";
+  const CliRun r = run_isc3("data stats " + path("bad.csv"));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find(path("bad.csv") + ":3: column y: not a finite number"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+TEST_F(CliData, BadUsageExitsWith2) {
+  EXPECT_EQ(run_isc3("data generate --out " + path("x") + " --kind scribbles").code, 2);
+  EXPECT_EQ(run_isc3("data generate").code, 2);  // --out is required
+  EXPECT_EQ(run_isc3("data stats").code, 2);
+  EXPECT_EQ(run_isc3("data generate --help").code, 0);
+  EXPECT_FALSE(fs::exists(path("x")));
+}

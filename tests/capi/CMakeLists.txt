@@ -13,3 +13,8 @@ if(DEBIAN_PYTHON3)
   set_tests_properties(capi.python PROPERTIES LABELS capi TIMEOUT 300 ENVIRONMENT
     "ISC3_LIBRARY=$<TARGET_FILE:isc3>;PYTHONPATH=${PROJECT_SOURCE_DIR}/capi/python;PYTHONDONTWRITEBYTECODE=1")
 endif()
+
+# The installed package: find_package(isc3) and pkg-config consumers build and run.
+add_test(NAME capi.install_consumer
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.sh ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(capi.install_consumer PROPERTIES LABELS capi TIMEOUT 300)

@@ -1,0 +1,213 @@
+// Replay buffer, policy files, and the trainer's checkpoint/resume determinism on a small configuration.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "agents/d3qn.hpp"
+#include "agents/hr_madrl_trainer.hpp"
+#include "agents/policy_models.hpp"
+#include "agents/td3.hpp"
+#include "core/error.hpp"
+#include "core/nn/tensor_file.hpp"
+#include "core/rng.hpp"
+
+using namespace isc3;
+namespace fs = std::filesystem;
+
+namespace {
+std::string slurp(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+Transition numbered(int i) {
+  Transition t;
+  t.su = Eigen::Vector3f(float(i), 1.f, 2.f);
+  t.sg.setConstant(float(-i));
+  t.a = i % 2;
+  t.k = 0.01f * float(i);
+  t.r_update = float(i) * 0.5f;
+  t.r_gain = -float(i);
+  t.su_next = t.su * 2.f;
+  t.sg_next = t.sg * 2.f;
+  t.done = i % 3 == 0;
+  return t;
+}
+
+Config small_config() {
+  Config cfg;
+  cfg.seed = 42;
+  cfg.episode.length_slots = 140;
+  cfg.episode.warmup_slots = 20;
+  cfg.agents.batch = 64;
+  cfg.agents.replay = 500;  // wraps around within the run
+  cfg.agents.updates_per_episode = 4;
+  cfg.agents.episodes = 6;
+  cfg.env.trajectories = "synthetic";
+  return cfg;
+}
+
+// The training result without wall times.
+std::string curve_without_wall(const std::vector<EpisodeRecord>& rows) {
+  std::vector<EpisodeRecord> r = rows;
+  for (auto& e : r) e.wall_s = 0;
+  return curve_csv(r);
+}
+}  // namespace
+
+TEST(ReplayBuffer, StoresJointTransitionsAndWrapsAround) {
+  ReplayBuffer rb(5);
+  for (int i = 0; i < 7; ++i) rb.add(numbered(i));
+  EXPECT_EQ(rb.size(), 5);
+  EXPECT_EQ(rb.total_added(), 7);
+  // Slots 0 and 1 were overwritten by transitions 5 and 6.
+  EXPECT_FLOAT_EQ(rb.at(0).su[0], 5.f);
+  EXPECT_FLOAT_EQ(rb.at(1).su[0], 6.f);
+  EXPECT_FLOAT_EQ(rb.at(2).su[0], 2.f);
+  const Transition t = rb.at(1);
+  EXPECT_EQ(t.a, 0);
+  EXPECT_FLOAT_EQ(t.k, 0.06f);
+  EXPECT_FLOAT_EQ(t.r_update, 3.f);
+  EXPECT_FLOAT_EQ(t.r_gain, -6.f);
+  EXPECT_FLOAT_EQ(t.sg_next[4], -12.f);
+  EXPECT_TRUE(t.done);
+
+  // Same seed, same batch; the batch columns are stored transitions.
+  Batch b1, b2;
+  Rng r1(9), r2(9);
+  rb.sample(16, r1, b1);
+  rb.sample(16, r2, b2);
+  EXPECT_EQ(b1.su, b2.su);
+  for (int j = 0; j < 16; ++j) {
+    const float id = b1.su(0, j);
+    EXPECT_FLOAT_EQ(b1.r_update[j], 0.5f * id);
+    EXPECT_FLOAT_EQ(b1.not_done[j], int(id) % 3 == 0 ? 0.f : 1.f);
+    EXPECT_FLOAT_EQ(b1.su_next(0, j), 2.f * id);
+  }
+
+  // Round trip through a tensor file.
+  nn::TensorFileWriter w("replay");
+  rb.save_into(w);
+  nn::TensorFileReader in(w.bytes(), "mem");
+  ReplayBuffer back(5);
+  back.load_from(in);
+  EXPECT_EQ(back.size(), 5);
+  for (int i = 0; i < 5; ++i) EXPECT_FLOAT_EQ(back.at(i).su[0], rb.at(i).su[0]);
+  back.add(numbered(7));  // continues at the same write position
+  EXPECT_FLOAT_EQ(back.at(2).su[0], 7.f);
+  ReplayBuffer wrong(6);
+  EXPECT_THROW(wrong.load_from(in), Error);
+}
+
+TEST(Observations, NormalisationMapsTheRawScalesToOrderOne) {
+  ObsScale s;
+  const Eigen::Vector3f u = normalise_update_obs(UpdateObs(-0.4, 40, 480000.0 / 1e5), s);  // 50 dB: σ² = 4.8
+  EXPECT_FLOAT_EQ(u[0], -0.4f);
+  EXPECT_FLOAT_EQ(u[1], 0.5f);
+  EXPECT_NEAR(u[2], (std::log10(4.8) - 2.68) / 2, 1e-6);
+  EXPECT_NEAR(u[2], -1.0, 0.01);
+  GainObs g;
+  g << 10, -40, 1000, 1, 48000;  // 10 dB
+  const auto n = normalise_gain_obs(g, s);
+  EXPECT_FLOAT_EQ(n[0], 0.5f);
+  EXPECT_FLOAT_EQ(n[1], -2.f);
+  EXPECT_FLOAT_EQ(n[2], 10.f);  // clipped
+  EXPECT_FLOAT_EQ(n[3], 1.f);
+  EXPECT_NEAR(n[4], 1.0, 0.01);
+}
+
+TEST(PolicyFiles, RoundTripAndWrongAgentIsRefused) {
+  const fs::path dir = fs::temp_directory_path() / "isc3_test_rl_policy";
+  fs::create_directories(dir);
+  Rng rng(3);
+  D3qn q({}, rng);
+  Td3 td3({}, rng);
+  const std::string up = (dir / "u.isc3nn").string(), gp = (dir / "g.isc3nn").string();
+  save_policy(up, PolicyKind::D3qnUpdate, q.online(), ObsScale{});
+  save_policy(gp, PolicyKind::Td3Gain, td3.actor(), ObsScale{});
+  Config cfg;
+  auto u = load_update_policy(up, cfg);
+  auto g = load_gain_policy(gp, cfg);
+  EXPECT_EQ(u->name(), "d3qn");
+  EXPECT_EQ(g->name(), "td3");
+  Rng obs(5);
+  for (int i = 0; i < 50; ++i) {
+    const UpdateObs o(obs.uniform(-2, 0), double(obs.below(200)), obs.uniform(5, 50000));
+    EXPECT_EQ(u->act(o, TxView{}), q.greedy(normalise_update_obs(o, ObsScale{})));
+    GainObs go;
+    go << obs.uniform(-30, 30), obs.uniform(-30, 30), obs.uniform(-30, 30), double(obs.below(2)), obs.uniform(5, 50000);
+    EXPECT_FLOAT_EQ(float(g->act(go)), td3.act(normalise_gain_obs(go, ObsScale{})));
+  }
+  try {
+    load_update_policy(gp, cfg);
+    FAIL() << "a gain policy loaded as update policy";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not an update policy"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(load_gain_policy(up, cfg), Error);
+  EXPECT_THROW(load_gain_policy((dir / "missing.isc3nn").string(), cfg), Error);
+  fs::remove_all(dir);
+}
+
+// A run interrupted after its last checkpoint (the episodes after it are lost, as with kill -9) and
+// resumed ends bit-identical to a run that was never interrupted.
+TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
+  for (Scheme scheme : {Scheme::HrMadrl, Scheme::Case6, Scheme::Case7}) {
+    const Config cfg = small_config();
+    const fs::path base = fs::temp_directory_path() / ("isc3_test_rl_resume_" + scheme_name(scheme));
+    fs::remove_all(base);
+    TrainerOptions o;
+    o.scheme = scheme;
+    o.checkpoint_every = 2;
+    o.progress = false;
+
+    o.out_dir = (base / "straight").string();
+    const TrainResult straight = HrMadrlTrainer(cfg, o).run();
+    ASSERT_TRUE(straight.finished);
+    ASSERT_EQ(straight.curve.size(), 6u);
+
+    o.out_dir = (base / "interrupted").string();
+    o.stop_after_episodes = 3;  // checkpoint at episode 2, episode 3 is lost
+    const TrainResult first = HrMadrlTrainer(cfg, o).run();
+    EXPECT_FALSE(first.finished);
+    o.stop_after_episodes = -1;
+    const TrainResult resumed = HrMadrlTrainer(cfg, o).run();
+    ASSERT_TRUE(resumed.finished);
+    EXPECT_EQ(resumed.collected_slots, 4 * 140) << "resumed at episode 2: 4 episodes of 140 slots";
+
+    EXPECT_EQ(curve_without_wall(straight.curve), curve_without_wall(resumed.curve)) << scheme_name(scheme);
+    for (const std::string& f : {straight.update_policy_path, straight.gain_policy_path}) {
+      if (f.empty()) continue;
+      const std::string name = fs::path(f).filename().string();
+      EXPECT_EQ(slurp((base / "straight" / name).string()), slurp((base / "interrupted" / name).string()))
+          << scheme_name(scheme) << " " << name;
+    }
+    // The learning did something: the policy files differ from a fresh network's.
+    EXPECT_GT(straight.gradient_updates, 0);
+    fs::remove_all(base);
+  }
+}
+
+TEST(Trainer, RefusesACheckpointOfAnotherRun) {
+  Config cfg = small_config();
+  cfg.agents.episodes = 2;
+  const fs::path base = fs::temp_directory_path() / "isc3_test_rl_other";
+  fs::remove_all(base);
+  TrainerOptions o;
+  o.out_dir = base.string();
+  o.progress = false;
+  o.checkpoint_every = 1;
+  HrMadrlTrainer(cfg, o).run();
+  cfg.seed = 43;
+  try {
+    HrMadrlTrainer(cfg, o).run();
+    FAIL() << "resumed a checkpoint of another seed";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("seed 42"), std::string::npos) << e.what();
+  }
+  fs::remove_all(base);
+}

@@ -69,4 +69,19 @@ struct TrainBaselineArgs {
 int train_baseline(const Global& g, const TrainBaselineArgs& a);
 int baselines_list();
 
+// `isc3 train hr-madrl|case3|case5|case6|case7` (capi/cli/cmd_train_rl.cpp, docs/rl.md).
+struct TrainRlArgs {
+  std::string scheme;                  // hr-madrl | case3 | case5 | case6 | case7
+  std::string out_dir;                 // default out/rl/<scheme>
+  std::optional<int64_t> episodes;     // default [agents] episodes
+  std::optional<uint64_t> seed;
+  std::optional<std::string> trajectories;  // training data (default env.trajectories)
+  int64_t checkpoint_every = 10;
+  bool fresh = false;                  // ignore an existing checkpoint
+  int eval_episodes = 4;               // per PSNR after training; 0: no evaluation
+  std::string eval_trajectories;       // held-out data (default: the training source)
+  std::vector<double> eval_psnr{20.0, 30.0};
+};
+int train_rl(const Global& g, const TrainRlArgs& a);
+
 }  // namespace isc3::cli

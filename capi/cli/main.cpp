@@ -51,6 +51,27 @@ int main(int argc, char** argv) {
   demo->add_option("--seed", da.seed, "seed (default: the config's seed)");
   demo->add_flag("--quick", da.quick, "a small run (for smoke tests)");
 
+  // train: reinforcement learning of the agents (docs/rl.md)
+  auto* train = app.add_subcommand("train", "train models: the HR-MADRL agents and the learned baselines");
+  train->require_subcommand(1);
+  cli::TrainRlArgs ta;
+  std::vector<CLI::App*> train_rl_cmds;
+  for (const char* scheme : {"hr-madrl", "case3", "case5", "case6", "case7"}) {
+    auto* t = train->add_subcommand(scheme, std::string("reinforcement learning (paper Algorithm 3) of ") + scheme);
+    t->add_option("--config", g.config_path, "TOML configuration file")->check(CLI::ExistingFile);
+    t->add_option("--out", ta.out_dir, "output directory (default out/rl/<scheme>)");
+    t->add_option("--episodes", ta.episodes, "episodes (default [agents] episodes)")->check(CLI::Range(int64_t{1}, int64_t{10000000}));
+    t->add_option("--seed", ta.seed, "seed (default: the config's seed)");
+    t->add_option("--trajectories", ta.trajectories, "training trajectories: \"synthetic\", a CSV file or directory");
+    t->add_option("--checkpoint-every", ta.checkpoint_every, "episodes between checkpoints")->check(CLI::Range(int64_t{1}, int64_t{1000000}));
+    t->add_flag("--fresh", ta.fresh, "start over even if a checkpoint exists");
+    t->add_option("--eval-episodes", ta.eval_episodes, "evaluation episodes per PSNR after training (0: none)")->check(CLI::Range(0, 100000));
+    t->add_option("--eval-trajectories", ta.eval_trajectories, "held-out trajectories for the evaluation");
+    t->add_option("--eval-psnr", ta.eval_psnr, "evaluation PSNRs in dB");
+    t->callback([&ta, scheme] { ta.scheme = scheme; });
+    train_rl_cmds.push_back(t);
+  }
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -75,6 +96,8 @@ int main(int argc, char** argv) {
     if (gen->parsed()) return cli::data_generate(g, ga);
     if (stats->parsed()) return cli::data_stats(g, stat_files, stats_json);
     if (demo->parsed()) return cli::demo(g, da);
+    for (auto* t : train_rl_cmds)
+      if (t->parsed()) return cli::train_rl(g, ta);
   } catch (const Error& e) {
     std::fprintf(stderr, "isc3: %s\n", e.what());
     return 1;

@@ -67,7 +67,8 @@ int demo(const Global& g, const DemoArgs& a) {
     const std::string png = out + "/trajectory.png";
     const std::string cmd = "/usr/bin/python3 " + shell_quote(scripts_dir() + "/plot_trajectory.py") +
                             " " + shell_quote(csv) + " --out " + shell_quote(png) + " --seconds 10";
-    if (std::system(cmd.c_str()) == 0) std::printf("      trajectory plot -> %s\n", png.c_str());
+    std::fflush(stdout);
+    if (std::system((cmd + " >/dev/null").c_str()) == 0) std::printf("      trajectory plot -> %s\n", png.c_str());
     else std::printf("      trajectory plot failed (is python3-matplotlib installed? scripts/install-deps.sh)\n");
   }
 

@@ -1,5 +1,6 @@
 #include "agents/policy_models.hpp"
 
+#include <optional>
 #include <algorithm>
 #include <cmath>
 

@@ -150,7 +150,7 @@ PpoStats Ppo::update(const PpoRollout& ro, Rng& rng) {
       {
         const Mat logits = pi_u_.forward(su);
         Mat ratio(1, B), dlogits(2, B);
-        std::vector<double> p1(size_t(B)), lpa(size_t(B));
+        std::vector<double> p1(static_cast<size_t>(B)), lpa(static_cast<size_t>(B));
         double kl = 0;
         for (Eigen::Index j = 0; j < B; ++j) {
           const size_t t = order[start + size_t(j)];
@@ -193,7 +193,7 @@ PpoStats Ppo::update(const PpoRollout& ro, Rng& rng) {
         const double ls = log_std();
         const double sigma = std::exp(ls);
         Mat ratio(1, B);
-        std::vector<double> z(size_t(B));
+        std::vector<double> z(static_cast<size_t>(B));
         double kl = 0;
         for (Eigen::Index j = 0; j < B; ++j) {
           const size_t t = order[start + size_t(j)];

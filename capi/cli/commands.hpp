@@ -84,4 +84,18 @@ struct TrainRlArgs {
 };
 int train_rl(const Global& g, const TrainRlArgs& a);
 
+// `isc3 train sfe` / `isc3 train sfr`: the semantic modules (docs/si.md).
+struct TrainSiArgs {
+  std::string data_dir;             // dataset with train/ and test/ (isc3 data generate)
+  std::string out;                  // model file; checkpoint at out + ".ckpt", curve at *.loss.csv
+  std::optional<uint64_t> seed;
+  std::optional<int64_t> steps;     // default [sfe] / [sfr] steps
+  int64_t stop_after = 0;           // stop after this many steps (checkpointed), to resume later
+  bool restart = false;             // ignore an existing checkpoint
+  bool plot = false;                // PNG of the loss curve
+  bool no_eval = false;             // sfr: skip the horizon table
+};
+int train_sfe(const Global& g, const TrainSiArgs& a);
+int train_sfr(const Global& g, const TrainSiArgs& a);
+
 }  // namespace isc3::cli

@@ -71,6 +71,21 @@ int main(int argc, char** argv) {
     t->callback([&ta, scheme] { ta.scheme = scheme; });
     train_rl_cmds.push_back(t);
   }
+  // train sfe / sfr: the semantic modules (docs/si.md)
+  cli::TrainSiArgs si;
+  auto* train_sfe = train->add_subcommand("sfe", "train the SFE (MINE statistics network, paper Algorithm 1)");
+  auto* train_sfr = train->add_subcommand("sfr", "train the SFR (LSTM encoder-decoder, paper Algorithm 2)");
+  for (auto* t : {train_sfe, train_sfr}) {
+    t->add_option("--config", g.config_path, "TOML configuration file")->check(CLI::ExistingFile);
+    t->add_option("--data", si.data_dir, "dataset directory with train/ and test/ (isc3 data generate)")->required()->check(CLI::ExistingDirectory);
+    t->add_option("--out", si.out, "output model file (.isc3nn)")->required();
+    t->add_option("--seed", si.seed, "seed (default: the config's seed)");
+    t->add_option("--steps", si.steps, "training steps (default [sfe]/[sfr] steps)")->check(CLI::Range(int64_t{1}, int64_t{100000000}));
+    t->add_option("--stop-after", si.stop_after, "stop after this many steps of this run (checkpointed; rerun resumes)")->check(CLI::Range(int64_t{1}, int64_t{100000000}));
+    t->add_flag("--restart", si.restart, "ignore an existing checkpoint");
+    t->add_flag("--plot", si.plot, "write a PNG of the loss curve (scripts/plot_training.py)");
+  }
+  train_sfr->add_flag("--no-eval", si.no_eval, "skip the prediction-error table on the test split");
 
   try {
     app.parse(argc, argv);
@@ -98,6 +113,8 @@ int main(int argc, char** argv) {
     if (demo->parsed()) return cli::demo(g, da);
     for (auto* t : train_rl_cmds)
       if (t->parsed()) return cli::train_rl(g, ta);
+    if (train_sfe->parsed()) return cli::train_sfe(g, si);
+    if (train_sfr->parsed()) return cli::train_sfr(g, si);
   } catch (const Error& e) {
     std::fprintf(stderr, "isc3: %s\n", e.what());
     return 1;

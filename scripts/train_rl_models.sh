@@ -17,12 +17,15 @@ for scheme in ${SCHEMES:-hr-madrl case5 case3 case6 case7}; do
   start=$(date +%s)
   cmd=("$BIN" train "$scheme" --seed "$SEED" --trajectories "$DATA/train" --eval-trajectories "$DATA/test"
        --eval-episodes "$EVAL_EPISODES" --out "$OUT/$scheme" ${EXTRA_ARGS:-})
-  "${cmd[@]}" | tee "$OUT/$scheme/train.log" || { mkdir -p "$OUT/$scheme"; "${cmd[@]}" | tee "$OUT/$scheme/train.log"; }
+  mkdir -p "$OUT/$scheme"
+  "${cmd[@]}" | tee "$OUT/$scheme/train.log"
   secs=$(( $(date +%s) - start ))
   /usr/bin/python3 scripts/plot_rl.py "$OUT/$scheme/curve.csv" "$OUT/$scheme/curve.png" || true
   for f in "$OUT/$scheme/${scheme}"_update.isc3nn "$OUT/$scheme/${scheme}"_gain.isc3nn; do
-    [ -f "$f" ] && cp "$f" assets/models/
+    if [ -f "$f" ]; then cp "$f" assets/models/; fi
   done
+  cp "$OUT/$scheme/curve.csv" "assets/models/${scheme}.curve.csv"
+  if [ -f "$OUT/$scheme/curve.png" ]; then cp "$OUT/$scheme/curve.png" "assets/models/${scheme}.curve.png"; fi
   card="assets/models/${scheme}.md"
   {
     echo "# Model card: ${scheme}"
@@ -42,7 +45,7 @@ for scheme in ${SCHEMES:-hr-madrl case5 case3 case6 case7}; do
     echo "Last line of training:"
     echo
     echo '```'
-    grep '^train ' "$OUT/$scheme/train.log" | tail -1
+    grep '^train ' "$OUT/$scheme/train.log" | tail -1 || true
     echo '```'
   } > "$card"
   echo "wrote $card"

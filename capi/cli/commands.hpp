@@ -26,6 +26,7 @@ struct DataGenerateArgs {
 };
 int data_generate(const Global& g, const DataGenerateArgs& a);
 int data_stats(const Global& g, const std::vector<std::string>& files, bool json);
+int data_resample(const Global& g, const std::string& in, const std::string& out, double rate_hz);
 
 int config_defaults();
 int config_check(const Global& g);
@@ -36,6 +37,35 @@ struct DemoArgs {
   bool quick = false;  // smaller data, for CI smoke runs
 };
 int demo(const Global& g, const DemoArgs& a);
+
+// `isc3 train hr-madrl|case3|case5|case6|case7` (capi/cli/cmd_train_rl.cpp, docs/rl.md).
+struct TrainRlArgs {
+  std::string scheme;                  // hr-madrl | case3 | case5 | case6 | case7
+  std::string out_dir;                 // default out/rl/<scheme>
+  std::optional<int64_t> episodes;     // default [agents] episodes
+  std::optional<uint64_t> seed;
+  std::optional<std::string> trajectories;  // training data (default env.trajectories)
+  int64_t checkpoint_every = 10;
+  bool fresh = false;                  // ignore an existing checkpoint
+  int eval_episodes = 4;               // per PSNR after training; 0: no evaluation
+  std::string eval_trajectories;       // held-out data (default: the training source)
+  std::vector<double> eval_psnr{20.0, 30.0};
+};
+int train_rl(const Global& g, const TrainRlArgs& a);
+
+// `isc3 train sfe` / `isc3 train sfr`: the semantic modules (docs/si.md).
+struct TrainSiArgs {
+  std::string data_dir;             // dataset with train/ and test/ (isc3 data generate)
+  std::string out;                  // model file; checkpoint at out + ".ckpt", curve at *.loss.csv
+  std::optional<uint64_t> seed;
+  std::optional<int64_t> steps;     // default [sfe] / [sfr] steps
+  int64_t stop_after = 0;           // stop after this many steps (checkpointed), to resume later
+  bool restart = false;             // ignore an existing checkpoint
+  bool plot = false;                // PNG of the loss curve
+  bool no_eval = false;             // sfr: skip the horizon table
+};
+int train_sfe(const Global& g, const TrainSiArgs& a);
+int train_sfr(const Global& g, const TrainSiArgs& a);
 
 // `isc3 eval`, `isc3 report`, `isc3 sweep`, `isc3 train scpc|semccc`, `isc3 baselines`
 // (capi/cli/cmd_eval.cpp; docs/baselines.md, docs/results.md, docs/cluster.md).
@@ -68,34 +98,5 @@ struct TrainBaselineArgs {
 };
 int train_baseline(const Global& g, const TrainBaselineArgs& a);
 int baselines_list();
-
-// `isc3 train hr-madrl|case3|case5|case6|case7` (capi/cli/cmd_train_rl.cpp, docs/rl.md).
-struct TrainRlArgs {
-  std::string scheme;                  // hr-madrl | case3 | case5 | case6 | case7
-  std::string out_dir;                 // default out/rl/<scheme>
-  std::optional<int64_t> episodes;     // default [agents] episodes
-  std::optional<uint64_t> seed;
-  std::optional<std::string> trajectories;  // training data (default env.trajectories)
-  int64_t checkpoint_every = 10;
-  bool fresh = false;                  // ignore an existing checkpoint
-  int eval_episodes = 4;               // per PSNR after training; 0: no evaluation
-  std::string eval_trajectories;       // held-out data (default: the training source)
-  std::vector<double> eval_psnr{20.0, 30.0};
-};
-int train_rl(const Global& g, const TrainRlArgs& a);
-
-// `isc3 train sfe` / `isc3 train sfr`: the semantic modules (docs/si.md).
-struct TrainSiArgs {
-  std::string data_dir;             // dataset with train/ and test/ (isc3 data generate)
-  std::string out;                  // model file; checkpoint at out + ".ckpt", curve at *.loss.csv
-  std::optional<uint64_t> seed;
-  std::optional<int64_t> steps;     // default [sfe] / [sfr] steps
-  int64_t stop_after = 0;           // stop after this many steps (checkpointed), to resume later
-  bool restart = false;             // ignore an existing checkpoint
-  bool plot = false;                // PNG of the loss curve
-  bool no_eval = false;             // sfr: skip the horizon table
-};
-int train_sfe(const Global& g, const TrainSiArgs& a);
-int train_sfr(const Global& g, const TrainSiArgs& a);
 
 }  // namespace isc3::cli

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include "capi/cli/commands.hpp"
+#include "capi/cli/simulate.hpp"
 #include "core/error.hpp"
 #include "core/progress.hpp"
 #include "isc3_paths.hpp"
@@ -43,6 +44,13 @@ int main(int argc, char** argv) {
   bool stats_json = false;
   stats->add_option("files", stat_files, "CSV files or directories")->required();
   stats->add_flag("--json", stats_json, "print JSON instead of a table");
+
+  auto* resample = data->add_subcommand("resample", "resample a recording to the slot rate (cubic interpolation)");
+  std::string rs_in, rs_out;
+  double rs_rate = 120.0;
+  resample->add_option("in", rs_in, "input CSV (t,x,y,z)")->required()->check(CLI::ExistingFile);
+  resample->add_option("out", rs_out, "output CSV")->required();
+  resample->add_option("--rate", rs_rate, "output rate (Hz)")->capture_default_str()->check(CLI::Range(1.0, 100000.0));
 
   // demo: the main job
   auto* demo = app.add_subcommand("demo", "the main job on built-in defaults: data, models, evaluation, pictures");
@@ -87,6 +95,62 @@ int main(int argc, char** argv) {
   }
   train_sfr->add_flag("--no-eval", si.no_eval, "skip the prediction-error table on the test split");
 
+  // eval / report / sweep / train scpc|semccc / baselines (capi/cli/cmd_eval.cpp, docs/baselines.md)
+  cli::EvalArgs ea;
+  auto* eval = app.add_subcommand("eval", "evaluate schemes: one row per (scheme, PSNR, seed, trajectory), summary with 95 % CIs");
+  eval->add_option("--schemes", ea.schemes, "comma list of schemes (isc3 baselines list) or all")->capture_default_str();
+  eval->add_option("--psnr", ea.psnr, "comma list of PSNRs in dB")->capture_default_str();
+  eval->add_option("--trajectories", ea.trajectories, "trajectory CSV files or directories")->required();
+  eval->add_option("--seeds", ea.seeds, "seeds per (scheme, PSNR, trajectory)")->check(CLI::Range(1, 100000))->capture_default_str();
+  eval->add_option("--out", ea.out, "results CSV (also <stem>.summary.csv)")->capture_default_str();
+  eval->add_option("--slots", ea.slots, "slots per episode (default [episode] length_slots; 0: whole files)");
+  eval->add_option("--models", ea.models_dir, "models directory (default assets/models)");
+  eval->add_option("--threads", ea.threads, "worker threads")->check(CLI::Range(1, 64));
+  eval->add_option("--seed", ea.seed, "first seed (default: the config's seed)");
+  eval->add_option("--traces", ea.traces_dir, "write per-slot traces (seed 0, first trajectory) at --trace-psnr here");
+  eval->add_option("--trace-psnr", ea.trace_psnr, "PSNR of the traces in dB")->capture_default_str();
+  eval->add_option("--tune", ea.tune, "tuning mode: sweep one parameter of this scheme (error versus DC curve)");
+  eval->add_option("--param", ea.tune_param, "tuning: the parameter (e.g. k, delta, thr)");
+  eval->add_option("--values", ea.tune_values, "tuning: comma list of values");
+  eval->add_flag("--strict", ea.strict, "fail when a learned scheme's model files are missing");
+  cli::ReportArgs ra;
+  auto* report = app.add_subcommand("report", "figures (PNG) and a Markdown report from a results CSV");
+  report->add_option("--results", ra.results, "results CSV of isc3 eval or sweep")->required()->check(CLI::ExistingFile);
+  report->add_option("--out", ra.out_dir, "output directory")->required();
+  report->add_option("--models", ra.models_dir, "models directory with training curves (default assets/models)");
+  report->add_option("--traces", ra.traces_dir, "trace directory of isc3 eval --traces (default <results dir>/traces)");
+  report->add_option("--tuning", ra.tuning, "tuning CSV of isc3 eval --tune (error versus DC curve)");
+  std::string sweep_path;
+  auto* sweep = app.add_subcommand("sweep", "run a sweep file's grid, split over MPI ranks (mpirun -np N isc3 sweep FILE)");
+  sweep->add_option("file", sweep_path, "sweep TOML file (docs/cluster.md)")->required()->check(CLI::ExistingFile);
+  cli::TrainBaselineArgs tb;
+  std::vector<CLI::App*> train_baseline_cmds;
+  for (const char* b : {"scpc", "semccc"}) {
+    auto* t = train->add_subcommand(b, std::string("train the ") + b + " baseline (docs/baselines.md)");
+    t->add_option("--config", g.config_path, "TOML configuration file")->check(CLI::ExistingFile);
+    t->add_option("--data", tb.data_dir, "dataset directory with train/ (isc3 data generate)")->required()->check(CLI::ExistingDirectory);
+    t->add_option("--out", tb.out, "output model file (.json; a model card .md is written next to it)")->required();
+    t->add_option("--seed", tb.seed, "seed (default: the config's seed)");
+    t->add_option("--steps", tb.steps, "training steps (semccc)")->check(CLI::Range(int64_t{1}, int64_t{10000000}));
+    t->callback([&tb, b] { tb.scheme = b; });
+    train_baseline_cmds.push_back(t);
+  }
+  auto* baselines = app.add_subcommand("baselines", "list the schemes that eval knows");
+
+  // render: simulate a scheme on a trajectory and draw it
+  auto* render = app.add_subcommand("render", "simulate a scheme on a trajectory and render it (MP4 video or PNG)");
+  cli::RenderCommandArgs rca;
+  render->add_option("--trajectory", rca.trajectory, "trajectory CSV (t,x,y,z in s and Touch mm)")->required()->check(CLI::ExistingFile);
+  render->add_option("--scheme", rca.scheme, "scheme name (see `isc3 baselines`)")->capture_default_str();
+  render->add_option("--psnr", rca.psnr_db, "PSNR of the link (dB)")->capture_default_str()->check(CLI::Range(-20.0, 120.0));
+  render->add_option("--out", rca.out, "output .mp4 (video) or .png (last slot)")->required();
+  render->add_option("--size", rca.size, "frame size WxH")->capture_default_str();
+  render->add_option("--fps", rca.fps, "video frames per second")->capture_default_str()->check(CLI::Range(1.0, 240.0));
+  render->add_option("--seconds", rca.seconds, "only the first seconds of the trajectory (0: all)")->check(CLI::Range(0.0, 1e6));
+  render->add_option("--meshes", rca.meshes_dir, "directory of the official Franka meshes (visual/*.dae)")->check(CLI::ExistingDirectory);
+  render->add_option("--seed", rca.seed, "seed (default: the config's seed)");
+  render->add_flag("--anti-alias", rca.anti_alias, "4x multisampling");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -110,11 +174,19 @@ int main(int argc, char** argv) {
     }
     if (gen->parsed()) return cli::data_generate(g, ga);
     if (stats->parsed()) return cli::data_stats(g, stat_files, stats_json);
+    if (resample->parsed()) return cli::data_resample(g, rs_in, rs_out, rs_rate);
     if (demo->parsed()) return cli::demo(g, da);
+    if (render->parsed()) return cli::render_command(g, rca);
     for (auto* t : train_rl_cmds)
       if (t->parsed()) return cli::train_rl(g, ta);
     if (train_sfe->parsed()) return cli::train_sfe(g, si);
     if (train_sfr->parsed()) return cli::train_sfr(g, si);
+    if (eval->parsed()) return cli::eval(g, ea);
+    if (report->parsed()) return cli::report(g, ra);
+    if (sweep->parsed()) return cli::sweep(g, sweep_path);
+    for (auto* t : train_baseline_cmds)
+      if (t->parsed()) return cli::train_baseline(g, tb);
+    if (baselines->parsed()) return cli::baselines_list();
   } catch (const Error& e) {
     std::fprintf(stderr, "isc3: %s\n", e.what());
     return 1;

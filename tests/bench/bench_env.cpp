@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "envs/teleop_env.hpp"
+#include "isc3/isc3.h"
 #include "envs/vector_env.hpp"
 
 using namespace isc3;
@@ -57,6 +58,31 @@ void BM_VectorEnvSlot(benchmark::State& st) {
   st.counters["env-slots/s"] = benchmark::Counter(double(st.iterations()) * n, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_VectorEnvSlot)->Args({2, 1})->Args({2, 2})->Args({8, 1})->Args({8, 2})->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// The same slot through the C ABI (libisc3.so): handle lookup, checks, copies.
+void BM_CApiSlot(benchmark::State& st) {
+  isc3_env_id env;
+  if (isc3_env_create_toml("[env]\npsnr_mode = \"fixed\"\n", &env) != ISC3_OK) {
+    st.SkipWithError(isc3_last_error());
+    return;
+  }
+  float uo[3], go[5];
+  isc3_step_info info;
+  isc3_env_reset(env, 1, uo);
+  long i = 0;
+  for (auto _ : st) {
+    if (info.terminated || info.truncated) {
+      st.PauseTiming();
+      isc3_env_reset(env, ++i, uo);
+      info.terminated = info.truncated = 0;
+      st.ResumeTiming();
+    }
+    isc3_env_step(env, int(i++ % 3 == 0), 0.0f, &info, uo, go);
+  }
+  isc3_env_destroy(env);
+  st.counters["slots/s"] = benchmark::Counter(double(st.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_CApiSlot)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 }  // namespace
 

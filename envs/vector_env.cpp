@@ -102,7 +102,7 @@ void VectorEnv::reset(uint64_t seed, float* update_obs) {
 
 void VectorEnv::step_update(const int32_t* a, float* gain_obs) {
   const int n = size();
-  run_all(pool_, n, [&](int i) {
+  run_all(serial_, n, [&](int i) {
     TeleopEnv& e = *envs_[size_t(i)];
     if (!e.update_policy() && !a) throw Error("vector env: the update agent is external and no actions were given");
     const int ai = e.update_policy() ? *e.builtin_update_action() : a[i];

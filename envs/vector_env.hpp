@@ -49,6 +49,9 @@ class VectorEnv {
   std::vector<long> episodes_;
   uint64_t seed_ = 0;
   ThreadPool pool_;
+  // Phase 1 (channel, SFE, receiver) costs a few microseconds per env, less than waking the pool:
+  // it runs on the calling thread; phase 2 (the physics) runs on the pool.
+  ThreadPool serial_{1};
 };
 
 void write_update_obs(const UpdateObs& o, float* out);

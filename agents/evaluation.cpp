@@ -25,15 +25,6 @@ namespace {
 
 std::string stem_of(const std::string& path) { return fs::path(path).stem().string(); }
 
-Trajectory load_at_slot_rate(const std::string& path, double slot_hz) {
-  Trajectory t = read_trajectory_csv(path);
-  if (t.size() >= 2) {
-    const double rate = double(t.size() - 1) / t.duration_s();
-    if (std::abs(rate - slot_hz) > 1e-3 * slot_hz) t = resample(t, slot_hz);
-  }
-  if (t.size() < 2) throw Error(path + ": trajectory has fewer than 2 samples");
-  return t;
-}
 
 // The env seed of a row: from the seed and the trajectory's name only (not the scheme, the PSNR or
 // who runs it), so schemes are compared on the same noise and any split of the grid agrees.
@@ -126,7 +117,7 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
   std::vector<Trajectory> trajs;
   std::vector<std::string> names;
   for (const auto& p : req.trajectory_paths) {
-    trajs.push_back(load_at_slot_rate(p, req.cfg.time.slot_hz));
+    trajs.push_back(read_trajectory_at_rate(p, req.cfg.time.slot_hz));
     names.push_back(stem_of(p));
   }
   const int64_t slots = req.slots < 0 ? req.cfg.episode.length_slots : req.slots;

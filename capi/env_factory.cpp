@@ -25,14 +25,10 @@ EnvSetup setup_from_config(const Config& cfg) {
 EnvSetup setup_from_def(const isc3_env_def& def) {
   Config cfg;
   try {
-    if (def.config_path && *def.config_path) cfg = Config::from_file(def.config_path);
-    if (def.config_toml) {
-      // TOML text applies on top of the file: parse the file's resolved form with the text appended
-      // would duplicate keys, so a text with a file is merged key by key through a second parse.
-      if (def.config_path && *def.config_path)
-        throw Error("give config_path or config_toml, not both");
-      cfg = Config::from_toml(def.config_toml, "config_toml");
-    }
+    const bool have_path = def.config_path && *def.config_path;
+    if (have_path && def.config_toml) throw Error("give config_path or config_toml, not both");
+    if (have_path) cfg = Config::from_file(def.config_path);
+    if (def.config_toml) cfg = Config::from_toml(def.config_toml, "config_toml");
     if (def.psnr_db > -1000) {
       if (!std::isfinite(def.psnr_db) || def.psnr_db < -20 || def.psnr_db > 120)
         throw Error("def.psnr_db = " + std::to_string(def.psnr_db) + " is out of range [-20, 120]");

@@ -260,6 +260,18 @@ void write_trajectory_csv(const std::string& path, const Trajectory& traj) {
   write_file_atomic(path, format_trajectory_csv(traj));
 }
 
+Trajectory at_rate(Trajectory in, double rate_hz) {
+  if (in.size() < 2) return in;
+  const double rate = double(in.size() - 1) / in.duration_s();
+  return std::abs(rate - rate_hz) > 1e-3 * rate_hz ? resample(in, rate_hz) : in;
+}
+
+Trajectory read_trajectory_at_rate(const std::string& path, double rate_hz) {
+  Trajectory t = at_rate(read_trajectory_csv(path), rate_hz);
+  if (t.size() < 2) throw Error(path + ": trajectory has fewer than 2 samples");
+  return t;
+}
+
 Trajectory resample(const Trajectory& in, double rate_hz) {
   if (!(rate_hz > 0) || !std::isfinite(rate_hz)) throw Error("resample: rate must be > 0 Hz, got " + std::to_string(rate_hz));
   if (in.size() < 2) return in;

@@ -43,6 +43,10 @@ void write_trajectory_csv(const std::string& path, const Trajectory& traj);
 // Lagrange (cubic) interpolation on the possibly non-uniform input times; 2-3 samples fall back to
 // linear. No anti-alias filter: pen motion has next to no energy above 30 Hz (docs/data.md).
 Trajectory resample(const Trajectory& in, double rate_hz = 120.0);
+// `in` itself when its mean rate is already rate_hz (within 0.1 %), else resample(in, rate_hz).
+Trajectory at_rate(Trajectory in, double rate_hz);
+// Reads a CSV file and brings it to rate_hz; throws isc3::Error if it has fewer than 2 samples.
+Trajectory read_trajectory_at_rate(const std::string& path, double rate_hz);
 // Read `in_path`, resample to rate_hz, write `out_path` atomically. A bad input throws before
 // anything is written.
 void resample_trajectory_file(const std::string& in_path, const std::string& out_path, double rate_hz = 120.0);

@@ -31,13 +31,7 @@ TrajectorySource::TrajectorySource(const Config& cfg, const std::string& spec) :
     throw Error("env.trajectories = \"" + spec + "\": not \"synthetic\", a CSV file or a directory");
   }
   for (const auto& p : paths) {
-    Trajectory t = read_trajectory_csv(p);
-    if (t.size() >= 2) {
-      const double rate = double(t.size() - 1) / t.duration_s();
-      if (std::abs(rate - cfg.time.slot_hz) > 1e-3 * cfg.time.slot_hz) t = resample(t, cfg.time.slot_hz);
-    }
-    if (t.size() < 2) throw Error(p + ": trajectory has fewer than 2 samples");
-    files_.push_back(std::move(t));
+    files_.push_back(read_trajectory_at_rate(p, cfg.time.slot_hz));
   }
 }
 

@@ -13,11 +13,7 @@ SimulatedRun simulate_scheme(const Config& cfg_in, const std::string& scheme, do
                              uint64_t seed, const std::string& models_dir) {
   SchemeBuild build = build_scheme(scheme, cfg_in, models_dir.empty() ? default_models_dir() : models_dir);
   Config cfg = build.cfg;
-  Trajectory traj = traj_in;
-  if (traj.size() >= 2) {
-    const double rate = double(traj.size() - 1) / traj.duration_s();
-    if (std::abs(rate - cfg.time.slot_hz) > 1e-3 * cfg.time.slot_hz) traj = resample(traj, cfg.time.slot_hz);
-  }
+  const Trajectory traj = at_rate(traj_in, cfg.time.slot_hz);
   cfg.episode.length_slots = static_cast<int64_t>(traj.size());
   cfg.episode.max_steps = 0;
   TeleopEnv env(cfg, std::make_shared<TrajectorySource>(cfg, "synthetic"));

@@ -63,7 +63,8 @@ typedef struct isc3_env_def {
   int abi_version;          /* ISC3_ABI_VERSION of the caller's header: checked at create */
   size_t struct_size;       /* sizeof(isc3_env_def) of the caller: checked at create */
   const char* config_toml;  /* TOML text (see `isc3 config --defaults`); NULL: defaults. Copied. */
-  const char* config_path;  /* TOML file read before config_toml is applied; NULL: none. */
+  const char* config_path;  /* a TOML file instead of config_toml (giving both is ISC3_ERR_CONFIG);
+                               NULL: none. */
   double psnr_db;           /* > -1000: fixed PSNR (dB) for every episode, overriding [env] psnr_mode;
                                default -1e9 (use the config). Range [-20, 120]. */
   int64_t episode_slots;    /* > 0: slots per episode, overriding [episode] length_slots; default 0 */

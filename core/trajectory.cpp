@@ -277,6 +277,13 @@ Trajectory resample(const Trajectory& in, double rate_hz) {
   if (in.size() < 2) return in;
   const size_t n = in.size();
   const double t0 = in.t_s.front(), span = in.t_s.back() - t0;
+  // At most a day of samples at 120 Hz (about 330 MB): a file whose times span years (e.g. a typo
+  // "06016667" for "0.016667", found by fuzzing) is an error, not an allocation of all memory.
+  constexpr double kMaxResampledSamples = 1.0e7;
+  if (!(span * rate_hz < kMaxResampledSamples))
+    throw Error("resample: the trajectory spans " + std::to_string(span) + " s, " + std::to_string(span * rate_hz) +
+                " samples at " + std::to_string(rate_hz) + " Hz; more than the " +
+                std::to_string(int64_t(kMaxResampledSamples)) + " allowed (are the times in seconds?)");
   const auto count = static_cast<size_t>(std::floor(span * rate_hz + 1e-9)) + 1;
   Trajectory out;
   out.reserve(count);

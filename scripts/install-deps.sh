@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs every Debian package isc3 needs. Idempotent, non-interactive, one `apt-get update`.
-# Usage: scripts/install-deps.sh [--optional]
-#   --optional  also installs the comparison/oracle packages (libtorch, MuJoCo, clang fuzzer runtime).
+# Usage: scripts/install-deps.sh [--optional | --reliability]
+#   --optional     also installs the comparison/oracle packages (libtorch, MuJoCo, clang fuzzer runtime).
+#   --reliability  also installs what scripts/fuzz.sh and scripts/soak.sh need (clang, libFuzzer, valgrind).
 # Nothing is downloaded from anywhere but Debian's archive.
 set -euo pipefail
 
@@ -16,8 +17,11 @@ optional=(
   libtorch-dev libopenblas0-pthread libmujoco-dev libqhull-dev libclang-rt-14-dev clang-14 valgrind
 )
 
+reliability=(clang-14 libclang-rt-14-dev valgrind)
+
 want=("${core[@]}")
 if [[ "${1:-}" == "--optional" ]]; then want+=("${optional[@]}"); fi
+if [[ "${1:-}" == "--reliability" ]]; then want+=("${reliability[@]}"); fi
 
 missing=()
 for p in "${want[@]}"; do

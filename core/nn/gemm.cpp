@@ -285,8 +285,9 @@ void gemm_f32_avx2(int m, int n, int k, const float* a, long a_rs, long a_cs, co
 }
 
 template <typename S>
-void gemm(bool accumulate, const Eigen::Ref<const MatX<S>>& a, bool trans_a, const Eigen::Ref<const MatX<S>>& b,
-          bool trans_b, Eigen::Ref<MatX<S>> c) {
+void gemm(bool accumulate, const Eigen::Ref<const MatX<S>, 0, Eigen::OuterStride<>>& a, bool trans_a,
+          const Eigen::Ref<const MatX<S>, 0, Eigen::OuterStride<>>& b, bool trans_b,
+          Eigen::Ref<MatX<S>, 0, Eigen::OuterStride<>> c) {
   if constexpr (std::is_same_v<S, float>) {
     if (has_avx2_fma()) {
       const int m = int(c.rows()), n = int(c.cols()), k = int(trans_a ? a.rows() : a.cols());
@@ -308,7 +309,7 @@ void gemm(bool accumulate, const Eigen::Ref<const MatX<S>>& a, bool trans_a, con
 }
 
 template <typename S>
-void add_row_sums(const Eigen::Ref<const MatX<S>>& a, Eigen::Ref<MatX<S>> out) {
+void add_row_sums(const Eigen::Ref<const MatX<S>, 0, Eigen::OuterStride<>>& a, Eigen::Ref<MatX<S>, 0, Eigen::OuterStride<>> out) {
   thread_local VecX<S> ones;  // grows to the largest batch seen, then never allocates again
   if (ones.size() < a.cols()) ones.setOnes(a.cols());
   if constexpr (std::is_same_v<S, float>) {

@@ -17,14 +17,18 @@ bool has_avx512f();
 // The environment variable ISC3_NN_SIMD=0 does the same from the start.
 void set_simd_kernels_enabled(bool enabled);
 
+// The stride is spelled out (it is Eigen::Ref's default for a matrix, so the types are unchanged): with
+// the default, dependent stride argument clang 14 mangles these templates one way in the callers and
+// another in the explicit instantiations of gemm.cpp, and clang builds failed to link.
 template <typename S>
-void gemm(bool accumulate, const Eigen::Ref<const MatX<S>>& a, bool trans_a, const Eigen::Ref<const MatX<S>>& b,
-          bool trans_b, Eigen::Ref<MatX<S>> c);
+void gemm(bool accumulate, const Eigen::Ref<const MatX<S>, 0, Eigen::OuterStride<>>& a, bool trans_a,
+          const Eigen::Ref<const MatX<S>, 0, Eigen::OuterStride<>>& b, bool trans_b,
+          Eigen::Ref<MatX<S>, 0, Eigen::OuterStride<>> c);
 
 // out (m x 1) += Σ_j a(:, j): bias gradients. A product with a ones vector, because Eigen's rowwise().sum()
 // of a column-major matrix walks it with a stride.
 template <typename S>
-void add_row_sums(const Eigen::Ref<const MatX<S>>& a, Eigen::Ref<MatX<S>> out);
+void add_row_sums(const Eigen::Ref<const MatX<S>, 0, Eigen::OuterStride<>>& a, Eigen::Ref<MatX<S>, 0, Eigen::OuterStride<>> out);
 
 extern template void add_row_sums<float>(const Eigen::Ref<const MatX<float>>&, Eigen::Ref<MatX<float>>);
 extern template void add_row_sums<double>(const Eigen::Ref<const MatX<double>>&, Eigen::Ref<MatX<double>>);

@@ -157,7 +157,13 @@ void TensorFileReader::parse() {
     if (rows > uint32_t(std::numeric_limits<int>::max()) || cols > uint32_t(std::numeric_limits<int>::max()))
       fail(at + 1, "corrupt: " + where + " has shape " + std::to_string(rows) + "x" + std::to_string(cols));
     at += 9;
-    const uint64_t data_bytes = uint64_t(rows) * uint64_t(cols) * elem;  // < 2^65? no: each < 2^31
+    // rows * cols * elem can exceed 2^64 (each factor < 2^31, elem 8): divide instead of multiplying,
+    // or a wrapped product (e.g. 1073807362 x 2147352580 x 8 = 64 mod 2^64) would pass the check.
+    const uint64_t room = end - at;
+    if (rows != 0 && uint64_t(cols) > room / elem / rows)
+      fail(at, "truncated or corrupt: " + where + " (" + std::to_string(rows) + "x" + std::to_string(cols) +
+                   ") needs more than the " + std::to_string(room) + " bytes that remain");
+    const uint64_t data_bytes = uint64_t(rows) * uint64_t(cols) * elem;  // <= room, so no overflow
     if (data_bytes > end - at)
       fail(at, "truncated or corrupt: " + where + " (" + std::to_string(rows) + "x" + std::to_string(cols) +
                    ") needs " + std::to_string(data_bytes) + " bytes, " + std::to_string(end - at) + " remain");

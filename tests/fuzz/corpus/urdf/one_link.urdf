@@ -1,0 +1,1 @@
+<robot name="r"><link name="base"><inertial><mass value="1"/><origin xyz="0 0 0.1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial><visual><geometry><box size="1 1 1"/></geometry></visual><collision><geometry><sphere radius="0.5"/></geometry></collision></link></robot>

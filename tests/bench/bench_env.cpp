@@ -1,13 +1,20 @@
-// Teleoperation env throughput: slots per second of one env, and of the vector env on 1 and 2
-// threads (scaling ratio printed). Run: build/bin/bench_env [--benchmark_min_time=2]
+// Teleoperation env throughput: slots per second of one env, of the vector env on 1 and 2 threads
+// (two-phase and fused step), of plain threads stepping their own envs without any synchronisation
+// (the ceiling of in-process scaling), and of the C ABI. After the table it prints the 2-thread /
+// 1-thread ratio of each vector case, per repetition.
+// Run: build/bin/bench_env --benchmark_min_time=2 [--benchmark_repetitions=3]
 #include <benchmark/benchmark.h>
 
+#include <cstdio>
+#include <map>
 #include <memory>
+#include <string>
+#include <thread>
 #include <vector>
 
 #include "envs/teleop_env.hpp"
-#include "isc3/isc3.h"
 #include "envs/vector_env.hpp"
+#include "isc3/isc3.h"
 
 using namespace isc3;
 
@@ -25,6 +32,7 @@ std::shared_ptr<const TrajectorySource> source(const Config& c) {
   return s;
 }
 
+// Resets are outside the timing here (the vector cases below include their auto-resets).
 void BM_SingleEnvSlot(benchmark::State& st) {
   const Config c = bench_config();
   TeleopEnv env(c, source(c));
@@ -42,22 +50,68 @@ void BM_SingleEnvSlot(benchmark::State& st) {
 }
 BENCHMARK(BM_SingleEnvSlot)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
-// n envs stepped together; counts env-slots per second.
-void BM_VectorEnvSlot(benchmark::State& st) {
+// The cost of one episode reset (synthetic trajectory + IK to the start pose).
+void BM_SingleEnvReset(benchmark::State& st) {
+  const Config c = bench_config();
+  TeleopEnv env(c, source(c));
+  uint64_t seed = 1;
+  for (auto _ : st) benchmark::DoNotOptimize(env.reset(seed++));
+}
+BENCHMARK(BM_SingleEnvReset)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// n envs stepped together, auto-resets included; counts env-slots per second.
+void vector_env_slots(benchmark::State& st, bool fused) {
   const Config c = bench_config();
   const int n = int(st.range(0)), threads = int(st.range(1));
   VectorEnv v(n, threads, [&](int) { return std::make_unique<TeleopEnv>(c, source(c)); });
-  std::vector<float> uo(3 * n), go(5 * n), k(n, 0.0f);
-  std::vector<int32_t> a(n, 1);
-  std::vector<SlotInfo> info(n);
+  std::vector<float> uo(static_cast<size_t>(3 * n)), go(static_cast<size_t>(5 * n)), k(static_cast<size_t>(n), 0.0f);
+  std::vector<int32_t> a(static_cast<size_t>(n), 1);
+  std::vector<SlotInfo> info(static_cast<size_t>(n));
   v.reset(7, uo.data());
   for (auto _ : st) {
-    v.step_update(a.data(), go.data());
-    v.step_gain(k.data(), info.data(), uo.data());
+    if (fused) {
+      v.step(a.data(), k.data(), info.data(), uo.data(), go.data());
+    } else {
+      v.step_update(a.data(), go.data());
+      v.step_gain(k.data(), info.data(), uo.data());
+    }
   }
   st.counters["env-slots/s"] = benchmark::Counter(double(st.iterations()) * n, benchmark::Counter::kIsRate);
 }
+void BM_VectorEnvSlot(benchmark::State& st) { vector_env_slots(st, false); }
+void BM_VectorEnvFusedSlot(benchmark::State& st) { vector_env_slots(st, true); }
 BENCHMARK(BM_VectorEnvSlot)->Args({2, 1})->Args({2, 2})->Args({8, 1})->Args({8, 2})->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_VectorEnvFusedSlot)->Args({8, 1})->Args({8, 2})->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// The reference: `threads` std::threads, each stepping its own n / threads envs for 100 slots with
+// no synchronisation at all (joined once per iteration). What a process can get at best.
+void BM_PlainThreadsSlot(benchmark::State& st) {
+  const Config c = bench_config();
+  const int n = int(st.range(0)), threads = int(st.range(1));
+  constexpr int kSlots = 100;
+  std::vector<std::unique_ptr<TeleopEnv>> envs;
+  for (int i = 0; i < n; ++i) {
+    envs.push_back(std::make_unique<TeleopEnv>(c, source(c)));
+    envs.back()->reset(7 + uint64_t(i));
+  }
+  std::vector<long> episodes(static_cast<size_t>(n), 0);
+  auto run = [&](int t) {
+    for (int s = 0; s < kSlots; ++s)
+      for (int i = t * n / threads; i < (t + 1) * n / threads; ++i) {
+        TeleopEnv& e = *envs[size_t(i)];
+        const SlotInfo r = e.step(1, 0.0);
+        if (r.terminated || r.truncated) e.reset(7 + uint64_t(i) + uint64_t(n) * uint64_t(++episodes[size_t(i)]));
+      }
+  };
+  for (auto _ : st) {
+    std::vector<std::thread> others;
+    for (int t = 1; t < threads; ++t) others.emplace_back(run, t);
+    run(0);
+    for (auto& t : others) t.join();
+  }
+  st.counters["env-slots/s"] = benchmark::Counter(double(st.iterations()) * n * kSlots, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PlainThreadsSlot)->Args({8, 1})->Args({8, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The same slot through the C ABI (libisc3.so): handle lookup, checks, copies.
 void BM_CApiSlot(benchmark::State& st) {
@@ -67,7 +121,7 @@ void BM_CApiSlot(benchmark::State& st) {
     return;
   }
   float uo[3], go[5];
-  isc3_step_info info;
+  isc3_step_info info{};
   isc3_env_reset(env, 1, uo);
   long i = 0;
   for (auto _ : st) {
@@ -84,6 +138,51 @@ void BM_CApiSlot(benchmark::State& st) {
 }
 BENCHMARK(BM_CApiSlot)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
+// The console table, then "scaling" lines: for each case run with threads 1 and 2 (same n), the
+// ratio of env-slots/s, repetition by repetition (each pair ran back to back).
+class ScalingReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& r : runs) {
+      if (r.run_type != Run::RT_Iteration || r.error_occurred) continue;
+      const auto it = r.counters.find("env-slots/s");
+      if (it == r.counters.end()) continue;
+      // name: BM_X/n/threads/real_time
+      const std::string name = r.benchmark_name();
+      const size_t p = name.find('/');
+      if (p == std::string::npos) continue;
+      rates_[name.substr(0, p)][name.substr(p)].push_back(it->second.value);
+    }
+  }
+  void Finalize() override {
+    ConsoleReporter::Finalize();
+    std::printf("\nScaling (env-slots/s on 2 threads / on 1 thread, per repetition):\n");
+    for (const auto& [bench, by_args] : rates_)
+      for (const auto& [args, one] : by_args) {
+        const std::string suffix = "/1/real_time";
+        if (args.size() < suffix.size() || args.compare(args.size() - suffix.size(), suffix.size(), suffix) != 0)
+          continue;
+        const std::string two_args = args.substr(0, args.size() - suffix.size()) + "/2/real_time";
+        const auto two = by_args.find(two_args);
+        if (two == by_args.end()) continue;
+        std::printf("  %s%s:", bench.c_str(), args.substr(0, args.size() - suffix.size()).c_str());
+        for (size_t i = 0; i < one.size() && i < two->second.size(); ++i) std::printf(" %.2fx", two->second[i] / one[i]);
+        std::printf("\n");
+      }
+  }
+
+ private:
+  std::map<std::string, std::map<std::string, std::vector<double>>> rates_;
+};
+
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  ScalingReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+  return 0;
+}

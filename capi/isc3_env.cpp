@@ -410,9 +410,29 @@ isc3_status isc3_vec_step_gain(isc3_vec_id id, const float* k, isc3_step_info* i
 
 isc3_status isc3_vec_step(isc3_vec_id id, const int32_t* a, const float* k, isc3_step_info* info, float* update_obs,
                           float* gain_obs) {
-  const isc3_status s = isc3_vec_step_update(id, a, gain_obs);
-  if (s != ISC3_OK) return s;
-  return isc3_vec_step_gain(id, k, info, update_obs);
+  return call("isc3_vec_step", [&] {
+    VectorEnv& v = vec_of(id);
+    // Both phases' checks before anything moves, then one fused pool dispatch (VectorEnv::step).
+    for (int i = 0; i < v.size(); ++i) {
+      TeleopEnv& e = v.env(i);
+      if (e.needs_reset()) throw StateError("env " + std::to_string(i) + " needs a reset: call isc3_vec_reset");
+      if (e.awaiting_gain()) throw StateError("the update actions of this slot were given already: call isc3_vec_step_gain");
+      if (!e.update_policy()) {
+        need(a != nullptr, "a is NULL but the update agent is external");
+        need(a[i] == 0 || a[i] == 1, "a[" + std::to_string(i) + "] = " + std::to_string(a[i]) + " is not 0 or 1");
+      }
+      if (!e.gain_policy()) {
+        need(k != nullptr, "k is NULL but the gain agent is external");
+        need(std::isfinite(k[i]), "k[" + std::to_string(i) + "] is NaN or infinite");
+      }
+    }
+    thread_local std::vector<SlotInfo> rows;  // reused: no allocation per slot
+    rows.resize(size_t(v.size()));
+    v.step(a, k, rows.data(), update_obs, gain_obs);
+    if (info)
+      for (int i = 0; i < v.size(); ++i) fill_info(rows[size_t(i)], info + i);
+    return ISC3_OK;
+  });
 }
 
 }  // extern "C"

@@ -29,6 +29,7 @@ const std::vector<SchemeInfo>& scheme_catalog() {
       {"hr-madrl_ff", "reference", true, "", "the proposed method with the Rx velocity fed forward"},
       {"scpc", "paper", true, "", "SCPC after Meng et al. 2023: learned interval S and horizon H"},
       {"semccc", "paper", true, "thr=2 h=40", "SemCCC after Girgis et al. 2024: Koopman autoencoder predictor, mirrored trigger"},
+      {"every_s_sfr", "reference", true, "s=4", "send every S samples, the Rx's SFR fills in, fixed gain (the SFR alone)"},
       {"deadband_hold", "reference", false, "k=0.02 thr=0.5", "perceptual deadband (Weber fraction k), the Rx holds"},
       {"deadband_pred", "reference", false, "k=0.02 thr=0.5 h=20", "perceptual deadband with linear prediction at both ends"},
       {"send_on_delta", "reference", false, "delta=3", "send when the position moved by more than delta mm, the Rx holds"},
@@ -186,6 +187,14 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     b.gain = fixed_gain();
     b.rx = hold_rx();
     mods << "Tx=every " << long(S) << " Rx=hold K=" << p.get("gain", K);
+  } else if (base == "every_s_sfr") {
+    const double S = p.get("s", 4);
+    if (S < 1 || S > 1000 || S != std::floor(S)) throw Error("scheme \"" + spec + "\": s must be an integer in [1, 1000]");
+    const std::string path = require_model(spec, dir, {"sfr_lstm.isc3nn"}, "the SFR (LSTM) model");
+    b.update = std::make_unique<EverySSend>(long(S));
+    b.gain = fixed_gain();
+    b.rx = std::make_unique<SelectorReceiver>(load_sfr(path, b.cfg));
+    mods << "Tx=every " << long(S) << " SFR=" << path << " K=" << p.get("gain", K);
   } else if (base == "deadband_hold" || base == "deadband_pred" || base == "send_on_delta" || base == "mirror") {
     TriggerRule rule;
     std::unique_ptr<RxPredictor> pred;

@@ -88,7 +88,8 @@ SfrStepper::SfrStepper(std::shared_ptr<const SfrModel> model)
   rest_.set_zero(H, L, 1);
   dec_state_.set_zero(H, L, 1);
   const Eigen::Vector3f zero = Eigen::Vector3f::Zero();
-  for (int t = 0; t < model_->history(); ++t) encode(zero, rest_);
+  // T − 1 rest slots: with the first push the state has read what the windowed model reads at slot 0.
+  for (int t = 0; t + 1 < model_->history(); ++t) encode(zero, rest_);
 }
 
 void SfrStepper::encode(const Eigen::Vector3f& u, nn::LstmState<float>& state) {
@@ -180,7 +181,8 @@ SfrWindowSampler::SfrWindowSampler(const std::vector<std::vector<Eigen::Vector3d
       model_(&model),
       sigma_s_mm_(cfg.sensing.sigma_s_mm),
       range_sq_mm2_(panda_range_sq_mm2(cfg.spaces)),
-      horizon_(model.horizon()) {
+      horizon_(model.horizon()),
+      anchor_c2_(cfg.sfr.anchor_weight_mm * cfg.sfr.anchor_weight_mm) {
   size_t longest = 0;
   double total = 0;
   for (const auto& p : paths) {
@@ -195,12 +197,13 @@ SfrWindowSampler::SfrWindowSampler(const std::vector<std::vector<Eigen::Vector3d
 }
 
 void SfrWindowSampler::sample(int batch, int window, double psnr_lo, double psnr_hi, Rng& rng, MatXf& x,
-                              MatXf& y) const {
+                              MatXf& y, MatXf* weight) const {
   if (window > max_window_)
     throw Error("sfr: window of " + std::to_string(window) + " slots is longer than the data allows (" +
                 std::to_string(max_window_) + ")");
   x.resize(3, Eigen::Index(window) * batch);
   y.resize(3, Eigen::Index(horizon_) * batch);
+  if (weight) weight->setOnes(3, Eigen::Index(horizon_) * batch);
   const size_t need = size_t(window) + size_t(horizon_) + 1;  // positions: window + 1 inputs, horizon targets
   std::vector<Eigen::Vector3d> noisy(size_t(window) + 1);
   for (int b = 0; b < batch; ++b) {
@@ -219,9 +222,15 @@ void SfrWindowSampler::sample(int batch, int window, double psnr_lo, double psnr
     for (int t = 0; t < window; ++t)
       set_column(x, Eigen::Index(t) * batch + b, model_->input_feature(noisy[size_t(t) + 1] - noisy[size_t(t)]));
     const size_t last = s + size_t(window);
-    for (int m = 0; m < horizon_; ++m)
+    // y_1 runs from the last received (noisy) position to the next noise-free one: it removes the
+    // anchor's noise as well as predicting the motion. The later outputs are noise-free velocities.
+    y.col(b) = (((*path)[last + 1] - noisy[size_t(window)]) / model_->velocity_scale_mm()).cast<float>();
+    for (int m = 1; m < horizon_; ++m)
       y.col(Eigen::Index(m) * batch + b) =
           (((*path)[last + size_t(m) + 1] - (*path)[last + size_t(m)]) / model_->velocity_scale_mm()).cast<float>();
+    // Most of y_1's target is the anchor's noise, which no window can fully explain: its loss term is
+    // weighted c²/(c² + σ_c²) so that the noisiest windows do not drown the rest.
+    if (weight) weight->col(b).setConstant(float(anchor_c2_ / (anchor_c2_ + sigma_c * sigma_c)));
   }
 }
 
@@ -458,7 +467,7 @@ SfrEvalTable evaluate_sfr(const std::shared_ptr<const SfrModel>& model,
           for (size_t m = 0; m < NM; ++m) {
             const Eigen::Vector3d pred = m == 2 ? Eigen::Vector3d(kpos + double(h) * kvel) : Eigen::Vector3d(rx[i] + disp[m]);
             t.pos_err_mm[m][p][hk] += (pred - truth).norm();
-            t.disp_err_mm[m][p][hk] += m == 2 ? 0.0 : (disp[m] - true_disp).norm();
+            t.disp_err_mm[m][p][hk] += m >= 2 ? 0.0 : (disp[m] - true_disp).norm();
           }
         }
         ++count;
@@ -468,7 +477,7 @@ SfrEvalTable evaluate_sfr(const std::shared_ptr<const SfrModel>& model,
     for (size_t m = 0; m < NM; ++m)
       for (size_t hk = 0; hk < NH; ++hk) {
         t.pos_err_mm[m][p][hk] /= double(count);
-        t.disp_err_mm[m][p][hk] = m == 2 ? std::nan("") : t.disp_err_mm[m][p][hk] / double(count);
+        t.disp_err_mm[m][p][hk] = m >= 2 ? std::nan("") : t.disp_err_mm[m][p][hk] / double(count);
       }
     t.stream_vs_win_y1_mm[p] /= double(count);
     t.win_y1_norm_mm[p] /= double(count);
@@ -478,6 +487,16 @@ SfrEvalTable evaluate_sfr(const std::shared_ptr<const SfrModel>& model,
 }
 
 // ------------------------------------------------------------------------------------------------
+namespace {
+// mean w ⊙ (p − t)²; grad (if not null) = 2 w (p − t) / N.
+float weighted_mse(const MatXf& p, const MatXf& t, const MatXf& w, MatXf* grad) {
+  const MatXf d = p - t;
+  const float n = float(d.size());
+  if (grad) *grad = (2.0f / n) * w.cwiseProduct(d);
+  return w.cwiseProduct(d.cwiseProduct(d)).sum() / n;
+}
+}  // namespace
+
 SfrTrainResult train_sfr(const Config& cfg, const SfrTrainOptions& opt) {
   const auto t_start = std::chrono::steady_clock::now();
   const SfrConfig& c = cfg.sfr;
@@ -503,20 +522,17 @@ SfrTrainResult train_sfr(const Config& cfg, const SfrTrainOptions& opt) {
   const int long_window = int(std::min<int64_t>(c.long_window_slots, 100000));
 
   // A fixed validation batch from the test split.
-  MatXf val_x, val_y, x, y, grad;
+  MatXf val_x, val_y, val_w, x, y, w, grad;
   {
     Rng val_rng = Rng::stream(opt.seed, "sfr-val");
-    test_windows.sample(128, shape.history, lo, hi, val_rng, val_x, val_y);
+    test_windows.sample(128, shape.history, lo, hi, val_rng, val_x, val_y, &val_w);
   }
-  auto val_mse = [&] {
-    SfrModel& m = model;
-    return double(nn::mse_loss<float>(m.net().forward(val_x, 128), val_y));
-  };
+  auto val_mse = [&] { return double(weighted_mse(model.net().forward(val_x, 128), val_y, val_w, nullptr)); };
 
   LossLog log{{"step", "train_mse", "val_mse"}, {}};
   const std::vector<double> fingerprint{double(opt.seed), double(batch), c.lr, c.velocity_scale_mm, double(shape.history),
                                         double(shape.horizon), double(shape.layers), double(shape.hidden), shape.input_scale_mm,
-                                        double(long_window), lo, hi, double(total_steps)};
+                                        double(long_window), lo, hi, double(total_steps), c.anchor_weight_mm};
   const std::string ckpt = checkpoint_path(opt.model_path);
   int64_t step = 0;
   double acc_sum = 0, acc_n = 0;
@@ -557,8 +573,8 @@ SfrTrainResult train_sfr(const Config& cfg, const SfrTrainOptions& opt) {
     int window = shape.history;
     if (long_window > shape.history && data_rng.bernoulli(0.5))
       window = shape.history + int(data_rng.below(uint64_t(long_window - shape.history + 1)));
-    train_windows.sample(batch, window, lo, hi, data_rng, x, y);
-    const float loss = nn::mse_loss<float>(model.net().forward(x, batch), y, &grad);
+    train_windows.sample(batch, window, lo, hi, data_rng, x, y, &w);
+    const float loss = weighted_mse(model.net().forward(x, batch), y, w, &grad);
     model.net().params().zero_grad();
     model.net().backward(grad);
     adam.step(model.net().params());

@@ -6,15 +6,22 @@
 //   input  u = asinh(V / s_in) per axis, V the received velocity (mm per slot), s_in = [sfr] input_scale_mm
 //   output y = V / s_out       (linear), the predicted noise-free velocity, s_out = [sfr] velocity_scale_mm
 // The inputs are received positions' differences, so at 10-50 dB they carry channel noise of
-// √2·σ = 1-300 mm per slot against a motion of about 0.2-2 mm per slot. With s_in = 20 mm/slot the map
-// is nearly linear up to the noise of 30 dB (so sums of inputs still telescope to displacements, which
-// is how a window of noisy differences tells the velocity) and logarithmic beyond, keeping the hopeless
-// 10-20 dB inputs inside the LSTM's working range without clipping. The decoder is not residual:
+// √2·σ = 3-300 mm per slot against a motion of about 0.2-2 mm per slot. With s_in = 100 mm/slot the map
+// is nearly linear up to the noise of 20 dB (so sums of inputs still telescope to displacements, which
+// is how a window of noisy differences tells the velocity and the anchor's noise) and logarithmic
+// beyond, keeping the 10 dB inputs inside the LSTM's working range without clipping (after 2000 steps
+// s_in = 20 mm/slot, linear only up to 30 dB, was 1 mm worse at 20-30 dB and 0.3 mm better at 40 dB).
+// The decoder is not residual:
 // holding the last (noisy) input would be the wrong zero.
 //
 // Training (Algorithm 2): windows of sensed Panda-space paths; per window a PSNR uniform in the
 // training range ([channel] train_psnr_lo/hi_db) gives σ² and channel noise N(0, σ_c²) is added to the
-// window's positions (status noise); the targets are the next M noise-free velocities; MSE loss.
+// window's positions (status noise). Targets: y_1 = x̂_b(i+1) − x_r,i, from the last received (noisy)
+// position to the next noise-free one, so the network removes the anchor's channel noise (as a Kalman
+// filter does) besides predicting the motion; y_2..y_M are the next noise-free velocities. Weighted MSE:
+// y_1's term is weighted c²/(c² + σ_c²), c = [sfr] anchor_weight_mm, because most of it is noise that no
+// window can explain and the 10-20 dB windows would otherwise drown the rest. The receiver's
+// x̃ = x̃_{i-1} + y_1 is then a denoised estimate, not a held noisy sample.
 // Half the batches read a longer window (T..[sfr] long_window_slots) so that the streaming receiver,
 // whose encoder has seen the whole episode, stays within what the network was trained on.
 //
@@ -22,8 +29,10 @@
 //   SfrWindowedReconstructor   re-encodes the last T inputs from a zero state every slot (the paper's
 //                              model as written; T encoder steps + 1 decoder step per slot)
 //   SfrStreamingReconstructor  keeps the encoder state across slots: one encoder step + one decoder
-//                              step per slot. Both start as if the T slots before the episode were at
-//                              rest (zero velocity), so they agree exactly for the first T slots.
+//                              step per slot. Both start as if the slots before the episode were at
+//                              rest (zero velocity): they agree at the first slot; afterwards the
+//                              streaming encoder remembers more rest and, later, more of the path than
+//                              the window holds (y_1 within 1-2 %, position errors within 0.3 %: test_si).
 #include <memory>
 #include <string>
 #include <vector>
@@ -44,7 +53,7 @@ struct SfrShape {
   int layers = 3;
   int hidden = 64;
   double velocity_scale_mm = 1.0;  // outputs y = V / this
-  double input_scale_mm = 20.0;    // inputs u = asinh(V / this)
+  double input_scale_mm = 100.0;   // inputs u = asinh(V / this)
   static SfrShape from_config(const Config& cfg);
 };
 
@@ -135,13 +144,16 @@ class SfrWindowSampler {
                    const Config& cfg);
   // B windows of `window` inputs (time-major, 3 x window·B) and their M targets (3 x M·B), each window
   // with its own PSNR drawn uniformly from [psnr_lo, psnr_hi].
-  void sample(int batch, int window, double psnr_lo_db, double psnr_hi_db, Rng& rng, MatXf& x, MatXf& y) const;
+  // weight (if not null, 3 x M·B): the per-element loss weights (y_1 of a window: c²/(c² + σ_c²); else 1).
+  void sample(int batch, int window, double psnr_lo_db, double psnr_hi_db, Rng& rng, MatXf& x, MatXf& y,
+              MatXf* weight = nullptr) const;
 
  private:
   const std::vector<std::vector<Eigen::Vector3d>>* paths_;
   const SfrModel* model_;
   double sigma_s_mm_, range_sq_mm2_;
   int horizon_;
+  double anchor_c2_;
   std::vector<double> cum_len_;
   int max_window_;
 };
@@ -153,10 +165,12 @@ class SfrWindowSampler {
 //   const-vel   x_r,i + h (x_r,i − x_r,i−1)
 //   kalman-cv   a constant-velocity Kalman filter per axis over x_r,i−T..i (R = σ², white-acceleration
 //               process noise q tuned per PSNR on the training paths), predicted h slots ahead
-//   sfr-win     x_r,i + Σ_{k≤h} y_k from the windowed model (the last T received velocities)
+//   sfr-win     x_r,i + Σ_{k≤h} y_k from the windowed model (the last T received velocities; y_1 also
+//               removes x_r,i's noise)
 //   sfr-stream  the same from the streaming encoder that has read the whole path up to i
 // Errors are ‖x_pred − x̂_b(i + h)‖ in mm (mean over anchors); disp_err excludes the anchor's own noise
-// (‖Σ y_k − (x̂_b(i+h) − x̂_b(i))‖; not defined for the Kalman filter, whose anchor is its estimate).
+// (‖Σ y_k − (x̂_b(i+h) − x̂_b(i))‖) for hold and constant velocity; it is not defined (NaN) for the Kalman
+// filter and the SFR, whose first step also moves the anchor to their estimate.
 struct SfrEvalOptions {
   std::vector<double> psnr_db{20, 30, 40};
   std::vector<int> horizons{1, 5, 10, 20};

@@ -49,6 +49,8 @@ void visit(Config& c, V& v) {
 
   v.field("reward", "delta_l_mm", c.reward.delta_l_mm, 1e-6, 1e4, "Huber threshold delta_l (mm)");
   v.field("reward", "delta_u_mm", c.reward.delta_u_mm, 1e-6, 1e4, "control-error bound delta_u (mm), > delta_l");
+  v.field("reward", "delta_l_per_sigma", c.reward.delta_l_per_sigma, 0.0, 100.0, "delta_l grows by this times the noise's RMS norm sigma*sqrt(3) (mm/mm)");
+  v.field("reward", "delta_u_per_sigma", c.reward.delta_u_per_sigma, 0.0, 100.0, "delta_u grows by this times the noise's RMS norm sigma*sqrt(3) (mm/mm)");
 
   auto& k = c.control;
   v.field("control", "k_max", k.k_max, 0.0, 1000.0, "maximum control gain K_max (1/s)");
@@ -82,6 +84,7 @@ void visit(Config& c, V& v) {
   v.field("sfr", "steps", r.steps, 1, 100000000, "training steps");
   v.choice("sfr", "receiver", r.receiver, {"streaming", "windowed"}, "per-slot SFR: stateful encoder, or re-encode the last T");
   v.field("sfr", "long_window_slots", r.long_window_slots, 0, 100000, "half the training batches read T..this slots (0: always T)");
+  v.field("sfr", "anchor_weight_mm", r.anchor_weight_mm, 1e-3, 1e4, "y_1's loss term (denoising the last received position) is weighted c^2/(c^2 + sigma_c^2)");
 
   auto& a = c.agents;
   v.field("agents", "gamma", a.gamma, 0.0, 1.0, "discount factor");
@@ -382,6 +385,9 @@ void Config::validate() const {
     need(spaces.panda_lo_mm[i] < spaces.panda_hi_mm[i], "spaces.panda_lo_mm must be below spaces.panda_hi_mm on every axis");
   }
   need(channel.train_psnr_lo_db <= channel.train_psnr_hi_db, "channel.train_psnr_lo_db must be <= channel.train_psnr_hi_db");
+  need(reward.delta_l_per_sigma <= reward.delta_u_per_sigma,
+       "reward.delta_l_per_sigma = " + std::to_string(reward.delta_l_per_sigma) + " must not exceed reward.delta_u_per_sigma = " +
+           std::to_string(reward.delta_u_per_sigma) + " (delta_u must stay above delta_l at every noise level)");
   need(reward.delta_l_mm < reward.delta_u_mm,
        "reward.delta_l_mm = " + std::to_string(reward.delta_l_mm) + " must be below reward.delta_u_mm = " +
            std::to_string(reward.delta_u_mm));

@@ -49,6 +49,12 @@ struct ChannelConfig {
 struct RewardConfig {
   double delta_l_mm = 5.0;
   double delta_u_mm = 20.0;
+  // Beyond the paper: both thresholds may grow with the channel noise, δ(σ) = delta_mm + per_sigma · σ√3
+  // (σ² per axis, so σ√3 is the noise's RMS norm). When e > δ_l the reward pays at most δ_l²/2 for a
+  // skipped slot, so at 20-30 dB, where the noise alone keeps e far above 5 mm, a constant δ_l makes
+  // sending the better choice whatever δ_u is (docs/rl.md "Reward calibration").
+  double delta_l_per_sigma = 0.0;
+  double delta_u_per_sigma = 0.0;
 };
 
 struct ControlConfig {
@@ -80,12 +86,13 @@ struct SfrConfig {
   int64_t layers = 3;
   int64_t hidden = 64;
   double velocity_scale_mm = 1.0;     // outputs: y = V / scale
-  double input_scale_mm = 20.0;       // inputs: asinh(V_received / scale) (docs/si.md)
+  double input_scale_mm = 100.0;      // inputs: asinh(V_received / scale) (docs/si.md)
   double lr = 1e-3;
   int64_t batch = 64;
   int64_t steps = 2000;
   std::string receiver = "streaming";  // streaming (stateful encoder) | windowed (re-encode T per slot)
   int64_t long_window_slots = 240;     // half the batches read a window of T..this (0: always T)
+  double anchor_weight_mm = 5.0;       // c: y_1's loss term is weighted c²/(c² + σ_c²) (docs/si.md)
 };
 
 struct AgentsConfig {

@@ -79,6 +79,11 @@ UpdateObs TeleopEnv::reset(uint64_t seed, std::optional<double> psnr_db, std::op
   else psnr_db_ = ep.uniform(cfg_.channel.train_psnr_lo_db, cfg_.channel.train_psnr_hi_db);
   if (!std::isfinite(psnr_db_)) throw Error("reset: psnr_db must be finite");
   sigma2_ = sigma2_from_psnr(psnr_db_, panda_range_sq_mm2(cfg_.spaces));
+  // The reward's thresholds, optionally in units of the channel noise (docs/rl.md "Reward calibration").
+  const double noise_rms_mm = std::sqrt(3.0 * sigma2_);
+  const double delta_l = cfg_.reward.delta_l_mm + cfg_.reward.delta_l_per_sigma * noise_rms_mm;
+  const double delta_u = cfg_.reward.delta_u_mm + cfg_.reward.delta_u_per_sigma * noise_rms_mm;  // > delta_l (validate())
+  reward_ = UpdateReward(delta_l, delta_u);
   const double sigma_c = std::sqrt(channel_sigma2(sigma2_, cfg_.sensing.sigma_s_mm));
   channel_.emplace(cfg_.channel, sigma_c, Rng::stream(seed, "channel"));
 
@@ -193,7 +198,7 @@ SlotInfo TeleopEnv::act_gain(double k) {
   }
   info.x_bar = plant_->hand_mm();
   info.e_mm = (info.x_bar - x_hat_b_).norm();
-  info.v = huber(info.e_mm, cfg_.reward.delta_l_mm);
+  info.v = huber(info.e_mm, reward_.delta_l);
   info.reward_update = reward_(a_, info.e_mm);
   info.reward_gain = -info.v;
   dc_.add(a_, info.warmup);

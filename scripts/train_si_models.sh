@@ -12,7 +12,7 @@ isc3=$build/bin/isc3
 data=$here/out/si_data
 seed=1
 SFE_STEPS=${SFE_STEPS:-3000}
-SFR_STEPS=${SFR_STEPS:-1000}
+SFR_STEPS=${SFR_STEPS:-5000}
 
 mkdir -p "$out" "$here/out"
 if [ ! -f "$data/manifest.json" ]; then
@@ -21,8 +21,9 @@ if [ ! -f "$data/manifest.json" ]; then
 fi
 /usr/bin/time -f "sfe: %e s wall" "$isc3" --progress train sfe --data "$data" --out "$out/sfe_mine.isc3nn" \
   --seed "$seed" --steps "$SFE_STEPS" --plot | tee "$out/sfe_mine.train.txt"
-# The committed SFR's settings (assets/models/sfr_lstm.md): batch 32, lr 2e-3, windows of 80-160 slots.
+# The committed SFR's settings (assets/models/sfr_lstm.md): batch 64, lr 2e-3, windows of 80-160 slots
+# (the other [sfr] keys at their defaults: input_scale_mm = 100, anchor_weight_mm = 5).
 sfr_config=$here/out/si_sfr.toml
-printf '[sfr]\nbatch = 32\nlr = 0.002\nlong_window_slots = 160\n' > "$sfr_config"
+printf '[sfr]\nbatch = 64\nlr = 0.002\nlong_window_slots = 160\n' > "$sfr_config"
 /usr/bin/time -f "sfr: %e s wall" "$isc3" --progress --config "$sfr_config" train sfr --data "$data" --out "$out/sfr_lstm.isc3nn" \
   --seed "$seed" --steps "$SFR_STEPS" --plot | tee "$out/sfr_lstm.train.txt"

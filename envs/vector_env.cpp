@@ -29,6 +29,17 @@ int end_of(uint64_t w) { return int(w & kFieldMask); }
 
 using Clock = std::chrono::steady_clock;
 
+// One step of a bounded spin: false once `spin` has passed since start. The first microseconds
+// spin on the CPU (a wake-up takes tens of µs on this VM); after that each step yields, so on a
+// loaded machine the thread we wait for (or anyone else) gets the core instead of our spinning.
+bool relax_until(Clock::time_point start, std::chrono::duration<double, std::micro> spin) {
+  const auto waited = Clock::now() - start;
+  if (waited >= spin) return false;
+  if (waited < std::chrono::microseconds(5)) ISC3_CPU_RELAX();
+  else std::this_thread::yield();
+  return true;
+}
+
 // Phase 1 (channel, SFE, receiver) costs 0.1-0.2 µs per env (measured; docs/benchmarks.md), far less
 // than a pool dispatch: the calling thread does it alone unless there are this many envs.
 constexpr int kPhase1PoolMinEnvs = 512;
@@ -76,11 +87,7 @@ void ThreadPool::worker(int t) {
     if (g == seen) {
       const auto start = Clock::now();
       while ((g = generation_.load(std::memory_order_acquire)) == seen) {
-        if (Clock::now() - start < spin) {
-          ISC3_CPU_RELAX();
-        } else {
-          generation_.wait(seen, std::memory_order_acquire);
-        }
+        if (!relax_until(start, spin)) generation_.wait(seen, std::memory_order_acquire);
       }
     }
     if (stop_.load(std::memory_order_relaxed)) return;
@@ -115,10 +122,7 @@ void ThreadPool::run_job(int n, Job job, void* ctx) {
   // The others hold at most one item each now: spin for it, then sleep.
   const auto start = Clock::now();
   const auto spin = std::chrono::duration<double, std::micro>(spin_us_);
-  while (done != n && Clock::now() - start < spin) {
-    ISC3_CPU_RELAX();
-    done = done_.load(std::memory_order_acquire);
-  }
+  while (done != n && relax_until(start, spin)) done = done_.load(std::memory_order_acquire);
   while ((done = done_.load(std::memory_order_acquire)) != n) done_.wait(done, std::memory_order_acquire);
 }
 
@@ -129,8 +133,8 @@ void write_gain_obs(const GainObs& o, float* out) {
   for (int j = 0; j < 5; ++j) out[j] = static_cast<float>(o[j]);
 }
 
-VectorEnv::VectorEnv(int n, int threads, const std::function<std::unique_ptr<TeleopEnv>(int)>& make)
-    : pool_(threads) {
+VectorEnv::VectorEnv(int n, int threads, const std::function<std::unique_ptr<TeleopEnv>(int)>& make, double spin_us)
+    : pool_(threads, spin_us) {
   if (n < 1 || n > 65536) throw Error("vector env: n = " + std::to_string(n) + " is out of range [1, 65536]");
   for (int i = 0; i < n; ++i) envs_.push_back(make(i));
   episodes_.assign(size_t(n), 0);

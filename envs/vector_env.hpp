@@ -23,7 +23,8 @@ namespace isc3 {
 // run() allocates nothing; f must not throw (VectorEnv catches per env).
 class ThreadPool {
  public:
-  explicit ThreadPool(int threads, double spin_us = 100.0);
+  static constexpr double kDefaultSpinUs = 100.0;
+  explicit ThreadPool(int threads, double spin_us = kDefaultSpinUs);
   ~ThreadPool();
   ThreadPool(const ThreadPool&) = delete;
   ThreadPool& operator=(const ThreadPool&) = delete;
@@ -58,8 +59,9 @@ class ThreadPool {
 
 class VectorEnv {
  public:
-  // make(i) builds env i (so each owns its modules and plant).
-  VectorEnv(int n, int threads, const std::function<std::unique_ptr<TeleopEnv>(int)>& make);
+  // make(i) builds env i (so each owns its modules and plant). spin_us: ThreadPool's spin.
+  VectorEnv(int n, int threads, const std::function<std::unique_ptr<TeleopEnv>(int)>& make,
+            double spin_us = ThreadPool::kDefaultSpinUs);
   int size() const { return static_cast<int>(envs_.size()); }
   int threads() const { return pool_.threads(); }
   TeleopEnv& env(int i) { return *envs_[size_t(i)]; }

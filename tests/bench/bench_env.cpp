@@ -5,6 +5,8 @@
 // Run: build/bin/bench_env --benchmark_min_time=2 [--benchmark_repetitions=3]
 #include <benchmark/benchmark.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -17,6 +19,13 @@
 #include "isc3/isc3.h"
 
 using namespace isc3;
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#define ISC3_BENCH_RELAX() _mm_pause()
+#else
+#define ISC3_BENCH_RELAX() std::this_thread::yield()
+#endif
 
 namespace {
 
@@ -80,8 +89,70 @@ void vector_env_slots(benchmark::State& st, bool fused) {
 }
 void BM_VectorEnvSlot(benchmark::State& st) { vector_env_slots(st, false); }
 void BM_VectorEnvFusedSlot(benchmark::State& st) { vector_env_slots(st, true); }
-BENCHMARK(BM_VectorEnvSlot)->Args({2, 1})->Args({2, 2})->Args({8, 1})->Args({8, 2})->Unit(benchmark::kMicrosecond)->UseRealTime();
-BENCHMARK(BM_VectorEnvFusedSlot)->Args({8, 1})->Args({8, 2})->Unit(benchmark::kMicrosecond)->UseRealTime();
+// CPU column: the whole process (all threads, spinning included), so CPU / n is the work per env-slot.
+BENCHMARK(BM_VectorEnvSlot)->Args({2, 1})->Args({2, 2})->Args({8, 1})->Args({8, 2})->Unit(benchmark::kMicrosecond)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(BM_VectorEnvFusedSlot)->Args({8, 1})->Args({8, 2})->Unit(benchmark::kMicrosecond)->UseRealTime()->MeasureProcessCPUTime();
+
+// The synchronisation cost of one dispatch on a 2-thread pool: item 0 (the caller's) waits until
+// item 1 has run, which only the worker can do, so the time is the worker's pick-up latency plus
+// the hand-back. spin_us = 0: the worker sleeps between jobs (a futex wake-up every time); 100: the
+// default, with which a job that follows within 100 µs finds the worker awake.
+void BM_PoolDispatch(benchmark::State& st) {
+  ThreadPool pool(2, double(st.range(0)));
+  std::atomic<int> second_done{0};
+  auto job = [&](int i) {
+    if (i == 1) {
+      second_done.store(1, std::memory_order_release);
+    } else {
+      while (!second_done.load(std::memory_order_acquire)) ISC3_BENCH_RELAX();
+    }
+  };
+  for (auto _ : st) {
+    second_done.store(0, std::memory_order_relaxed);
+    pool.run(2, job);
+  }
+}
+BENCHMARK(BM_PoolDispatch)->ArgName("spin_us")->Arg(0)->Arg(100)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// 1 and 2 threads interleaved finely: each iteration steps a 1-thread vector env for 50 slots, then a
+// 2-thread one for 50 slots, timing each; counters: both rates and their ratio. Load that comes and
+// goes on a shared machine hits both alike, so this ratio is steadier than the separate cases'.
+void BM_VectorEnvScaling(benchmark::State& st) {
+  const Config c = bench_config();
+  const int n = int(st.range(0));
+  const bool fused = st.range(1) != 0;
+  const double spin_us = double(st.range(2));
+  constexpr int kSlots = 50;
+  VectorEnv one(n, 1, [&](int) { return std::make_unique<TeleopEnv>(c, source(c)); });
+  VectorEnv two(n, 2, [&](int) { return std::make_unique<TeleopEnv>(c, source(c)); }, spin_us);
+  std::vector<float> uo(static_cast<size_t>(3 * n)), go(static_cast<size_t>(5 * n)), k(static_cast<size_t>(n), 0.0f);
+  std::vector<int32_t> a(static_cast<size_t>(n), 1);
+  std::vector<SlotInfo> info(static_cast<size_t>(n));
+  one.reset(7, uo.data());
+  two.reset(7, uo.data());
+  double one_s = 0, two_s = 0;
+  auto block = [&](VectorEnv& v) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int s = 0; s < kSlots; ++s) {
+      if (fused) {
+        v.step(a.data(), k.data(), info.data(), uo.data(), go.data());
+      } else {
+        v.step_update(a.data(), go.data());
+        v.step_gain(k.data(), info.data(), uo.data());
+      }
+    }
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  for (auto _ : st) {
+    one_s += block(one);
+    two_s += block(two);
+  }
+  const double slots = double(st.iterations()) * kSlots * n;
+  st.counters["1t env-slots/s"] = slots / one_s;
+  st.counters["2t env-slots/s"] = slots / two_s;
+  st.counters["2t/1t"] = one_s / two_s;
+}
+BENCHMARK(BM_VectorEnvScaling)->ArgNames({"n", "fused", "spin_us"})->Args({8, 0, 100})->Args({8, 1, 100})->Args({8, 1, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The reference: `threads` std::threads, each stepping its own n / threads envs for 100 slots with
 // no synchronisation at all (joined once per iteration). What a process can get at best.
@@ -111,7 +182,7 @@ void BM_PlainThreadsSlot(benchmark::State& st) {
   }
   st.counters["env-slots/s"] = benchmark::Counter(double(st.iterations()) * n * kSlots, benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_PlainThreadsSlot)->Args({8, 1})->Args({8, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PlainThreadsSlot)->Args({8, 1})->Args({8, 2})->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
 
 // The same slot through the C ABI (libisc3.so): handle lookup, checks, copies.
 void BM_CApiSlot(benchmark::State& st) {
@@ -142,38 +213,38 @@ BENCHMARK(BM_CApiSlot)->Unit(benchmark::kMicrosecond)->UseRealTime();
 // ratio of env-slots/s, repetition by repetition (each pair ran back to back).
 class ScalingReporter : public benchmark::ConsoleReporter {
  public:
+  ScalingReporter() : ConsoleReporter(OO_Tabular) {}  // no colour codes: the output goes into docs
   void ReportRuns(const std::vector<Run>& runs) override {
     ConsoleReporter::ReportRuns(runs);
     for (const Run& r : runs) {
-      if (r.run_type != Run::RT_Iteration || r.error_occurred) continue;
+      if (r.error_occurred) continue;
+      // Repetitions (or, with --benchmark_report_aggregates_only, their mean).
+      if (r.run_type == Run::RT_Aggregate && r.aggregate_name != "mean") continue;
       const auto it = r.counters.find("env-slots/s");
       if (it == r.counters.end()) continue;
-      // name: BM_X/n/threads/real_time
+      // name: BM_X/n/threads/process_time/real_time[_mean]
       const std::string name = r.benchmark_name();
-      const size_t p = name.find('/');
-      if (p == std::string::npos) continue;
-      rates_[name.substr(0, p)][name.substr(p)].push_back(it->second.value);
+      const size_t p1 = name.find('/'), p2 = name.find('/', p1 + 1), p3 = name.find('/', p2 + 1);
+      if (p3 == std::string::npos) continue;
+      const std::string key = name.substr(0, p2) + (r.run_type == Run::RT_Aggregate ? " (mean)" : "");
+      rates_[key][name.substr(p2 + 1, p3 - p2 - 1)].push_back(it->second.value);
     }
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
     std::printf("\nScaling (env-slots/s on 2 threads / on 1 thread, per repetition):\n");
-    for (const auto& [bench, by_args] : rates_)
-      for (const auto& [args, one] : by_args) {
-        const std::string suffix = "/1/real_time";
-        if (args.size() < suffix.size() || args.compare(args.size() - suffix.size(), suffix.size(), suffix) != 0)
-          continue;
-        const std::string two_args = args.substr(0, args.size() - suffix.size()) + "/2/real_time";
-        const auto two = by_args.find(two_args);
-        if (two == by_args.end()) continue;
-        std::printf("  %s%s:", bench.c_str(), args.substr(0, args.size() - suffix.size()).c_str());
-        for (size_t i = 0; i < one.size() && i < two->second.size(); ++i) std::printf(" %.2fx", two->second[i] / one[i]);
-        std::printf("\n");
-      }
+    for (const auto& [key, by_threads] : rates_) {
+      const auto one = by_threads.find("1"), two = by_threads.find("2");
+      if (one == by_threads.end() || two == by_threads.end()) continue;
+      std::printf("  %-32s", key.c_str());
+      for (size_t i = 0; i < one->second.size() && i < two->second.size(); ++i)
+        std::printf(" %.2fx", two->second[i] / one->second[i]);
+      std::printf("\n");
+    }
   }
 
  private:
-  std::map<std::string, std::map<std::string, std::vector<double>>> rates_;
+  std::map<std::string, std::map<std::string, std::vector<double>>> rates_;  // case -> threads -> rates
 };
 
 }  // namespace

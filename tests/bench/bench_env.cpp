@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include <atomic>
+#include <barrier>
 #include <chrono>
 #include <cstdio>
 #include <map>
@@ -154,8 +155,10 @@ void BM_VectorEnvScaling(benchmark::State& st) {
 }
 BENCHMARK(BM_VectorEnvScaling)->ArgNames({"n", "fused", "spin_us"})->Args({8, 0, 100})->Args({8, 1, 100})->Args({8, 1, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The reference: `threads` std::threads, each stepping its own n / threads envs for 100 slots with
-// no synchronisation at all (joined once per iteration). What a process can get at best.
+// The reference: `threads` persistent std::threads, each stepping its own n / threads envs for 100
+// slots between two barriers (one synchronisation per 100 slots instead of one per slot). What a
+// process can get at best. (Threads are not created per iteration: a new thread's first ODE step
+// sets up ODE's per-thread data, which costs as much as many slots.)
 void BM_PlainThreadsSlot(benchmark::State& st) {
   const Config c = bench_config();
   const int n = int(st.range(0)), threads = int(st.range(1));
@@ -174,12 +177,26 @@ void BM_PlainThreadsSlot(benchmark::State& st) {
         if (r.terminated || r.truncated) e.reset(7 + uint64_t(i) + uint64_t(n) * uint64_t(++episodes[size_t(i)]));
       }
   };
+  std::barrier sync(threads);
+  std::atomic<bool> stop{false};
+  std::vector<std::thread> others;
+  for (int t = 1; t < threads; ++t)
+    others.emplace_back([&, t] {
+      for (;;) {
+        sync.arrive_and_wait();
+        if (stop.load()) return;
+        run(t);
+        sync.arrive_and_wait();
+      }
+    });
   for (auto _ : st) {
-    std::vector<std::thread> others;
-    for (int t = 1; t < threads; ++t) others.emplace_back(run, t);
+    sync.arrive_and_wait();
     run(0);
-    for (auto& t : others) t.join();
+    sync.arrive_and_wait();
   }
+  stop.store(true);
+  sync.arrive_and_wait();
+  for (auto& t : others) t.join();
   st.counters["env-slots/s"] = benchmark::Counter(double(st.iterations()) * n * kSlots, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_PlainThreadsSlot)->Args({8, 1})->Args({8, 2})->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();

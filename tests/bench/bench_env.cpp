@@ -157,8 +157,8 @@ BENCHMARK(BM_VectorEnvScaling)->ArgNames({"n", "fused", "spin_us"})->Args({8, 0,
 
 // The reference: `threads` persistent std::threads, each stepping its own n / threads envs for 100
 // slots between two barriers (one synchronisation per 100 slots instead of one per slot). What a
-// process can get at best. (Threads are not created per iteration: a new thread's first ODE step
-// sets up ODE's per-thread data, which costs as much as many slots.)
+// process can get at best. The threads persist, like the pool's workers (a new thread's first slot
+// costs about 100 µs more: ODE's per-thread data).
 void BM_PlainThreadsSlot(benchmark::State& st) {
   const Config c = bench_config();
   const int n = int(st.range(0)), threads = int(st.range(1));

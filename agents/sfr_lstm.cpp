@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -85,8 +86,12 @@ SfrStepper::SfrStepper(std::shared_ptr<const SfrModel> model)
   const int H = model_->shape().hidden, L = model_->shape().layers;
   in_.setZero(3);
   head_out_.setZero(3);
-  rest_.set_zero(H, L, 1);
   dec_state_.set_zero(H, L, 1);
+  refresh_rest_state();
+}
+
+void SfrStepper::refresh_rest_state() {
+  rest_.set_zero(model_->shape().hidden, model_->shape().layers, 1);
   const Eigen::Vector3f zero = Eigen::Vector3f::Zero();
   // T − 1 rest slots: with the first push the state has read what the windowed model reads at slot 0.
   for (int t = 0; t + 1 < model_->history(); ++t) encode(zero, rest_);
@@ -182,7 +187,8 @@ SfrWindowSampler::SfrWindowSampler(const std::vector<std::vector<Eigen::Vector3d
       sigma_s_mm_(cfg.sensing.sigma_s_mm),
       range_sq_mm2_(panda_range_sq_mm2(cfg.spaces)),
       horizon_(model.horizon()),
-      anchor_c2_(cfg.sfr.anchor_weight_mm * cfg.sfr.anchor_weight_mm) {
+      anchor_c2_(cfg.sfr.anchor_weight_mm * cfg.sfr.anchor_weight_mm),
+      closed_loop_fraction_(cfg.sfr.closed_loop_fraction) {
   size_t longest = 0;
   double total = 0;
   for (const auto& p : paths) {
@@ -219,11 +225,31 @@ void SfrWindowSampler::sample(int batch, int window, double psnr_lo, double psnr
     const double sigma_c = std::sqrt(channel_sigma2(sigma2_from_psnr(psnr, range_sq_mm2_), sigma_s_mm_));
     for (int t = 0; t <= window; ++t)
       noisy[size_t(t)] = (*path)[s + size_t(t)] + sigma_c * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
+    if (closed_loop_fraction_ > 0 && rng.bernoulli(closed_loop_fraction_)) {
+      // A closed-loop window: packets arrive with probability p per slot and the other slots hold what
+      // the receiver reconstructs with the current model (x̃ = x̃_{i−1} + y_1), as in the env when DC < 1.
+      const double p = rng.uniform(0.1, 0.6);
+      if (!stepper_) stepper_ = std::make_unique<SfrStepper>(std::shared_ptr<const SfrModel>(model_, [](const SfrModel*) {}));
+      else stepper_->refresh_rest_state();
+      nn::LstmState<float> st;
+      st.h = stepper_->rest_state().h;
+      st.c = stepper_->rest_state().c;
+      MatXf y1(3, 1);
+      Eigen::Vector3f u = Eigen::Vector3f::Zero();
+      for (int t = 1; t <= window; ++t) {
+        if (!rng.bernoulli(p)) {
+          stepper_->decode(st, u, 1, y1);
+          noisy[size_t(t)] = noisy[size_t(t) - 1] + model_->output_velocity_mm(y1.col(0));
+        }
+        u = model_->input_feature(noisy[size_t(t)] - noisy[size_t(t) - 1]);
+        stepper_->encode(u, st);
+      }
+    }
     for (int t = 0; t < window; ++t)
       set_column(x, Eigen::Index(t) * batch + b, model_->input_feature(noisy[size_t(t) + 1] - noisy[size_t(t)]));
     const size_t last = s + size_t(window);
-    // y_1 runs from the last received (noisy) position to the next noise-free one: it removes the
-    // anchor's noise as well as predicting the motion. The later outputs are noise-free velocities.
+    // y_1 runs from the last received (noisy) or reconstructed position to the next noise-free one: it
+    // removes the anchor's error as well as predicting the motion. The later outputs are noise-free velocities.
     y.col(b) = (((*path)[last + 1] - noisy[size_t(window)]) / model_->velocity_scale_mm()).cast<float>();
     for (int m = 1; m < horizon_; ++m)
       y.col(Eigen::Index(m) * batch + b) =
@@ -515,6 +541,17 @@ SfrTrainResult train_sfr(const Config& cfg, const SfrTrainOptions& opt) {
   Rng init_rng = Rng::stream(opt.seed, "sfr-init");
   Rng data_rng = Rng::stream(opt.seed, "sfr-data");
   SfrModel model(shape, init_rng);
+  if (!opt.init_model.empty()) {
+    SfrModel init = SfrModel::load(opt.init_model);
+    const SfrShape& is = init.shape();
+    // The weights do not depend on T: a model may be fine-tuned for another window length.
+    if (is.horizon != shape.horizon || is.layers != shape.layers || is.hidden != shape.hidden ||
+        is.input_scale_mm != shape.input_scale_mm || init.velocity_scale_mm() != model.velocity_scale_mm())
+      throw Error("train sfr: --init " + opt.init_model + " has another shape or scaling than the [sfr] config (M " +
+                  std::to_string(is.horizon) + ", " + std::to_string(is.layers) + " x " + std::to_string(is.hidden) +
+                  ", input scale " + std::to_string(is.input_scale_mm) + " mm)");
+    model.net().params().copy_from(init.net().params());
+  }
   nn::Adam<float> adam(model.net().params(), {.lr = c.lr, .max_grad_norm = 1.0});
   const SfrWindowSampler train_windows(train_paths, model, cfg);
   const SfrWindowSampler test_windows(test_paths, model, cfg);
@@ -532,7 +569,8 @@ SfrTrainResult train_sfr(const Config& cfg, const SfrTrainOptions& opt) {
   LossLog log{{"step", "train_mse", "val_mse"}, {}};
   const std::vector<double> fingerprint{double(opt.seed), double(batch), c.lr, c.velocity_scale_mm, double(shape.history),
                                         double(shape.horizon), double(shape.layers), double(shape.hidden), shape.input_scale_mm,
-                                        double(long_window), lo, hi, double(total_steps), c.anchor_weight_mm};
+                                        double(long_window), lo, hi, double(total_steps), c.anchor_weight_mm,
+                                        c.closed_loop_fraction, double(std::hash<std::string>{}(opt.init_model) % 1000003)};
   const std::string ckpt = checkpoint_path(opt.model_path);
   int64_t step = 0;
   double acc_sum = 0, acc_n = 0;

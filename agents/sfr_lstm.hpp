@@ -88,6 +88,7 @@ class SfrStepper {
   explicit SfrStepper(std::shared_ptr<const SfrModel> model);
   // The encoder state after T zero inputs from a zero state (an arm at rest before the episode).
   const nn::LstmState<float>& rest_state() const { return rest_; }
+  void refresh_rest_state();  // after the model's weights changed (training)
   void encode(const Eigen::Vector3f& u, nn::LstmState<float>& state);
   // Decoder from an encoder state and the last input: writes the first `steps` outputs (3 x steps), y/s.
   void decode(const nn::LstmState<float>& encoder_state, const Eigen::Vector3f& last_u, int steps,
@@ -153,7 +154,8 @@ class SfrWindowSampler {
   const SfrModel* model_;
   double sigma_s_mm_, range_sq_mm2_;
   int horizon_;
-  double anchor_c2_;
+  double anchor_c2_, closed_loop_fraction_;
+  mutable std::unique_ptr<SfrStepper> stepper_;  // closed-loop windows: the receiver on the current weights
   std::vector<double> cum_len_;
   int max_window_;
 };
@@ -207,6 +209,7 @@ struct SfrTrainOptions {
   int64_t stop_after = 0;     // stop (as if interrupted) after this many steps in this run; 0: never
   bool resume = true;
   bool evaluate = true;       // the horizon table on the test split at the end
+  std::string init_model;     // start from this model's weights (fine-tuning) instead of a random init
   int eval_anchors_per_path = 200;
 };
 struct SfrTrainResult {

@@ -84,6 +84,7 @@ void visit(Config& c, V& v) {
   v.field("sfr", "steps", r.steps, 1, 100000000, "training steps");
   v.choice("sfr", "receiver", r.receiver, {"streaming", "windowed"}, "per-slot SFR: stateful encoder, or re-encode the last T");
   v.field("sfr", "long_window_slots", r.long_window_slots, 0, 100000, "half the training batches read T..this slots (0: always T)");
+  v.field("sfr", "closed_loop_fraction", r.closed_loop_fraction, 0.0, 1.0, "share of training windows whose unsent slots hold the receiver's own reconstructions (0-1)");
   v.field("sfr", "anchor_weight_mm", r.anchor_weight_mm, 1e-3, 1e4, "y_1's loss term (denoising the last received position) is weighted c^2/(c^2 + sigma_c^2)");
 
   auto& a = c.agents;

@@ -92,6 +92,7 @@ struct SfrConfig {
   int64_t steps = 2000;
   std::string receiver = "streaming";  // streaming (stateful encoder) | windowed (re-encode T per slot)
   int64_t long_window_slots = 240;     // half the batches read a window of T..this (0: always T)
+  double closed_loop_fraction = 0.0;   // share of training windows run through the receiver with DC < 1
   double anchor_weight_mm = 5.0;       // c: y_1's loss term is weighted c²/(c² + σ_c²) (docs/si.md)
 };
 

@@ -90,6 +90,7 @@ int train_sfr(const Global& g, const TrainSiArgs& a) {
   opt.stop_after = a.stop_after;
   opt.resume = !a.restart;
   opt.evaluate = !a.no_eval;
+  opt.init_model = a.init;
   if (a.restart) std::filesystem::remove(checkpoint_path(a.out));
   const SfrTrainResult r = isc3::train_sfr(cfg, opt);
   if (!r.finished) {

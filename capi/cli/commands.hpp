@@ -63,6 +63,7 @@ struct TrainSiArgs {
   bool restart = false;             // ignore an existing checkpoint
   bool plot = false;                // PNG of the loss curve
   bool no_eval = false;             // sfr: skip the horizon table
+  std::string init;                 // sfr: start from this model's weights (fine-tuning)
 };
 int train_sfe(const Global& g, const TrainSiArgs& a);
 int train_sfr(const Global& g, const TrainSiArgs& a);

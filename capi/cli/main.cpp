@@ -94,6 +94,7 @@ int main(int argc, char** argv) {
     t->add_flag("--plot", si.plot, "write a PNG of the loss curve (scripts/plot_training.py)");
   }
   train_sfr->add_flag("--no-eval", si.no_eval, "skip the prediction-error table on the test split");
+  train_sfr->add_option("--init", si.init, "start from this SFR model's weights (fine-tuning, e.g. with [sfr] closed_loop_fraction)")->check(CLI::ExistingFile);
 
   // eval / report / sweep / train scpc|semccc / baselines (capi/cli/cmd_eval.cpp, docs/baselines.md)
   cli::EvalArgs ea;

@@ -174,7 +174,7 @@ TEST(SiSfr, StreamingEqualsWindowedForTheFirstTSlotsAndClonesCarryState) {
   // Slot 0: both have read T − 1 rest slots and v_0 (equal up to float rounding). Later the streaming
   // encoder has read more rest slots than the window holds, and the trained SFR, which averages over
   // its whole memory to remove the channel noise, still weighs them: on these white-noise inputs y_1
-  // differs by up to 22 % (measured). On real paths the two predict within 0.3 % (next test).
+  // differs by up to 9 % (measured). On real paths the two predict within 0.3 % (next test).
   double worst = 0;
   for (int i = 0; i < model->history(); ++i) {
     stream.push(v[size_t(i)]);

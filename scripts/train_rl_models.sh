@@ -12,10 +12,15 @@ OUT=${OUT:-out/rl}
 SEED=${SEED:-1}
 EVAL_EPISODES=${EVAL_EPISODES:-6}
 mkdir -p "$OUT" assets/models
+# The env hosts the learned SFE and SFR while the agents train (the evaluation loads the same files).
+CONFIG=${CONFIG:-$OUT/train.toml}
+if [ ! -f "$CONFIG" ]; then
+  printf '[env]\nsfe_model = "%s"\nsfr_model = "%s"\n' "$PWD/assets/models/sfe_mine.isc3nn" "$PWD/assets/models/sfr_lstm.isc3nn" > "$CONFIG"
+fi
 [ -f "$DATA/manifest.json" ] || "$BIN" data generate --out "$DATA" --seed 1
 for scheme in ${SCHEMES:-hr-madrl case5 case3 case6 case7}; do
   start=$(date +%s)
-  cmd=("$BIN" train "$scheme" --seed "$SEED" --trajectories "$DATA/train" --eval-trajectories "$DATA/test"
+  cmd=("$BIN" --config "$CONFIG" train "$scheme" --seed "$SEED" --trajectories "$DATA/train" --eval-trajectories "$DATA/test"
        --eval-episodes "$EVAL_EPISODES" --out "$OUT/$scheme" ${EXTRA_ARGS:-})
   mkdir -p "$OUT/$scheme"
   "${cmd[@]}" | tee "$OUT/$scheme/train.log"
@@ -32,7 +37,7 @@ for scheme in ${SCHEMES:-hr-madrl case5 case3 case6 case7}; do
     echo
     echo "- Trained by: \`${cmd[*]}\` (scripts/train_rl_models.sh)"
     echo "- Data: synthetic operator dataset \`isc3 data generate --out $DATA --seed 1\` (default [data] sizes), train/ split; evaluation on test/"
-    echo "- Configuration: defaults (\`isc3 config --defaults\`), training PSNR uniform in [channel] train range, seed $SEED"
+    echo "- Configuration: defaults (\`isc3 config --defaults\`) plus \`$CONFIG\`: $(tr '\n' ' ' < "$CONFIG"); training PSNR uniform in [channel] train range, seed $SEED"
     echo "- Wall time: ${secs} s on $(nproc) cores (shared machine), $(date -u +%Y-%m-%dT%H:%MZ)"
     echo "- Files: $(cd assets/models && ls ${scheme}_*.isc3nn 2>/dev/null | tr '\n' ' ')"
     echo

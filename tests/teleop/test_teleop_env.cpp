@@ -81,6 +81,31 @@ TEST(TeleopEnv, ObservationsFollowTheSignalChain) {
   }
 }
 
+// reward.delta_*_per_sigma: the thresholds grow with the noise's RMS norm σ√3 of the episode's PSNR.
+TEST(TeleopEnv, RewardThresholdsCanScaleWithTheNoise) {
+  Config c = small_config();
+  c.reward.delta_l_per_sigma = 0.1;
+  c.reward.delta_u_per_sigma = 0.4;
+  TeleopEnv env(c);
+  for (double psnr : {20.0, 40.0}) {
+    env.reset(3, psnr, circle(240));
+    const double rms = std::sqrt(3.0 * sigma2_from_psnr(psnr));  // 120 mm at 20 dB, 12 mm at 40 dB
+    const UpdateReward expected(5.0 + 0.1 * rms, 20.0 + 0.4 * rms);
+    int skipped = 0;
+    for (int i = 0; i < 120; ++i) {
+      env.act_update(i % 4 == 0 ? 1 : 0);
+      const SlotInfo s = env.act_gain(0.0);
+      skipped += s.a == 0;
+      EXPECT_NEAR(s.reward_update, expected(s.a, s.e_mm), 1e-9 * (1 + std::abs(s.reward_update))) << psnr << " dB slot " << i;
+      EXPECT_NEAR(s.reward_gain, -huber(s.e_mm, expected.delta_l), 1e-9 * (1 + std::abs(s.reward_gain)));
+    }
+    EXPECT_GT(skipped, 0);
+  }
+  // The slope of delta_l may not exceed delta_u's (delta_u > delta_l at every noise level).
+  c.reward.delta_l_per_sigma = 0.5;
+  EXPECT_THROW(c.validate(), Error);
+}
+
 TEST(TeleopEnv, GainActionMapsToK) {
   Config c = small_config();
   TeleopEnv env(c);

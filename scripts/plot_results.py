@@ -131,7 +131,7 @@ def plot_error_vs_dc(g, tuning, path):
 
 
 def find_curve(models, name):
-    for c in (f"{name}_curve.csv", f"{name}/curve.csv", f"rl/{name}/curve.csv"):
+    for c in (f"{name}.curve.csv", f"{name}_curve.csv", f"{name}/curve.csv", f"rl/{name}/curve.csv"):
         p = os.path.join(models, c)
         if os.path.isfile(p):
             return p
@@ -301,7 +301,7 @@ def main():
     if tr:
         md += [f"From the trainers' curve files in `{a.models}` ({', '.join(tr)}).", "", "![training](training_curves.png)", ""]
     else:
-        md += [f"Missing: no curve files (`<case>_curve.csv` or `<case>/curve.csv`) in `{a.models}`; "
+        md += [f"Missing: no curve files (`<case>.curve.csv` or `<case>/curve.csv`) in `{a.models}`; "
                "`isc3 train hr-madrl|case6|case7` writes them.", ""]
 
     md += [f"## The hand's path against the pen's at {a.trace_psnr:g} dB", ""]

@@ -31,7 +31,7 @@ for t in "${TARGETS[@]}"; do
   [[ -n "${dict[$t]:-}" ]] && args+=(-dict="${dict[$t]}")
   echo "fuzz: $t for $SECS s ($log)"
   rc=0
-  LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/fuzz/lsan.supp} ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1} nice -n 10 "$BUILD_DIR/bin/fuzz_$t" "${args[@]}" >"$log" 2>&1 || rc=$?
+  LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/lsan.supp} ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1} nice -n 10 "$BUILD_DIR/bin/fuzz_$t" "${args[@]}" >"$log" 2>&1 || rc=$?
   execs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | tail -1 | grep -o '[0-9]*$' || echo "?")
   cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | grep -o '[0-9]*$' || echo "?")
   corpus=$(ls "$BUILD_DIR/corpus/$t" | wc -l)

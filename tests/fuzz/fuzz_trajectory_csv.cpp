@@ -2,12 +2,14 @@
 // Any input either parses into a trajectory that keeps the format's promises (times strictly
 // increasing, every value finite, the written CSV parses back to the same length) or throws
 // isc3::Error. Anything else (a crash, a sanitizer report, another exception type) is a finding.
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <cstdio>
 #include <string_view>
+#include <vector>
 
 #include "core/error.hpp"
 #include "core/trajectory.hpp"
@@ -43,9 +45,20 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   // The consumers of a parsed file: statistics and resampling to the slot rate (what the env does at
   // load). A time span too long to resample must be an Error, not an allocation of the whole memory.
+  // Legal resamples of 10^6 to 10^7 samples (the limit) only cost time, seconds to a minute per
+  // input under ASan (a 20-hour gap in a 120 Hz file: the statistics resample to the median rate and
+  // take a Welch PSD of 8.6e6 samples). They are skipped; the limit and all beyond it are fuzzed.
+  const auto costly = [&](double rate_hz) {
+    const double samples = traj.duration_s() * rate_hz;
+    return samples > 1e6 && samples < 1e7;
+  };
+  std::vector<double> dt;
+  for (size_t i = 1; i < traj.size(); ++i) dt.push_back(traj.t_s[i] - traj.t_s[i - 1]);
+  std::sort(dt.begin(), dt.end());
+  const double median_rate_hz = dt.empty() ? 0.0 : 1.0 / dt[dt.size() / 2];
   try {
-    if (traj.size() >= 3) (void)isc3::trajectory_stats(traj);
-    if (traj.size() >= 2) {
+    if (traj.size() >= 3 && !costly(median_rate_hz)) (void)isc3::trajectory_stats(traj);
+    if (traj.size() >= 2 && !costly(120.0)) {
       const isc3::Trajectory r = isc3::at_rate(traj, 120.0);
       for (size_t i = 0; i < r.size(); ++i)
         for (int a = 0; a < 3; ++a) check(std::isfinite(r.pos_mm[i][a]), "resampling made a non-finite value");

@@ -44,8 +44,8 @@ variant() {  # name T delta_l
   fi
   "$BIN" --config "$dir/config.toml" eval --schemes hr-madrl --psnr "$PSNR" --trajectories "$TRAJ" --seeds "$SEEDS" \
     --slots "$SLOTS" --models "$dir/models" --out "$dir/results.csv" >/dev/null
-  # hr-madrl -> hr-madrl:T=..,delta_l=.. (quoted: the name holds a comma)
-  awk -F, -v n="\"hr-madrl:T=$T,delta_l=$dl\"" 'NR == 1 { print; next } $1 == "hr-madrl" { $1 = n } { print }' OFS=, \
+  # hr-madrl -> hr-madrl:T=..:delta_l=..
+  awk -F, -v n="hr-madrl:T=$T:delta_l=$dl" 'NR == 1 { print; next } $1 == "hr-madrl" { $1 = n } { print }' OFS=, \
     "$dir/results.csv" > "$dir/results.named.csv"
 }
 

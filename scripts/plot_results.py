@@ -316,7 +316,11 @@ def main():
     tl = [n for n in g if re.search(r"(^|[:,])(T|delta_l)=", n)]
     if tl:
         plot_vs_psnr(g, "se", "S_e (mm)", os.path.join(a.out, "effect_T_delta.png"), "Effect of T and delta_l", True, tl)
-        md += ["![T and delta_l](effect_T_delta.png)", ""]
+        plot_vs_psnr(g, "dc", "duty cycle", os.path.join(a.out, "effect_T_delta_dc.png"), "Effect of T and delta_l on DC",
+                     False, tl)
+        md += ["![T and delta_l](effect_T_delta.png)", "", "![T and delta_l, DC](effect_T_delta_dc.png)", ""]
+        md += ["S_e (mm):", "", table({n: g[n] for n in tl}, "se", "{:.2f} ± {:.2f}"), "", "DC:", "",
+               table({n: g[n] for n in tl}, "dc", "{:.3f}"), ""]
     else:
         md += ["Missing: this needs policies trained with other T and delta_l (the HR-MADRL issue); "
                "none are in the results.", ""]

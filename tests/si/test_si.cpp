@@ -273,6 +273,30 @@ TEST(SiTraining, ResumedRunsEqualUninterruptedRuns) {
   EXPECT_EQ(read_bytes(dir + "/whole.isc3nn"), read_bytes(dir + "/parts.isc3nn"));
   EXPECT_EQ(read_bytes(dir + "/whole.loss.csv"), read_bytes(dir + "/parts.loss.csv"));
 
+  // Fine-tuning from that model with closed-loop windows (the receiver's own reconstructions in unsent
+  // slots, computed with the weights being trained) resumes just as exactly.
+  Config cl = cfg;
+  cl.sfr.closed_loop_fraction = 0.5;
+  SfrTrainOptions f = r;
+  f.init_model = dir + "/whole.isc3nn";
+  f.steps = 20;
+  f.model_path = dir + "/ft_whole.isc3nn";
+  ASSERT_TRUE(train_sfr(cl, f).finished);
+  f.model_path = dir + "/ft_parts.isc3nn";
+  f.stop_after = 7;
+  EXPECT_FALSE(train_sfr(cl, f).finished);
+  f.stop_after = 0;
+  EXPECT_EQ(train_sfr(cl, f).resumed_from, 7);
+  EXPECT_EQ(read_bytes(dir + "/ft_whole.isc3nn"), read_bytes(dir + "/ft_parts.isc3nn"));
+  // --init starts from the given weights: with a vanishing learning rate the result is that model.
+  Config still = cl;
+  still.sfr.lr = 1e-12;
+  f.model_path = dir + "/ft_still.isc3nn";
+  f.steps = 5;
+  ASSERT_TRUE(train_sfr(still, f).finished);
+  const SfrModel init_model = SfrModel::load(dir + "/whole.isc3nn"), tuned = SfrModel::load(dir + "/ft_still.isc3nn");
+  EXPECT_LT((init_model.net().params().values() - tuned.net().params().values()).cwiseAbs().maxCoeff(), 1e-6);
+
   SfeTrainOptions e;
   e.data_dir = dir + "/data";
   e.steps = 24;

@@ -10,6 +10,22 @@
 #include "core/nn/nn.hpp"
 #include "core/rng.hpp"
 
+// AddressSanitizer owns malloc and operator new: interposing them as below crashes an ASan build
+// before main (scripts/sanitize.sh). There the counting tests are replaced by one skipped test; the
+// normal build runs them.
+#if defined(__SANITIZE_ADDRESS__)
+#define ISC3_TEST_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define ISC3_TEST_UNDER_ASAN 1
+#endif
+#endif
+
+#ifdef ISC3_TEST_UNDER_ASAN
+TEST(NnAllocations, NeedTheRealAllocator) {
+  GTEST_SKIP() << "allocation counting interposes malloc, which AddressSanitizer replaces";
+}
+#else
 namespace {
 std::atomic<long> g_allocations{0};
 }
@@ -142,3 +158,4 @@ TEST(NnAllocations, EncoderDecoderPredictAllocatesNothing) {
 
 }  // namespace
 }  // namespace isc3::nn
+#endif  // ISC3_TEST_UNDER_ASAN

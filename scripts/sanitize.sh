@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer (g++): configures
+# build-asan (ISC3_SANITIZE=ON, benchmarks and the optional libtorch/MuJoCo parts off), builds,
+# runs ctest. Any sanitizer report fails its test. Usage: scripts/sanitize.sh [ctest args...]
+# Docs: docs/reliability.md.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUILD_DIR=${ISC3_ASAN_BUILD_DIR:-build-asan}
+JOBS=${ISC3_JOBS:-$(nproc)}
+start=$(date +%s)
+cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS=-g1 -DCMAKE_C_FLAGS=-g1 \
+  -DISC3_SANITIZE=ON -DISC3_BUILD_BENCHMARKS=OFF -DISC3_WITH_TORCH=OFF -DISC3_WITH_MUJOCO=OFF >/dev/null
+cmake --build "$BUILD_DIR" -j "$JOBS"
+built=$(date +%s)
+
+# Leak checking is on (LeakSanitizer, with tests/lsan.supp for leaks inside system libraries);
+# UBSan stops at the first report (-fno-sanitize-recover).
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:check_initialization_order=1:strict_init_order=1}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/lsan.supp}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+cd "$BUILD_DIR"
+ctest --output-on-failure -j "$JOBS" -E '^capi\.python$|^capi\.install_consumer$|^Sweep\.Mpi' "$@"
+# The MPI sweep runs `isc3 sweep` under mpirun: Open MPI leaks in MPI_Init, mostly from plugins it
+# dlopens and closes again, so the stacks cannot be attributed (or suppressed) by library. There
+# ASan and UBSan stay on and only leak checking is off.
+ASAN_OPTIONS=${ASAN_OPTIONS/detect_leaks=1/detect_leaks=0} ctest --output-on-failure -R '^Sweep\.Mpi' "$@"
+# Two tests load the instrumented libisc3.so into uninstrumented programs: the Python binding (into
+# the interpreter) and the installed-package consumers (built with plain flags by CMake and
+# pkg-config). The ASan runtime must then be preloaded; leak checking is off there because it would
+# report CPython's, CMake's and the compilers' never-freed state. libstdc++ is preloaded too, or
+# ASan's exception interceptor finds no __cxa_throw in Python (which does not link libstdc++).
+env LD_PRELOAD="$(g++ -print-file-name=libasan.so) $(g++ -print-file-name=libstdc++.so)" ASAN_OPTIONS=detect_leaks=0 \
+  ctest --output-on-failure -R '^capi\.(python|install_consumer)$' "$@"
+echo "sanitize: passed (build $(( built - start )) s, tests $(( $(date +%s) - built )) s)"

@@ -185,6 +185,34 @@ void check_def(const isc3_env_def* def) {
 
 }  // namespace
 
+namespace {
+// The per-env checks of the vector calls, before anything moves.
+void check_vec_update(TeleopEnv& e, int i, const int32_t* a) {
+  if (e.needs_reset()) throw StateError("env " + std::to_string(i) + " needs a reset: call isc3_vec_reset");
+  if (e.awaiting_gain()) throw StateError("the update actions of this slot were given already: call isc3_vec_step_gain");
+  if (!e.update_policy()) {
+    need(a != nullptr, "a is NULL but the update agent is external");
+    need(a[i] == 0 || a[i] == 1, "a[" + std::to_string(i) + "] = " + std::to_string(a[i]) + " is not 0 or 1");
+  }
+}
+void check_vec_gain_action(TeleopEnv& e, int i, const float* k) {
+  if (!e.gain_policy()) {
+    need(k != nullptr, "k is NULL but the gain agent is external");
+    need(std::isfinite(k[i]), "k[" + std::to_string(i) + "] is NaN or infinite");
+  }
+}
+// The slot rows of the last vector step, reused: no allocation per slot.
+std::vector<SlotInfo>& vec_rows(int n) {
+  thread_local std::vector<SlotInfo> rows;
+  rows.resize(size_t(n));
+  return rows;
+}
+void write_infos(const std::vector<SlotInfo>& rows, isc3_step_info* info) {
+  if (info)
+    for (size_t i = 0; i < rows.size(); ++i) fill_info(rows[i], info + i);
+}
+}  // namespace
+
 extern "C" {
 
 isc3_env_def isc3_default_env_def(void) {
@@ -372,18 +400,11 @@ isc3_status isc3_vec_reset(isc3_vec_id id, uint64_t seed, float* update_obs) {
   });
 }
 
+
 isc3_status isc3_vec_step_update(isc3_vec_id id, const int32_t* a, float* gain_obs) {
   return call("isc3_vec_step_update", [&] {
     VectorEnv& v = vec_of(id);
-    for (int i = 0; i < v.size(); ++i) {
-      TeleopEnv& e = v.env(i);
-      if (e.needs_reset()) throw StateError("env " + std::to_string(i) + " needs a reset: call isc3_vec_reset");
-      if (e.awaiting_gain()) throw StateError("the update actions of this slot were given already: call isc3_vec_step_gain");
-      if (!e.update_policy()) {
-        need(a != nullptr, "a is NULL but the update agent is external");
-        need(a[i] == 0 || a[i] == 1, "a[" + std::to_string(i) + "] = " + std::to_string(a[i]) + " is not 0 or 1");
-      }
-    }
+    for (int i = 0; i < v.size(); ++i) check_vec_update(v.env(i), i, a);
     v.step_update(a, gain_obs);
     return ISC3_OK;
   });
@@ -395,15 +416,11 @@ isc3_status isc3_vec_step_gain(isc3_vec_id id, const float* k, isc3_step_info* i
     for (int i = 0; i < v.size(); ++i) {
       TeleopEnv& e = v.env(i);
       if (!e.awaiting_gain()) throw StateError("the update actions of this slot are due first: call isc3_vec_step_update");
-      if (!e.gain_policy()) {
-        need(k != nullptr, "k is NULL but the gain agent is external");
-        need(std::isfinite(k[i]), "k[" + std::to_string(i) + "] is NaN or infinite");
-      }
+      check_vec_gain_action(e, i, k);
     }
-    std::vector<SlotInfo> rows(size_t(v.size()));
+    std::vector<SlotInfo>& rows = vec_rows(v.size());
     v.step_gain(k, rows.data(), update_obs);
-    if (info)
-      for (int i = 0; i < v.size(); ++i) fill_info(rows[size_t(i)], info + i);
+    write_infos(rows, info);
     return ISC3_OK;
   });
 }
@@ -414,23 +431,12 @@ isc3_status isc3_vec_step(isc3_vec_id id, const int32_t* a, const float* k, isc3
     VectorEnv& v = vec_of(id);
     // Both phases' checks before anything moves, then one fused pool dispatch (VectorEnv::step).
     for (int i = 0; i < v.size(); ++i) {
-      TeleopEnv& e = v.env(i);
-      if (e.needs_reset()) throw StateError("env " + std::to_string(i) + " needs a reset: call isc3_vec_reset");
-      if (e.awaiting_gain()) throw StateError("the update actions of this slot were given already: call isc3_vec_step_gain");
-      if (!e.update_policy()) {
-        need(a != nullptr, "a is NULL but the update agent is external");
-        need(a[i] == 0 || a[i] == 1, "a[" + std::to_string(i) + "] = " + std::to_string(a[i]) + " is not 0 or 1");
-      }
-      if (!e.gain_policy()) {
-        need(k != nullptr, "k is NULL but the gain agent is external");
-        need(std::isfinite(k[i]), "k[" + std::to_string(i) + "] is NaN or infinite");
-      }
+      check_vec_update(v.env(i), i, a);
+      check_vec_gain_action(v.env(i), i, k);
     }
-    thread_local std::vector<SlotInfo> rows;  // reused: no allocation per slot
-    rows.resize(size_t(v.size()));
+    std::vector<SlotInfo>& rows = vec_rows(v.size());
     v.step(a, k, rows.data(), update_obs, gain_obs);
-    if (info)
-      for (int i = 0; i < v.size(); ++i) fill_info(rows[size_t(i)], info + i);
+    write_infos(rows, info);
     return ISC3_OK;
   });
 }

@@ -234,6 +234,25 @@ TEST(SiSfr, BeatsHoldAndConstantVelocityOnHeldOutPaths) {
   }
 }
 
+// Trains `stem`_whole in one run, then `stem`_parts stopped after `stop` steps and rerun: the rerun
+// resumes from the checkpoint, removes it, and ends with the same model file.
+template <class Options, class Train>
+void expect_resumed_equals_whole(const Train& train, Options o, const std::string& dir, const std::string& stem,
+                                 int64_t stop) {
+  o.model_path = dir + "/" + stem + "_whole.isc3nn";
+  ASSERT_TRUE(train(o).finished);
+  o.model_path = dir + "/" + stem + "_parts.isc3nn";
+  o.stop_after = stop;
+  EXPECT_FALSE(train(o).finished);
+  EXPECT_TRUE(fs::exists(checkpoint_path(o.model_path)));
+  o.stop_after = 0;
+  const auto resumed = train(o);
+  EXPECT_TRUE(resumed.finished);
+  EXPECT_EQ(resumed.resumed_from, stop);
+  EXPECT_FALSE(fs::exists(checkpoint_path(o.model_path)));
+  EXPECT_EQ(read_bytes(dir + "/" + stem + "_whole.isc3nn"), read_bytes(dir + "/" + stem + "_parts.isc3nn"));
+}
+
 TEST(SiTraining, ResumedRunsEqualUninterruptedRuns) {
   const std::string dir = temp_dir("resume");
   Config cfg;
@@ -258,43 +277,25 @@ TEST(SiTraining, ResumedRunsEqualUninterruptedRuns) {
   r.checkpoint_every = 10;
   r.log_every = 5;
   r.evaluate = false;
-  r.model_path = dir + "/whole.isc3nn";
-  ASSERT_TRUE(train_sfr(cfg, r).finished);
-  r.model_path = dir + "/parts.isc3nn";
-  r.stop_after = 13;  // stops between checkpoints: the stop writes its own
-  const SfrTrainResult first = train_sfr(cfg, r);
-  EXPECT_FALSE(first.finished);
-  EXPECT_TRUE(fs::exists(checkpoint_path(r.model_path)));
-  r.stop_after = 0;
-  const SfrTrainResult second = train_sfr(cfg, r);
-  EXPECT_TRUE(second.finished);
-  EXPECT_EQ(second.resumed_from, 13);
-  EXPECT_FALSE(fs::exists(checkpoint_path(r.model_path)));
-  EXPECT_EQ(read_bytes(dir + "/whole.isc3nn"), read_bytes(dir + "/parts.isc3nn"));
-  EXPECT_EQ(read_bytes(dir + "/whole.loss.csv"), read_bytes(dir + "/parts.loss.csv"));
+  // Step 13 falls between checkpoints (every 10): the stop writes its own.
+  expect_resumed_equals_whole([&](const SfrTrainOptions& o) { return train_sfr(cfg, o); }, r, dir, "sfr", 13);
+  EXPECT_EQ(read_bytes(dir + "/sfr_whole.loss.csv"), read_bytes(dir + "/sfr_parts.loss.csv"));
 
   // Fine-tuning from that model with closed-loop windows (the receiver's own reconstructions in unsent
   // slots, computed with the weights being trained) resumes just as exactly.
   Config cl = cfg;
   cl.sfr.closed_loop_fraction = 0.5;
   SfrTrainOptions f = r;
-  f.init_model = dir + "/whole.isc3nn";
+  f.init_model = dir + "/sfr_whole.isc3nn";
   f.steps = 20;
-  f.model_path = dir + "/ft_whole.isc3nn";
-  ASSERT_TRUE(train_sfr(cl, f).finished);
-  f.model_path = dir + "/ft_parts.isc3nn";
-  f.stop_after = 7;
-  EXPECT_FALSE(train_sfr(cl, f).finished);
-  f.stop_after = 0;
-  EXPECT_EQ(train_sfr(cl, f).resumed_from, 7);
-  EXPECT_EQ(read_bytes(dir + "/ft_whole.isc3nn"), read_bytes(dir + "/ft_parts.isc3nn"));
+  expect_resumed_equals_whole([&](const SfrTrainOptions& o) { return train_sfr(cl, o); }, f, dir, "sfr_tuned", 7);
   // --init starts from the given weights: with a vanishing learning rate the result is that model.
   Config still = cl;
   still.sfr.lr = 1e-12;
   f.model_path = dir + "/ft_still.isc3nn";
   f.steps = 5;
   ASSERT_TRUE(train_sfr(still, f).finished);
-  const SfrModel init_model = SfrModel::load(dir + "/whole.isc3nn"), tuned = SfrModel::load(dir + "/ft_still.isc3nn");
+  const SfrModel init_model = SfrModel::load(dir + "/sfr_whole.isc3nn"), tuned = SfrModel::load(dir + "/ft_still.isc3nn");
   EXPECT_LT((init_model.net().params().values() - tuned.net().params().values()).cwiseAbs().maxCoeff(), 1e-6);
 
   SfeTrainOptions e;
@@ -302,14 +303,7 @@ TEST(SiTraining, ResumedRunsEqualUninterruptedRuns) {
   e.steps = 24;
   e.checkpoint_every = 8;
   e.quiet = true;
-  e.model_path = dir + "/sfe_whole.isc3nn";
-  ASSERT_TRUE(train_sfe(cfg, e).finished);
-  e.model_path = dir + "/sfe_parts.isc3nn";
-  e.stop_after = 11;
-  EXPECT_FALSE(train_sfe(cfg, e).finished);
-  e.stop_after = 0;
-  EXPECT_EQ(train_sfe(cfg, e).resumed_from, 11);
-  EXPECT_EQ(read_bytes(dir + "/sfe_whole.isc3nn"), read_bytes(dir + "/sfe_parts.isc3nn"));
+  expect_resumed_equals_whole([&](const SfeTrainOptions& o) { return train_sfe(cfg, o); }, e, dir, "sfe", 11);
 
   // A checkpoint from other settings is refused, not silently mixed in.
   e.stop_after = 5;

@@ -171,6 +171,12 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
   const std::string dir = models_dir.empty() ? default_models_dir() : models_dir;
   const double K = cfg.control.fixed_gain;
   auto fixed_gain = [&] { return std::make_unique<FixedGain>(p.get("gain", K), cfg.control.k_max); };
+  // The S of the every-S schemes: an integer in [1, 1000].
+  auto send_interval = [&](double fallback) {
+    const double S = p.get("s", fallback);
+    if (S < 1 || S > 1000 || S != std::floor(S)) throw Error("scheme \"" + spec + "\": s must be an integer in [1, 1000]");
+    return S;
+  };
   auto hold_rx = [] { return std::make_unique<SelectorReceiver>(std::make_unique<HoldReconstructor>()); };
   std::ostringstream mods;
 
@@ -181,15 +187,13 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     b.noise_free = base == "noise_free";
     mods << "Tx=always Rx=hold K=" << p.get("gain", K) << (b.noise_free ? " channel noise-free" : "");
   } else if (base == "case2") {
-    const double S = p.get("s", 2);
-    if (S < 1 || S > 1000 || S != std::floor(S)) throw Error("scheme \"" + spec + "\": s must be an integer in [1, 1000]");
+    const double S = send_interval(2);
     b.update = std::make_unique<EverySSend>(long(S));
     b.gain = fixed_gain();
     b.rx = hold_rx();
     mods << "Tx=every " << long(S) << " Rx=hold K=" << p.get("gain", K);
   } else if (base == "every_s_sfr") {
-    const double S = p.get("s", 4);
-    if (S < 1 || S > 1000 || S != std::floor(S)) throw Error("scheme \"" + spec + "\": s must be an integer in [1, 1000]");
+    const double S = send_interval(4);
     const std::string path = require_model(spec, dir, {"sfr_lstm.isc3nn"}, "the SFR (LSTM) model");
     b.update = std::make_unique<EverySSend>(long(S));
     b.gain = fixed_gain();

@@ -196,13 +196,48 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
 
 // ---------------------------------------------------------------- CSV
 
+namespace {
+
+// RFC 4180: a field with a comma, quote or line break is quoted, quotes doubled. Scheme names carry
+// commas ("every_s_sfr:s=7,gain=8").
+std::string csv_field(const std::string& v) {
+  if (v.find_first_of(",\"\r\n") == std::string::npos) return v;
+  std::string q = "\"";
+  for (char c : v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+// Splits one line into fields, undoing csv_field; an unterminated quote is an error at file:line.
+std::vector<std::string> csv_split(const std::string& line, const std::string& where) {
+  std::vector<std::string> f(1);
+  bool quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c != '"') f.back() += c;
+      else if (i + 1 < line.size() && line[i + 1] == '"') f.back() += '"', ++i;
+      else quoted = false;
+    } else if (c == '"' && f.back().empty()) {
+      quoted = true;
+    } else if (c == ',') {
+      f.emplace_back();
+    } else {
+      f.back() += c;
+    }
+  }
+  if (quoted) throw Error(where + ": unterminated quoted field");
+  return f;
+}
+
+}  // namespace
+
 std::string results_csv_header() {
   return "scheme,psnr_db,seed,trajectory,slots,dc,se_mm,p95_mm,max_mm,dc_after_warmup,fault";
 }
 
 std::string format_row(const EvalRow& r) {
   std::ostringstream o;
-  o << r.scheme << ',' << psnr_text(r.psnr_db) << ',' << r.seed << ',' << r.trajectory << ',' << r.slots << ','
+  o << csv_field(r.scheme) << ',' << psnr_text(r.psnr_db) << ',' << r.seed << ',' << csv_field(r.trajectory) << ',' << r.slots << ','
     << fmt("%.6f", r.dc) << ',' << fmt("%.6f", r.se_mm) << ',' << fmt("%.6f", r.p95_mm) << ',' << fmt("%.6f", r.max_mm)
     << ',' << fmt("%.6f", r.dc_after_warmup) << ',' << int(r.fault);
   return o.str();
@@ -237,10 +272,7 @@ std::vector<EvalRow> read_results_csv(const std::string& path) {
   while (std::getline(in, line)) {
     ++lineno;
     if (line.empty()) continue;
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) f.push_back(c);
+    const std::vector<std::string> f = csv_split(line, path + ":" + std::to_string(lineno));
     if (f.size() < col.size()) throw Error(path + ":" + std::to_string(lineno) + ": " + std::to_string(f.size()) + " fields, expected " + std::to_string(col.size()));
     auto num = [&](const char* name) {
       const std::string& v = f[size_t(col.at(name))];
@@ -322,7 +354,7 @@ std::string summary_csv(const std::vector<SummaryRow>& s) {
   std::ostringstream o;
   o << "scheme,psnr_db,episodes,dc,dc_ci95,dc_after_warmup,dc_after_warmup_ci95,se_mm,se_ci95,p95_mm,p95_ci95,max_mm,max_ci95\n";
   for (const auto& r : s) {
-    o << r.scheme << ',' << psnr_text(r.psnr_db) << ',' << r.episodes;
+    o << csv_field(r.scheme) << ',' << psnr_text(r.psnr_db) << ',' << r.episodes;
     for (const MeanCi* m : {&r.dc, &r.dc_after_warmup, &r.se_mm, &r.p95_mm, &r.max_mm})
       o << ',' << fmt("%.6f", m->mean) << ',' << fmt("%.6f", m->ci95);
     o << '\n';
@@ -383,7 +415,7 @@ std::string tuning_csv(const std::vector<TunePoint>& pts, const std::string& par
   std::ostringstream o;
   o << "scheme,param,value,psnr_db,dc,dc_ci95,se_mm,se_ci95\n";
   for (const auto& p : pts)
-    o << p.scheme << ',' << param << ',' << fmt("%g", p.value) << ',' << (std::isnan(p.psnr_db) ? "all" : psnr_text(p.psnr_db))
+    o << csv_field(p.scheme) << ',' << csv_field(param) << ',' << fmt("%g", p.value) << ',' << (std::isnan(p.psnr_db) ? "all" : psnr_text(p.psnr_db))
       << ',' << fmt("%.6f", p.dc.mean) << ',' << fmt("%.6f", p.dc.ci95) << ',' << fmt("%.6f", p.se_mm.mean) << ','
       << fmt("%.6f", p.se_mm.ci95) << '\n';
   return o.str();

@@ -77,8 +77,12 @@ TEST(Evaluation, RowsDoNotDependOnThreadsOrTaskSplit) {
   }
   // Sanity of the numbers: Case 1 sends everything, Case 2 a third after warm-up.
   for (const auto& r : full.rows) {
-    if (r.scheme == "case1") EXPECT_DOUBLE_EQ(r.dc, 1.0);
-    if (r.scheme == "case2:s=3") EXPECT_NEAR(r.dc_after_warmup, 1.0 / 3.0, 0.01);
+    if (r.scheme == "case1") {
+      EXPECT_DOUBLE_EQ(r.dc, 1.0);
+    }
+    if (r.scheme == "case2:s=3") {
+      EXPECT_NEAR(r.dc_after_warmup, 1.0 / 3.0, 0.01);
+    }
     EXPECT_EQ(r.slots, 150);
     EXPECT_GT(r.se_mm, 0);
     EXPECT_GE(r.p95_mm, r.se_mm * 0.5);
@@ -108,6 +112,25 @@ TEST(Evaluation, CsvRoundTripSummaryAndErrors) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("bad.csv:2"), std::string::npos) << e.what();
+  }
+  // Scheme names with commas and a quote survive the round trip (RFC 4180 quoting); an unterminated
+  // quote names the line.
+  std::vector<EvalRow> odd(back.begin(), back.begin() + 1);
+  odd[0].scheme = "every_s_sfr:s=7,gain=8";
+  odd[0].trajectory = "dir/a \"b\",c.csv";
+  write_results_csv(dir + "/q.csv", odd);
+  EXPECT_NE(read_file(dir + "/q.csv").find("\"every_s_sfr:s=7,gain=8\""), std::string::npos);
+  const auto odd_back = read_results_csv(dir + "/q.csv");
+  ASSERT_EQ(odd_back.size(), 1u);
+  EXPECT_EQ(odd_back[0].scheme, odd[0].scheme);
+  EXPECT_EQ(odd_back[0].trajectory, odd[0].trajectory);
+  EXPECT_DOUBLE_EQ(odd_back[0].se_mm, odd[0].se_mm);
+  write_file_atomic(dir + "/unterminated.csv", results_csv_header() + "\n\"case1,20,1,t,10,1,1,1,1,1,0\n");
+  try {
+    read_results_csv(dir + "/unterminated.csv");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unterminated.csv:2: unterminated quoted field"), std::string::npos) << e.what();
   }
   req.skip_unavailable = false;
   EXPECT_THROW(run_evaluation(req), Error);

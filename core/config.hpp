@@ -52,9 +52,11 @@ struct RewardConfig {
   // Beyond the paper: both thresholds may grow with the channel noise, δ(σ) = delta_mm + per_sigma · σ√3
   // (σ² per axis, so σ√3 is the noise's RMS norm). When e > δ_l the reward pays at most δ_l²/2 for a
   // skipped slot, so at 20-30 dB, where the noise alone keeps e far above 5 mm, a constant δ_l makes
-  // sending the better choice whatever δ_u is (docs/rl.md "Reward calibration").
-  double delta_l_per_sigma = 0.0;
-  double delta_u_per_sigma = 0.0;
+  // sending the better choice whatever δ_u is. Calibrated defaults (docs/rl.md "Reward calibration"):
+  // δ_l = 5 + 0.2 σ√3 and δ_u = 20 + 0.5 σ√3 (at 20 / 30 / 40 dB: δ_l 29 / 12.6 / 7.4 mm, δ_u 80 / 39 / 26 mm);
+  // 0 and 0 give the paper's constant thresholds.
+  double delta_l_per_sigma = 0.2;
+  double delta_u_per_sigma = 0.5;
 };
 
 struct ControlConfig {
@@ -112,7 +114,7 @@ struct AgentsConfig {
   int64_t td3_policy_delay = 3;
   double td3_expl_var = 0.2;
   double td3_expl_decay = 0.999;
-  int64_t episodes = 300;
+  int64_t episodes = 1400;  // ε reaches ε_min = 0.05 at episode 1357 with the paper's ε_d = 7e-4
 };
 
 struct OperatorConfig {

@@ -73,9 +73,12 @@ TEST(TeleopEnv, ObservationsFollowTheSignalChain) {
     // Gain observation: reconstruction minus the hand before the motion; delivered flag; sigma^2.
     EXPECT_EQ(g[3], s.delivered ? 1.0 : 0.0);
     EXPECT_NEAR(g[4], s2, 1e-9);
-    // Rewards follow the update reward and the Huber error.
-    EXPECT_NEAR(s.reward_gain, -huber(s.e_mm, c.reward.delta_l_mm), 1e-12);
-    EXPECT_NEAR(s.reward_update, UpdateReward(c.reward)(s.a, s.e_mm), 1e-12);
+    // Rewards follow the update reward and the Huber error, with the default thresholds grown by the
+    // noise's RMS norm (reward.delta_*_per_sigma).
+    const double delta_l = c.reward.delta_l_mm + c.reward.delta_l_per_sigma * std::sqrt(3 * s2);
+    const double delta_u = c.reward.delta_u_mm + c.reward.delta_u_per_sigma * std::sqrt(3 * s2);
+    EXPECT_NEAR(s.reward_gain, -huber(s.e_mm, delta_l), 1e-12);
+    EXPECT_NEAR(s.reward_update, UpdateReward(delta_l, delta_u)(s.a, s.e_mm), 1e-12);
     EXPECT_NEAR(s.e_mm, (s.x_bar - s.x_hat_b).norm(), 1e-12);
     tau = s.a ? 0 : tau + 1;
   }

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 
 #include "agents/evaluation.hpp"
 #include "core/error.hpp"
@@ -202,5 +203,39 @@ TEST(Sweep, MpiTwoRanksWriteTheSameFileAsOneProcess) {
   EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 1 + 3 * 2 * 2 * 2);
   EXPECT_EQ(a, b);
   EXPECT_NE(read_file(dir + "/two.log").find("from 2 ranks"), std::string::npos) << read_file(dir + "/two.log");
+  fs::remove_all(dir);
+}
+
+// The committed policies (assets/models, docs/rl.md "Learning results") on operator paths none of them
+// was trained on (synthetic operator, other seeds): at 20 dB HR-MADRL and Case 6 skip most samples and
+// still beat Case 1 (every sample, fixed gain) in S_e.
+TEST(Evaluation, CommittedPoliciesSkipAndBeatCase1At20dB) {
+  const std::string dir = temp_dir("committed");
+  Config cfg;
+  std::vector<std::string> trajs;
+  for (int i = 0; i < 2; ++i) {
+    const std::string p = dir + "/traj_" + std::to_string(i) + ".csv";
+    write_trajectory_csv(p, synthesize_trajectory(cfg, OperatorKind::mixed, 4000, 3, uint64_t(101 + i)).recorded);
+    trajs.push_back(p);
+  }
+  EvalRequest req;
+  req.schemes = {"case1", "hr-madrl", "case6"};
+  req.psnr_db = {20};
+  req.trajectory_paths = trajs;
+  req.seeds = 2;
+  req.slots = 1200;
+  req.threads = 2;
+  const EvalResult res = run_evaluation(req);
+  ASSERT_TRUE(res.unavailable.empty()) << res.unavailable[0];
+  std::map<std::string, SummaryRow> by;
+  for (const auto& s : summarize(res.rows)) by[s.scheme] = s;
+  ASSERT_EQ(by.size(), 3u);
+  for (const char* name : {"hr-madrl", "case6"}) {
+    const SummaryRow& s = by[name];
+    std::printf("%-9s 20 dB: DC %.3f, S_e %.2f mm (Case 1: %.2f mm), %lld episodes\n", name, s.dc.mean, s.se_mm.mean,
+                by["case1"].se_mm.mean, static_cast<long long>(s.episodes));
+    EXPECT_LT(s.dc.mean, 0.35) << name;
+    EXPECT_LT(s.se_mm.mean, 0.85 * by["case1"].se_mm.mean) << name;
+  }
   fs::remove_all(dir);
 }

@@ -164,5 +164,87 @@ class GymnasiumApi(unittest.TestCase):
             isc3.SingleAgentEnv("nobody")
 
 
+class VectorApi(unittest.TestCase):
+    """isc3.VectorEnv: env i equals a single env seeded seed + i, auto-reset with seed + i + n * episode,
+    the fused step equals the two phases, bad input is an Isc3Error."""
+
+    N, SEED, SLOTS = 3, 11, 320  # 320 slots cross two episode ends of 150 slots
+
+    def actions(self, t):
+        rng = random.Random(1000 + t)
+        return [rng.random() < 0.4 for _ in range(self.N)], [rng.uniform(-1, 1) for _ in range(self.N)]
+
+    def test_env_i_equals_a_single_env_and_auto_resets(self):
+        vec = isc3.VectorEnv(self.N, threads=2, config_toml=SMALL)
+        self.assertEqual(vec.num_envs, self.N)
+        singles = [isc3.ParallelEnv(SMALL) for _ in range(self.N)]
+        episodes = [0] * self.N
+        uo = vec.reset(self.SEED)
+        for i, env in enumerate(singles):
+            obs, _ = env.reset(seed=self.SEED + i)
+            self.assertEqual(as_list(uo[i]), as_list(obs["update"]))
+        ends = 0
+        for t in range(self.SLOTS):
+            a, k = self.actions(t)
+            vec.step_update(a)
+            uo, ru, rg, term, trunc, infos = vec.step_gain(k)
+            self.assertEqual(len(infos), self.N)
+            for i, env in enumerate(singles):
+                obs, rewards, terms, truncs, info = env.step({"update": int(a[i]), "gain": [k[i]]})
+                self.assertEqual(float(ru[i]), rewards["update"], (t, i))
+                self.assertEqual(float(rg[i]), rewards["gain"], (t, i))
+                self.assertEqual(infos[i]["x_bar"], info["update"]["x_bar"], (t, i))
+                self.assertEqual(bool(term[i]), terms["update"])
+                if terms["update"] or truncs["update"]:
+                    ends += 1
+                    episodes[i] += 1
+                    obs, _ = env.reset(seed=self.SEED + i + self.N * episodes[i])
+                self.assertEqual(as_list(uo[i]), as_list(obs["update"]), (t, i))
+        self.assertEqual(ends, 2 * self.N)
+        vec.close()
+        for env in singles:
+            env.close()
+
+    def test_fused_step_equals_two_phases(self):
+        two, fused = isc3.VectorEnv(self.N, config_toml=SMALL), isc3.VectorEnv(self.N, config_toml=SMALL)
+        two.reset(self.SEED)
+        fused.reset(self.SEED)
+        for t in range(40):
+            a, k = self.actions(t)
+            go = two.step_update(a)
+            uo, ru, rg, term, trunc, _ = two.step_gain(k)
+            uo2, go2, ru2, rg2, term2, trunc2, _ = fused.step(a, k)
+            self.assertEqual([as_list(r) for r in go], [as_list(r) for r in go2])
+            self.assertEqual([as_list(r) for r in uo], [as_list(r) for r in uo2])
+            self.assertEqual(as_list(ru), as_list(ru2))
+            self.assertEqual(as_list(rg), as_list(rg2))
+        two.close()
+        fused.close()
+
+    def test_bad_input_is_an_error_and_the_env_survives(self):
+        vec = isc3.VectorEnv(2, config_toml=SMALL)
+        with self.assertRaises(isc3.Isc3Error) as cm:
+            vec.step_update([1, 1])  # before reset
+        self.assertEqual(cm.exception.status, 6)
+        vec.reset(1)
+        with self.assertRaises(isc3.Isc3Error) as cm:
+            vec.step_update([1])
+        self.assertEqual(cm.exception.status, 1)
+        self.assertIn("1 actions for 2 environments", str(cm.exception))
+        with self.assertRaises(isc3.Isc3Error) as cm:
+            vec.step_update([1, 2])
+        self.assertEqual(cm.exception.status, 1)
+        vec.step_update([1, 0])
+        with self.assertRaises(isc3.Isc3Error) as cm:
+            vec.step_gain([0.0, float("nan")])
+        self.assertEqual(cm.exception.status, 1)
+        uo, *_ = vec.step_gain([0.0, 0.5])  # still usable after the refused calls
+        self.assertTrue(all(math.isfinite(v) for row in uo for v in row))
+        vec.close()
+        with self.assertRaises(isc3.Isc3Error) as cm:
+            isc3.VectorEnv(0, config_toml=SMALL)
+        self.assertEqual(cm.exception.status, 1)
+
+
 if __name__ == "__main__":
     unittest.main(verbosity=2)

@@ -7,6 +7,8 @@ Two views on one environment (see docs/python.md):
   ``step(actions) -> (obs, rewards, terminations, truncations, infos)``.
 * ``SingleAgentEnv``: Gymnasium style for one agent, the other played by a built-in policy,
   ``reset(*, seed=None, options=None) -> (obs, info)``, ``step(a) -> (obs, r, terminated, truncated, info)``.
+* ``VectorEnv``: n environments stepped on the library's thread pool, two-phase like the C ABI, with
+  auto-reset; env i equals a single env seeded seed + i.
 
 numpy is optional: observations are numpy float32 arrays when numpy imports, else lists.
 The shared library is found through ``ISC3_LIBRARY``, then next to the source tree's build/lib.
@@ -23,7 +25,7 @@ try:  # optional
 except ImportError:  # pragma: no cover - exercised when numpy is absent
     _np = None
 
-__all__ = ["Isc3Error", "ParallelEnv", "SingleAgentEnv", "Box", "Discrete", "version", "load_library"]
+__all__ = ["Isc3Error", "ParallelEnv", "SingleAgentEnv", "VectorEnv", "Box", "Discrete", "version", "load_library"]
 
 ABI_VERSION = 1
 UPDATE_OBS_DIM, GAIN_OBS_DIM = 3, 5
@@ -104,6 +106,14 @@ def load_library(path: str | None = None):
         "isc3_env_step_gain": ([_Id, C.c_float, C.POINTER(_Info), C.POINTER(C.c_float)], st),
         "isc3_env_episode_slots": ([_Id, C.POINTER(C.c_int64)], st),
         "isc3_env_render": ([_Id, C.POINTER(C.c_uint8), C.c_int32, C.c_int32], st),
+        "isc3_vec_create": ([C.POINTER(_Def), C.c_int32, C.c_int32, C.POINTER(_Id)], st),
+        "isc3_vec_destroy": ([_Id], st),
+        "isc3_vec_size": ([_Id, C.POINTER(C.c_int32)], st),
+        "isc3_vec_reset": ([_Id, C.c_uint64, C.POINTER(C.c_float)], st),
+        "isc3_vec_step_update": ([_Id, C.POINTER(C.c_int32), C.POINTER(C.c_float)], st),
+        "isc3_vec_step_gain": ([_Id, C.POINTER(C.c_float), C.POINTER(_Info), C.POINTER(C.c_float)], st),
+        "isc3_vec_step": ([_Id, C.POINTER(C.c_int32), C.POINTER(C.c_float), C.POINTER(_Info), C.POINTER(C.c_float),
+                           C.POINTER(C.c_float)], st),
     }
     for name, (args, res) in sig.items():
         fn = getattr(lib, name)
@@ -177,25 +187,36 @@ def _space(s: _Space):
     return Box([s.low[i] for i in range(d)], [s.high[i] for i in range(d)], (d,))
 
 
+def _env_def(config_toml, config_path, psnr_db, episode_slots):
+    """An isc3_env_def from the keyword arguments, and the byte strings it points to (keep them alive)."""
+    d = load_library().isc3_default_env_def()
+    keep = []
+    if config_toml is not None:
+        keep.append(config_toml.encode())
+        d.config_toml = keep[-1]
+    if config_path is not None:
+        keep.append(str(config_path).encode())
+        d.config_path = keep[-1]
+    if psnr_db is not None:
+        d.psnr_db = float(psnr_db)
+    if episode_slots is not None:
+        d.episode_slots = int(episode_slots)
+    return d, keep
+
+
+def _info_dict(i):
+    return {"slot": i.slot, "a": i.a, "delivered": bool(i.delivered), "warmup": bool(i.warmup),
+            "e_mm": i.e_mm, "K": i.gain_K, "dc": i.dc, "sigma2_mm2": i.sigma2_mm2, "psnr_db": i.psnr_db,
+            "fault": bool(i.fault), "x_hat_b": tuple(i.x_hat_b), "x_tilde": tuple(i.x_tilde),
+            "x_bar": tuple(i.x_bar)}
+
+
 class _Handle:
     """Owns one C environment."""
 
     def __init__(self, config_toml=None, config_path=None, psnr_db=None, episode_slots=None):
         lib = load_library()
-        d = lib.isc3_default_env_def()
-        self._keep = []
-        if config_toml is not None:
-            b = config_toml.encode()
-            self._keep.append(b)
-            d.config_toml = b
-        if config_path is not None:
-            b = str(config_path).encode()
-            self._keep.append(b)
-            d.config_path = b
-        if psnr_db is not None:
-            d.psnr_db = float(psnr_db)
-        if episode_slots is not None:
-            d.episode_slots = int(episode_slots)
+        d, self._keep = _env_def(config_toml, config_path, psnr_db, episode_slots)
         self.id = _Id()
         _check(lib.isc3_env_create(C.byref(d), C.byref(self.id)))
         self.uo = (C.c_float * UPDATE_OBS_DIM)()
@@ -238,11 +259,7 @@ class _Handle:
         return bytes(buf)
 
     def info_dict(self):
-        i = self.info
-        return {"slot": i.slot, "a": i.a, "delivered": bool(i.delivered), "warmup": bool(i.warmup),
-                "e_mm": i.e_mm, "K": i.gain_K, "dc": i.dc, "sigma2_mm2": i.sigma2_mm2, "psnr_db": i.psnr_db,
-                "fault": bool(i.fault), "x_hat_b": tuple(i.x_hat_b), "x_tilde": tuple(i.x_tilde),
-                "x_bar": tuple(i.x_bar)}
+        return _info_dict(self.info)
 
 
 def _to_int_action(a):
@@ -394,6 +411,93 @@ class SingleAgentEnv:
 
     def close(self):
         self._h.close()
+
+
+class VectorEnv:
+    """n environments stepped together on the library's thread pool (``threads`` None = one per core, at
+    most n).
+
+    Two-phase like the C ABI: ``step_update(a)`` takes n update actions and returns the n gain
+    observations of this slot (``(n, 5)``); ``step_gain(k)`` takes n gain actions, moves every robot one
+    slot and returns ``(update_obs (n, 3), reward_update (n,), reward_gain (n,), terminated (n,),
+    truncated (n,), infos)``; ``step(a, k)`` does both (k applied without seeing this slot's gain
+    observation). Auto-reset: when env i ends, its flags say so, its info is the final slot and its
+    observation row is already the first of its next episode. ``reset(seed)``: env i is seeded seed + i
+    and equals a single env reset with seed + i. Arrays are numpy (float32, bool) when numpy imports,
+    else lists of rows; ``infos`` is a list of n dicts.
+    """
+
+    def __init__(self, n, *, threads=None, config_toml=None, config_path=None, psnr_db=None, episode_slots=None):
+        lib = load_library()
+        if threads is None:
+            threads = max(1, min(int(n), os.cpu_count() or 1))
+        d, self._keep = _env_def(config_toml, config_path, psnr_db, episode_slots)
+        self.id = _Id()
+        _check(lib.isc3_vec_create(C.byref(d), int(n), int(threads), C.byref(self.id)))
+        size = C.c_int32()
+        _check(lib.isc3_vec_size(self.id, C.byref(size)))
+        self.num_envs = n = size.value
+        self._uo = (C.c_float * (n * UPDATE_OBS_DIM))()
+        self._go = (C.c_float * (n * GAIN_OBS_DIM))()
+        self._a = (C.c_int32 * n)()
+        self._k = (C.c_float * n)()
+        self._info = (_Info * n)()
+
+    def _rows(self, buf, dim):
+        if _np is not None:
+            return _np.ctypeslib.as_array(buf).reshape(self.num_envs, dim).copy()
+        return [[float(buf[i * dim + j]) for j in range(dim)] for i in range(self.num_envs)]
+
+    def _actions(self, values, buf, convert, what):
+        values = list(values.ravel()) if _np is not None and isinstance(values, _np.ndarray) else list(values)
+        if len(values) != self.num_envs:
+            raise Isc3Error(1, f"{what}: {len(values)} actions for {self.num_envs} environments")
+        for i, v in enumerate(values):
+            buf[i] = convert(v)
+
+    def _results(self):
+        n = self.num_envs
+        col = lambda f: [f(self._info[i]) for i in range(n)]
+        ru, rg = col(lambda x: x.reward_update), col(lambda x: x.reward_gain)
+        te, tr = col(lambda x: bool(x.terminated)), col(lambda x: bool(x.truncated))
+        if _np is not None:
+            ru, rg = _np.asarray(ru), _np.asarray(rg)
+            te, tr = _np.asarray(te, dtype=bool), _np.asarray(tr, dtype=bool)
+        return self._rows(self._uo, UPDATE_OBS_DIM), ru, rg, te, tr, [_info_dict(self._info[i]) for i in range(n)]
+
+    def reset(self, seed=0):
+        _check(_lib.isc3_vec_reset(self.id, C.c_uint64(int(seed) & 0xFFFFFFFFFFFFFFFF), self._uo))
+        return self._rows(self._uo, UPDATE_OBS_DIM)
+
+    def step_update(self, a):
+        self._actions(a, self._a, _to_int_action, "step_update")
+        _check(_lib.isc3_vec_step_update(self.id, self._a, self._go))
+        return self._rows(self._go, GAIN_OBS_DIM)
+
+    def step_gain(self, k):
+        self._actions(k, self._k, float, "step_gain")
+        _check(_lib.isc3_vec_step_gain(self.id, self._k, self._info, self._uo))
+        return self._results()
+
+    def step(self, a, k):
+        """Both phases; returns (update_obs, gain_obs of this slot, reward_update, reward_gain,
+        terminated, truncated, infos)."""
+        self._actions(a, self._a, _to_int_action, "step")
+        self._actions(k, self._k, float, "step")
+        _check(_lib.isc3_vec_step(self.id, self._a, self._k, self._info, self._uo, self._go))
+        uo, ru, rg, te, tr, infos = self._results()
+        return uo, self._rows(self._go, GAIN_OBS_DIM), ru, rg, te, tr, infos
+
+    def close(self):
+        if getattr(self, "id", None) is not None and _lib is not None:
+            _check(_lib.isc3_vec_destroy(self.id))
+        self.id = None
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # never raise from a finaliser
+            pass
 
 
 def _with_env_key(toml_text: str, key: str, value: str) -> str:

@@ -211,7 +211,27 @@ def _info_dict(i):
             "x_bar": tuple(i.x_bar)}
 
 
-class _Handle:
+class _Owner:
+    """Owns one C object (``self.id``); ``close()`` destroys it once, and so does the finaliser."""
+
+    id = None
+
+    def _destroy(self):
+        raise NotImplementedError
+
+    def close(self):
+        if self.id is not None and _lib is not None:
+            self._destroy()
+        self.id = None
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # never raise from a finaliser
+            pass
+
+
+class _Handle(_Owner):
     """Owns one C environment."""
 
     def __init__(self, config_toml=None, config_path=None, psnr_db=None, episode_slots=None):
@@ -228,16 +248,9 @@ class _Handle:
             _check(lib.isc3_env_spec(self.id, i, C.byref(o), C.byref(a)))
             self.spaces[agent] = (_space(o), _space(a))
 
-    def close(self):
-        if getattr(self, "id", None) is not None and _lib is not None and _lib.isc3_env_is_valid(self.id):
+    def _destroy(self):
+        if _lib.isc3_env_is_valid(self.id):
             _check(_lib.isc3_env_destroy(self.id))
-        self.id = None
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # never raise from a finaliser
-            pass
 
     def reset(self, seed):
         _check(_lib.isc3_env_reset(self.id, C.c_uint64(seed & 0xFFFFFFFFFFFFFFFF), self.uo))
@@ -413,7 +426,7 @@ class SingleAgentEnv:
         self._h.close()
 
 
-class VectorEnv:
+class VectorEnv(_Owner):
     """n environments stepped together on the library's thread pool (``threads`` None = one per core, at
     most n).
 
@@ -432,8 +445,9 @@ class VectorEnv:
         if threads is None:
             threads = max(1, min(int(n), os.cpu_count() or 1))
         d, self._keep = _env_def(config_toml, config_path, psnr_db, episode_slots)
-        self.id = _Id()
-        _check(lib.isc3_vec_create(C.byref(d), int(n), int(threads), C.byref(self.id)))
+        vid = _Id()
+        _check(lib.isc3_vec_create(C.byref(d), int(n), int(threads), C.byref(vid)))
+        self.id = vid  # owned only once created
         size = C.c_int32()
         _check(lib.isc3_vec_size(self.id, C.byref(size)))
         self.num_envs = n = size.value
@@ -488,16 +502,8 @@ class VectorEnv:
         uo, ru, rg, te, tr, infos = self._results()
         return uo, self._rows(self._go, GAIN_OBS_DIM), ru, rg, te, tr, infos
 
-    def close(self):
-        if getattr(self, "id", None) is not None and _lib is not None:
-            _check(_lib.isc3_vec_destroy(self.id))
-        self.id = None
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # never raise from a finaliser
-            pass
+    def _destroy(self):
+        _check(_lib.isc3_vec_destroy(self.id))
 
 
 def _with_env_key(toml_text: str, key: str, value: str) -> str:

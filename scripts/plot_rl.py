@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
 """Plot an RL training curve (curve.csv of `isc3 train ...`): episode reward r, Huber cost v, DC, S_e, eps.
+DC and S_e are drawn per band of the episode's PSNR (10-20, 20-30, 30-40, 40-50 dB): the training PSNR is
+drawn per episode, and mixed together the bands hide each other's trends.
 
 usage: /usr/bin/python3 scripts/plot_rl.py out/rl/hr-madrl/curve.csv out.png [more curve.csv ...]
 """
@@ -32,17 +34,36 @@ def main():
     out = sys.argv[2]
     inputs = [sys.argv[1]] + sys.argv[3:]
     panels = [("return_r", "episode reward $\\sum r_i$"), ("mean_v_mm2", "mean Huber cost $v_i$ (mm$^2$)"),
-              ("dc", "duty cycle"), ("se_mm", "$S_e$ (mm)"), ("eps", "$\\epsilon$")]
+              ("dc", "duty cycle, by PSNR band"), ("se_mm", "$S_e$ (mm), by PSNR band"), ("eps", "$\\epsilon$")]
+    bands = [(10, 20), (20, 30), (30, 40), (40, 50.001)]
+    band_colors = ["tab:red", "tab:orange", "tab:green", "tab:blue"]
+    styles = ["-", "--", ":", "-."]
     fig, axes = plt.subplots(len(panels), 1, figsize=(7, 11), sharex=True)
-    for path in inputs:
+    for n_in, path in enumerate(inputs):
         d = read(path)
-        label = path.split("/")[-2] if "/" in path else path
+        base = path.split("/")[-1]
+        # out/rl/<scheme>/curve.csv or assets/models/<scheme>.curve.csv
+        label = (path.split("/")[-2] if "/" in path else path) if base == "curve.csv" else base.split(".curve")[0]
+        style = styles[n_in % len(styles)]
         for ax, (key, title) in zip(axes, panels):
             y = d[key]
-            ax.plot(d["episode"], y, alpha=0.25)
-            ys = smooth(y)
-            ax.plot(d["episode"][len(y) - len(ys):], ys, label=label, color=ax.lines[-1].get_color())
+            if key in ("dc", "se_mm"):
+                for (lo, hi), color in zip(bands, band_colors):
+                    sel = (d["psnr_db"] >= lo) & (d["psnr_db"] < hi)
+                    if not sel.any():
+                        continue
+                    ys = smooth(y[sel])
+                    ep = d["episode"][sel][len(y[sel]) - len(ys):]
+                    name = f"{lo:.0f}-{hi:.0f} dB" + (f" ({label})" if len(inputs) > 1 else "")
+                    ax.plot(ep, ys, style, color=color, label=name if key == "dc" else None)
+                if key == "se_mm":
+                    ax.set_yscale("log")
+            else:
+                ax.plot(d["episode"], y, alpha=0.25)
+                ys = smooth(y)
+                ax.plot(d["episode"][len(y) - len(ys):], ys, style, label=label, color=ax.lines[-1].get_color())
             ax.set_ylabel(title)
+    axes[2].legend(fontsize=7, ncol=2)
     axes[0].legend()
     axes[-1].set_xlabel("episode")
     fig.tight_layout()

@@ -37,6 +37,7 @@
 #include "core/trajectory.hpp"
 #include "envs/plant.hpp"
 #include "envs/teleop_env.hpp"
+#include "tests/support/small_si.hpp"
 
 using namespace isc3;
 namespace fs = std::filesystem;
@@ -110,28 +111,10 @@ void expect_tensor_files_whole(const std::string& dir) {
   }
 }
 
-Config small_si_config() {
-  Config cfg;
-  cfg.sfr.history = 12;
-  cfg.sfr.horizon = 4;
-  cfg.sfr.layers = 1;
-  cfg.sfr.hidden = 8;
-  cfg.sfr.batch = 8;
-  cfg.sfr.long_window_slots = 20;
-  cfg.sfe.batch = 32;
-  cfg.sfe.max_lag_slots = 20;
-  return cfg;
-}
-
 const std::string& si_dataset() {  // one small dataset shared by the SI tests of this process
   static const std::string dir = [] {
     const std::string d = temp_dir("si_data");
-    DatasetRequest req;
-    req.train_samples = 1200;
-    req.test_samples = 600;
-    req.trajectory_samples = 600;
-    req.seed = 3;
-    generate_dataset(small_si_config(), req, d);
+    test_support::generate_small_si_dataset(d);
     return d;
   }();
   return dir;
@@ -140,13 +123,37 @@ const std::string& si_dataset() {  // one small dataset shared by the SI tests o
 // Kill delays after the first checkpoint appears: right away, and a little later (mid-run).
 const std::vector<std::chrono::microseconds> kKillDelays{0us, 3000us, 15000us};
 
+struct KillRun {
+  std::string checkpoint;  // the kill waits for this file
+  std::string files_dir;   // every tensor file under it must be whole after the kill
+};
+
+// For each kill delay i: prepare(i) points the options at run i; train() runs in a child that is
+// killed kKillDelays[i] after the run's first checkpoint appears; then train() reruns it here to the
+// end and check(i, result) compares it with the uninterrupted run. At least one child must still have
+// been running when killed, or the test did not test a kill.
+template <class Prepare, class Train, class Check>
+void expect_killed_runs_resume(const Prepare& prepare, const Train& train, const Check& check) {
+  int killed = 0;
+  for (size_t i = 0; i < kKillDelays.size(); ++i) {
+    const KillRun run = prepare(i);
+    const pid_t pid = spawn([&] { train(); });
+    if (kill_when(pid, [&] { return fs::exists(run.checkpoint); }, kKillDelays[i])) ++killed;
+    expect_tensor_files_whole(run.files_dir);
+    const auto resumed = train();
+    ASSERT_TRUE(resumed.finished) << "kill " << i;
+    check(i, resumed);
+  }
+  EXPECT_GE(killed, 1) << "no run was still going when killed: the test did not test a kill";
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------------------------------------
 // kill -9 during training, then rerun: the resumed run ends byte-identical to an uninterrupted one.
 
 TEST(KillDuringTraining, SfrResumesToTheSameModel) {
-  const Config cfg = small_si_config();
+  const Config cfg = test_support::small_si_config();
   const std::string dir = temp_dir("kill_sfr");
   SfrTrainOptions o;
   o.data_dir = si_dataset();
@@ -158,25 +165,22 @@ TEST(KillDuringTraining, SfrResumesToTheSameModel) {
   ASSERT_TRUE(train_sfr(cfg, o).finished);
   const std::string whole = bytes_of(o.model_path), whole_loss = bytes_of(dir + "/whole.loss.csv");
 
-  int killed = 0;
-  for (size_t i = 0; i < kKillDelays.size(); ++i) {
-    o.model_path = dir + "/run" + std::to_string(i) + ".isc3nn";
-    const std::string ckpt = checkpoint_path(o.model_path);
-    const pid_t pid = spawn([&] { train_sfr(cfg, o); });
-    if (kill_when(pid, [&] { return fs::exists(ckpt); }, kKillDelays[i])) ++killed;
-    expect_tensor_files_whole(dir);
-    const SfrTrainResult resumed = train_sfr(cfg, o);
-    ASSERT_TRUE(resumed.finished);
-    EXPECT_EQ(bytes_of(o.model_path), whole) << "kill " << i << " (resumed from step " << resumed.resumed_from << ")";
-    EXPECT_EQ(bytes_of(dir + "/run" + std::to_string(i) + ".loss.csv"), whole_loss) << "kill " << i;
-    EXPECT_FALSE(fs::exists(ckpt)) << "the finished run removes its checkpoint";
-  }
-  EXPECT_GE(killed, 1) << "no run was still going when killed: the test did not test a kill";
+  expect_killed_runs_resume(
+      [&](size_t i) {
+        o.model_path = dir + "/run" + std::to_string(i) + ".isc3nn";
+        return KillRun{checkpoint_path(o.model_path), dir};
+      },
+      [&] { return train_sfr(cfg, o); },
+      [&](size_t i, const SfrTrainResult& resumed) {
+        EXPECT_EQ(bytes_of(o.model_path), whole) << "kill " << i << " (resumed from step " << resumed.resumed_from << ")";
+        EXPECT_EQ(bytes_of(dir + "/run" + std::to_string(i) + ".loss.csv"), whole_loss) << "kill " << i;
+        EXPECT_FALSE(fs::exists(checkpoint_path(o.model_path))) << "the finished run removes its checkpoint";
+      });
   fs::remove_all(dir);
 }
 
 TEST(KillDuringTraining, SfeResumesToTheSameModel) {
-  const Config cfg = small_si_config();
+  const Config cfg = test_support::small_si_config();
   const std::string dir = temp_dir("kill_sfe");
   SfeTrainOptions o;
   o.data_dir = si_dataset();
@@ -187,18 +191,15 @@ TEST(KillDuringTraining, SfeResumesToTheSameModel) {
   ASSERT_TRUE(train_sfe(cfg, o).finished);
   const std::string whole = bytes_of(o.model_path);
 
-  int killed = 0;
-  for (size_t i = 0; i < kKillDelays.size(); ++i) {
-    o.model_path = dir + "/run" + std::to_string(i) + ".isc3nn";
-    const std::string ckpt = checkpoint_path(o.model_path);
-    const pid_t pid = spawn([&] { train_sfe(cfg, o); });
-    if (kill_when(pid, [&] { return fs::exists(ckpt); }, kKillDelays[i])) ++killed;
-    expect_tensor_files_whole(dir);
-    const SfeTrainResult resumed = train_sfe(cfg, o);
-    ASSERT_TRUE(resumed.finished);
-    EXPECT_EQ(bytes_of(o.model_path), whole) << "kill " << i << " (resumed from step " << resumed.resumed_from << ")";
-  }
-  EXPECT_GE(killed, 1) << "no run was still going when killed";
+  expect_killed_runs_resume(
+      [&](size_t i) {
+        o.model_path = dir + "/run" + std::to_string(i) + ".isc3nn";
+        return KillRun{checkpoint_path(o.model_path), dir};
+      },
+      [&] { return train_sfe(cfg, o); },
+      [&](size_t i, const SfeTrainResult& resumed) {
+        EXPECT_EQ(bytes_of(o.model_path), whole) << "kill " << i << " (resumed from step " << resumed.resumed_from << ")";
+      });
   fs::remove_all(dir);
 }
 
@@ -222,27 +223,24 @@ TEST(KillDuringTraining, RlTrainerResumesToTheSamePolicies) {
   const TrainResult straight = HrMadrlTrainer(cfg, o).run();
   ASSERT_TRUE(straight.finished);
 
-  int killed = 0;
-  for (size_t i = 0; i < kKillDelays.size(); ++i) {
-    o.out_dir = dir + "/run" + std::to_string(i);
-    fs::create_directories(o.out_dir);
-    const std::string ckpt = o.out_dir + "/checkpoint.isc3nn";
-    const pid_t pid = spawn([&] { HrMadrlTrainer(cfg, o).run(); });
-    if (kill_when(pid, [&] { return fs::exists(ckpt); }, kKillDelays[i])) ++killed;
-    expect_tensor_files_whole(o.out_dir);
-    const TrainResult resumed = HrMadrlTrainer(cfg, o).run();
-    ASSERT_TRUE(resumed.finished);
-    ASSERT_EQ(resumed.curve.size(), straight.curve.size());
-    for (size_t e = 0; e < straight.curve.size(); ++e) {
-      EXPECT_EQ(resumed.curve[e].return_r, straight.curve[e].return_r) << "kill " << i << " episode " << e;
-      EXPECT_EQ(resumed.curve[e].loss_gain, straight.curve[e].loss_gain) << "kill " << i << " episode " << e;
-    }
-    for (const std::string& f : {straight.update_policy_path, straight.gain_policy_path}) {
-      const std::string name = fs::path(f).filename().string();
-      EXPECT_EQ(bytes_of(o.out_dir + "/" + name), bytes_of(f)) << "kill " << i << " " << name;
-    }
-  }
-  EXPECT_GE(killed, 1) << "no run was still going when killed";
+  expect_killed_runs_resume(
+      [&](size_t i) {
+        o.out_dir = dir + "/run" + std::to_string(i);
+        fs::create_directories(o.out_dir);
+        return KillRun{o.out_dir + "/checkpoint.isc3nn", o.out_dir};
+      },
+      [&] { return HrMadrlTrainer(cfg, o).run(); },
+      [&](size_t i, const TrainResult& resumed) {
+        ASSERT_EQ(resumed.curve.size(), straight.curve.size());
+        for (size_t e = 0; e < straight.curve.size(); ++e) {
+          EXPECT_EQ(resumed.curve[e].return_r, straight.curve[e].return_r) << "kill " << i << " episode " << e;
+          EXPECT_EQ(resumed.curve[e].loss_gain, straight.curve[e].loss_gain) << "kill " << i << " episode " << e;
+        }
+        for (const std::string& f : {straight.update_policy_path, straight.gain_policy_path}) {
+          const std::string name = fs::path(f).filename().string();
+          EXPECT_EQ(bytes_of(o.out_dir + "/" + name), bytes_of(f)) << "kill " << i << " " << name;
+        }
+      });
   fs::remove_all(dir);
 }
 

@@ -17,6 +17,7 @@
 #include "core/error.hpp"
 #include "core/fsutil.hpp"
 #include "core/synth_operator.hpp"
+#include "tests/support/small_si.hpp"
 
 using namespace isc3;
 namespace fs = std::filesystem;
@@ -255,21 +256,8 @@ void expect_resumed_equals_whole(const Train& train, Options o, const std::strin
 
 TEST(SiTraining, ResumedRunsEqualUninterruptedRuns) {
   const std::string dir = temp_dir("resume");
-  Config cfg;
-  cfg.sfr.history = 12;
-  cfg.sfr.horizon = 4;
-  cfg.sfr.layers = 1;
-  cfg.sfr.hidden = 8;
-  cfg.sfr.batch = 8;
-  cfg.sfr.long_window_slots = 20;
-  cfg.sfe.batch = 32;
-  cfg.sfe.max_lag_slots = 20;
-  DatasetRequest req;
-  req.train_samples = 1200;
-  req.test_samples = 600;
-  req.trajectory_samples = 600;
-  req.seed = 3;
-  generate_dataset(cfg, req, dir + "/data");
+  const Config cfg = test_support::small_si_config();
+  test_support::generate_small_si_dataset(dir + "/data");
 
   SfrTrainOptions r;
   r.data_dir = dir + "/data";

@@ -183,9 +183,6 @@ void check_def(const isc3_env_def* def) {
                       " (def size " + std::to_string(sizeof(isc3_env_def)) + ")");
 }
 
-}  // namespace
-
-namespace {
 // The per-env checks of the vector calls, before anything moves.
 void check_vec_update(TeleopEnv& e, int i, const int32_t* a) {
   if (e.needs_reset()) throw StateError("env " + std::to_string(i) + " needs a reset: call isc3_vec_reset");
@@ -399,7 +396,6 @@ isc3_status isc3_vec_reset(isc3_vec_id id, uint64_t seed, float* update_obs) {
     return ISC3_OK;
   });
 }
-
 
 isc3_status isc3_vec_step_update(isc3_vec_id id, const int32_t* a, float* gain_obs) {
   return call("isc3_vec_step_update", [&] {

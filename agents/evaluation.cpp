@@ -103,11 +103,11 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
   req.cfg.validate();
 
   EvalResult res;
-  // Build every scheme once; the prototypes are cloned into each episode's env.
-  std::vector<std::shared_ptr<const SchemeBuild>> builds;
+  // Build every scheme once; each episode's env shares its loaded modules.
+  std::vector<std::shared_ptr<const EnvBuilder>> builds;
   for (const auto& name : req.schemes) {
     try {
-      builds.push_back(std::make_shared<SchemeBuild>(build_scheme(name, req.cfg, req.models_dir)));
+      builds.push_back(std::make_shared<const EnvBuilder>(EnvBuilder::for_scheme(name, req.cfg, req.models_dir)));
       res.schemes_run.push_back(name);
     } catch (const SchemeUnavailable& e) {
       if (!req.skip_unavailable) throw;
@@ -131,23 +131,21 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
   std::atomic<size_t> next{0};
   std::atomic<int64_t> done{0};
   std::mutex progress_mutex;
-  auto shared_source = std::make_shared<const TrajectorySource>(req.cfg, "synthetic");
 
   auto worker = [&] {
     for (;;) {
       const size_t k = next.fetch_add(1);
       if (k >= mine.size()) return;
       const EvalTask& t = all[mine[k]];
-      const SchemeBuild& b = *builds[t.scheme];
+      const EnvBuilder& b = *builds[t.scheme];
       EvalRow& row = rows[k];
       try {
         const uint64_t seed = req.cfg.seed + t.seed;
         const uint64_t env_seed = episode_seed(seed, names[t.trajectory]);
         const double psnr = req.psnr_db[t.psnr];
-        TeleopEnv env(b.cfg, shared_source);
-        b.install(env);
-        // The noise-free bound: a PSNR so high that the channel adds nothing (sensing noise stays).
-        env.reset(env_seed, b.noise_free ? 300.0 : psnr, segment_of(trajs[t.trajectory], slots, env_seed));
+        const std::unique_ptr<TeleopEnv> envp = b.make();
+        TeleopEnv& env = *envp;
+        env.reset(env_seed, b.episode_psnr_db(psnr), segment_of(trajs[t.trajectory], slots, env_seed));
         const bool trace = !req.trace_dir.empty() && t.seed == 0 && t.trajectory == 0 && std::abs(psnr - req.trace_psnr_db) < 1e-9;
         std::vector<SlotInfo> trace_slots;
         SlotInfo info;
@@ -156,7 +154,7 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
           if (trace) trace_slots.push_back(info);
         } while (!info.terminated && !info.truncated);
         const EpisodeSummary s = env.summary();
-        row.scheme = b.name;
+        row.scheme = b.name();
         row.psnr_db = psnr;
         row.seed = seed;
         row.trajectory = names[t.trajectory];
@@ -168,9 +166,9 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
         row.max_mm = s.error.max;
         row.fault = info.fault;
         if (trace)
-          write_trace(req.trace_dir + "/" + safe_name(b.name) + "_" + psnr_text(psnr) + "dB.csv", trace_slots);
+          write_trace(req.trace_dir + "/" + safe_name(b.name()) + "_" + psnr_text(psnr) + "dB.csv", trace_slots);
       } catch (const std::exception& e) {
-        errors[k] = b.name + " at " + psnr_text(req.psnr_db[t.psnr]) + " dB on " + names[t.trajectory] + ": " + e.what();
+        errors[k] = b.name() + " at " + psnr_text(req.psnr_db[t.psnr]) + " dB on " + names[t.trajectory] + ": " + e.what();
       }
       const int64_t d = ++done;
       if (progress) {
@@ -254,7 +252,10 @@ void write_results_csv(const std::string& path, const std::vector<EvalRow>& rows
 }
 
 std::vector<EvalRow> read_results_csv(const std::string& path) {
-  const std::string text = read_file(path, size_t(1) << 30);
+  return parse_results_csv(read_file(path, size_t(1) << 30), path);
+}
+
+std::vector<EvalRow> parse_results_csv(const std::string& text, const std::string& path) {
   std::istringstream in(text);
   std::string line;
   if (!std::getline(in, line)) throw Error(path + ": empty file (expected the header " + results_csv_header() + ")");
@@ -419,55 +420,6 @@ std::string tuning_csv(const std::vector<TunePoint>& pts, const std::string& par
       << ',' << fmt("%.6f", p.dc.mean) << ',' << fmt("%.6f", p.dc.ci95) << ',' << fmt("%.6f", p.se_mm.mean) << ','
       << fmt("%.6f", p.se_mm.ci95) << '\n';
   return o.str();
-}
-
-// ---------------------------------------------------------------- report
-
-namespace {
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) {
-    if (c == '\'') q += "'\\''";
-    else q += c;
-  }
-  return q + "'";
-}
-}  // namespace
-
-std::string write_report(const ReportRequest& req) {
-  if (!fs::is_regular_file(req.results_csv)) throw Error("report: " + req.results_csv + ": no such results file");
-  read_results_csv(req.results_csv);  // fails early with file:line on a bad file
-  std::string script = req.script;
-  if (script.empty()) {
-    const char* env = std::getenv("ISC3_SCRIPTS_DIR");
-    script = (env && *env ? std::string(env) : assets_dir() + "/../scripts") + "/plot_results.py";
-  }
-  if (!fs::is_regular_file(script)) throw Error("report: plotting script " + script + " not found (set ISC3_SCRIPTS_DIR)");
-  if (!fs::exists(req.python)) throw Error("report: " + req.python + " not found (needs Python 3 with numpy and matplotlib)");
-  make_dirs(req.out_dir);
-  std::string traces = req.traces_dir;
-  if (traces.empty()) {
-    const fs::path t = fs::path(req.results_csv).parent_path() / "traces";
-    if (fs::is_directory(t)) traces = t.string();
-  }
-  std::string cmd = shell_quote(req.python) + " " + shell_quote(script) + " --results " + shell_quote(req.results_csv) +
-                    " --out " + shell_quote(req.out_dir) + " --models " +
-                    shell_quote(req.models_dir.empty() ? default_models_dir() : req.models_dir);
-  if (!traces.empty()) cmd += " --traces " + shell_quote(traces);
-  if (!req.tuning_csv.empty()) cmd += " --tuning " + shell_quote(req.tuning_csv);
-  cmd += " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) throw Error("report: cannot run " + req.python);
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int rc = pclose(p);
-  if (rc != 0) {
-    if (out.size() > 2000) out = "..." + out.substr(out.size() - 2000);
-    throw Error("report: " + script + " failed: " + out);
-  }
-  return req.out_dir + "/report.md";
 }
 
 }  // namespace isc3

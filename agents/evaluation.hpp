@@ -73,6 +73,8 @@ std::string format_row(const EvalRow& r);
 std::string results_csv(const std::vector<EvalRow>& rows);
 void write_results_csv(const std::string& path, const std::vector<EvalRow>& rows);
 std::vector<EvalRow> read_results_csv(const std::string& path);
+// The same from text; `origin` names it in messages (origin:line).
+std::vector<EvalRow> parse_results_csv(const std::string& text, const std::string& origin);
 
 // Mean and 95 % confidence interval (Student t, over the rows of a group).
 struct MeanCi {
@@ -106,19 +108,5 @@ std::vector<std::string> tuning_schemes(const std::string& base_spec, const std:
 std::vector<TunePoint> tuning_curve(const std::vector<EvalRow>& rows, const std::string& base_spec,
                                     const std::string& param, const std::vector<double>& values);
 std::string tuning_csv(const std::vector<TunePoint>& pts, const std::string& param);
-
-// The report: runs scripts/plot_results.py with /usr/bin/python3 (figures as PNG and report.md in
-// out_dir). models_dir gives the training curves; traces_dir the 20 dB paths (may be empty).
-struct ReportRequest {
-  std::string results_csv;
-  std::string out_dir;
-  std::string models_dir;    // empty: assets/models
-  std::string traces_dir;    // empty: <results dir>/traces if it exists
-  std::string tuning_csv;    // optional error-vs-DC curves from tuning runs
-  std::string python = "/usr/bin/python3";
-  std::string script;        // empty: <source>/scripts/plot_results.py
-};
-// Returns the path of report.md. Throws isc3::Error with the script's message on failure.
-std::string write_report(const ReportRequest& req);
 
 }  // namespace isc3

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "agents/d3qn.hpp"
+#include "agents/env_builder.hpp"
 #include "agents/policy_models.hpp"
 #include "agents/ppo.hpp"
 #include "agents/sac.hpp"
@@ -54,16 +55,7 @@ std::string curve_csv(const std::vector<EpisodeRecord>& rows) {
   return o.str();
 }
 
-std::unique_ptr<TeleopEnv> make_rl_env(const Config& cfg) {
-  Config c = cfg;
-  c.env.update_policy = "external";
-  c.env.gain_policy = "external";
-  auto env = std::make_unique<TeleopEnv>(c);
-  // The learned semantic modules, when the config names them (otherwise the env's documented fallbacks).
-  if (!cfg.env.sfe_model.empty()) env->set_extractor(load_sfe(cfg.env.sfe_model, cfg));
-  if (!cfg.env.sfr_model.empty()) env->set_reconstructor(load_sfr(cfg.env.sfr_model, cfg));
-  return env;
-}
+std::unique_ptr<TeleopEnv> make_rl_env(const Config& cfg) { return EnvBuilder::for_training(cfg).make(); }
 
 namespace {
 

@@ -76,22 +76,22 @@ void save_policy(const std::string& path, PolicyKind kind, const nn::Mlp<float>&
   out.write(path);
 }
 
-NetUpdatePolicy::NetUpdatePolicy(PolicyKind kind, nn::Mlp<float> net, ObsScale scale)
-    : kind_(kind), net_(std::move(net)), scale_(scale) {}
+NetUpdatePolicy::NetUpdatePolicy(PolicyKind kind, std::shared_ptr<const nn::Mlp<float>> net, ObsScale scale)
+    : kind_(kind), net_(std::move(net)), buffers_(net_->make_buffers()), scale_(scale) {}
 
 int NetUpdatePolicy::act(const UpdateObs& obs, const TxView&) {
-  const auto& h = net_.infer(normalise_update_obs(obs, scale_));
+  const auto& h = net_->infer(normalise_update_obs(obs, scale_), buffers_);
   // D3QN head is [V, A0, A1]: argmax Q = argmax A. PPO head is [logit0, logit1].
   return kind_ == PolicyKind::D3qnUpdate ? (h[2] > h[1] ? 1 : 0) : (h[1] > h[0] ? 1 : 0);
 }
 
 std::string NetUpdatePolicy::name() const { return kind_ == PolicyKind::D3qnUpdate ? "d3qn" : "ppo"; }
 
-NetGainPolicy::NetGainPolicy(PolicyKind kind, nn::Mlp<float> net, ObsScale scale)
-    : kind_(kind), net_(std::move(net)), scale_(scale) {}
+NetGainPolicy::NetGainPolicy(PolicyKind kind, std::shared_ptr<const nn::Mlp<float>> net, ObsScale scale)
+    : kind_(kind), net_(std::move(net)), buffers_(net_->make_buffers()), scale_(scale) {}
 
 double NetGainPolicy::act(const GainObs& obs) {
-  const auto& y = net_.infer(normalise_gain_obs(obs, scale_));
+  const auto& y = net_->infer(normalise_gain_obs(obs, scale_), buffers_);
   switch (kind_) {
     case PolicyKind::Td3Gain: return double(y[0]);
     case PolicyKind::SacGain: return std::tanh(double(y[0]));
@@ -107,14 +107,14 @@ std::unique_ptr<UpdatePolicy> load_update_policy(const std::string& path, const 
   Loaded l = load_any(path);
   if (!is_update(l.kind))
     throw Error(path + ": holds a " + policy_kind_name(l.kind) + " policy, not an update policy (env.update_model)");
-  return std::make_unique<NetUpdatePolicy>(l.kind, std::move(l.net), l.scale);
+  return std::make_unique<NetUpdatePolicy>(l.kind, std::make_shared<const nn::Mlp<float>>(std::move(l.net)), l.scale);
 }
 
 std::unique_ptr<GainPolicy> load_gain_policy(const std::string& path, const Config&) {
   Loaded l = load_any(path);
   if (is_update(l.kind))
     throw Error(path + ": holds a " + policy_kind_name(l.kind) + " policy, not a gain policy (env.gain_model)");
-  return std::make_unique<NetGainPolicy>(l.kind, std::move(l.net), l.scale);
+  return std::make_unique<NetGainPolicy>(l.kind, std::make_shared<const nn::Mlp<float>>(std::move(l.net)), l.scale);
 }
 
 }  // namespace isc3

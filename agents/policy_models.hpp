@@ -24,29 +24,33 @@ std::string policy_kind_name(PolicyKind k);  // "update d3qn", ...
 void save_policy(const std::string& path, PolicyKind kind, const nn::Mlp<float>& net, const ObsScale& scale,
                  const std::string& note = {});
 
+// The weights are immutable and shared by every clone (one copy for all the envs of a vector env);
+// each clone owns its activations.
 class NetUpdatePolicy final : public UpdatePolicy {
  public:
-  NetUpdatePolicy(PolicyKind kind, nn::Mlp<float> net, ObsScale scale);
+  NetUpdatePolicy(PolicyKind kind, std::shared_ptr<const nn::Mlp<float>> net, ObsScale scale);
   int act(const UpdateObs& obs, const TxView& tx) override;
   std::unique_ptr<UpdatePolicy> clone() const override { return std::make_unique<NetUpdatePolicy>(*this); }
   std::string name() const override;
 
  private:
   PolicyKind kind_;
-  nn::Mlp<float> net_;
+  std::shared_ptr<const nn::Mlp<float>> net_;
+  nn::Mlp<float>::Buffers buffers_;
   ObsScale scale_;
 };
 
 class NetGainPolicy final : public GainPolicy {
  public:
-  NetGainPolicy(PolicyKind kind, nn::Mlp<float> net, ObsScale scale);
+  NetGainPolicy(PolicyKind kind, std::shared_ptr<const nn::Mlp<float>> net, ObsScale scale);
   double act(const GainObs& obs) override;
   std::unique_ptr<GainPolicy> clone() const override { return std::make_unique<NetGainPolicy>(*this); }
   std::string name() const override;
 
  private:
   PolicyKind kind_;
-  nn::Mlp<float> net_;
+  std::shared_ptr<const nn::Mlp<float>> net_;
+  nn::Mlp<float>::Buffers buffers_;
   ObsScale scale_;
 };
 

@@ -11,13 +11,13 @@ namespace isc3 {
 
 double normalise_sigma2(double sigma2_mm2) { return (std::log10(std::max(sigma2_mm2, 1e-6)) - 2.68) / 2.0; }
 
-Eigen::Vector3f normalise_update_obs(const UpdateObs& o, const ObsScale& s) {
+UpdateObsF normalise_update_obs(const UpdateObs& o, const ObsScale& s) {
   return {float(std::clamp(o[0], -10.0, 10.0)), float(std::min(o[1] / s.tau_slots, 10.0)),
           float(normalise_sigma2(o[2]))};
 }
 
-Eigen::Matrix<float, 5, 1> normalise_gain_obs(const GainObs& o, const ObsScale& s) {
-  Eigen::Matrix<float, 5, 1> n;
+GainObsF normalise_gain_obs(const GainObs& o, const ObsScale& s) {
+  GainObsF n;
   for (int j = 0; j < 3; ++j) n[j] = float(std::clamp(o[j] / s.dx_mm, -10.0, 10.0));
   n[3] = float(o[3]);
   n[4] = float(normalise_sigma2(o[4]));
@@ -31,14 +31,14 @@ ReplayBuffer::ReplayBuffer(int64_t capacity) : capacity_(capacity) {
 void ReplayBuffer::add(const Transition& t) {
   float row[kCols];
   float* p = row;
-  for (int j = 0; j < 3; ++j) *p++ = t.su[j];
-  for (int j = 0; j < 5; ++j) *p++ = t.sg[j];
+  for (int j = 0; j < kUpdateObsDim; ++j) *p++ = t.su[j];
+  for (int j = 0; j < kGainObsDim; ++j) *p++ = t.sg[j];
   *p++ = float(t.a);
   *p++ = t.k;
   *p++ = t.r_update;
   *p++ = t.r_gain;
-  for (int j = 0; j < 3; ++j) *p++ = t.su_next[j];
-  for (int j = 0; j < 5; ++j) *p++ = t.sg_next[j];
+  for (int j = 0; j < kUpdateObsDim; ++j) *p++ = t.su_next[j];
+  for (int j = 0; j < kGainObsDim; ++j) *p++ = t.sg_next[j];
   *p++ = t.done ? 1.f : 0.f;
   // Grow on demand (a 10^6 buffer is 84 MB; short runs should not pay for it), then overwrite the oldest.
   if (size_ < capacity_) {
@@ -54,10 +54,10 @@ void ReplayBuffer::add(const Transition& t) {
 
 void ReplayBuffer::sample(int batch, Rng& rng, Batch& out) const {
   if (size_ == 0) throw Error("replay buffer: sample() from an empty buffer");
-  out.su.resize(3, batch);
-  out.sg.resize(5, batch);
-  out.su_next.resize(3, batch);
-  out.sg_next.resize(5, batch);
+  out.su.resize(kUpdateObsDim, batch);
+  out.sg.resize(kGainObsDim, batch);
+  out.su_next.resize(kUpdateObsDim, batch);
+  out.sg_next.resize(kGainObsDim, batch);
   out.a.resize(batch);
   out.k.resize(batch);
   out.r_update.resize(batch);
@@ -65,14 +65,14 @@ void ReplayBuffer::sample(int batch, Rng& rng, Batch& out) const {
   out.not_done.resize(batch);
   for (int b = 0; b < batch; ++b) {
     const float* p = data_.data() + int64_t(rng.below(uint64_t(size_))) * kCols;
-    for (int j = 0; j < 3; ++j) out.su(j, b) = *p++;
-    for (int j = 0; j < 5; ++j) out.sg(j, b) = *p++;
+    for (int j = 0; j < kUpdateObsDim; ++j) out.su(j, b) = *p++;
+    for (int j = 0; j < kGainObsDim; ++j) out.sg(j, b) = *p++;
     out.a[b] = int(*p++);
     out.k[b] = *p++;
     out.r_update[b] = *p++;
     out.r_gain[b] = *p++;
-    for (int j = 0; j < 3; ++j) out.su_next(j, b) = *p++;
-    for (int j = 0; j < 5; ++j) out.sg_next(j, b) = *p++;
+    for (int j = 0; j < kUpdateObsDim; ++j) out.su_next(j, b) = *p++;
+    for (int j = 0; j < kGainObsDim; ++j) out.sg_next(j, b) = *p++;
     out.not_done[b] = 1.f - *p++;
   }
 }
@@ -81,14 +81,14 @@ Transition ReplayBuffer::at(int64_t i) const {
   if (i < 0 || i >= size_) throw Error("replay buffer: index " + std::to_string(i) + " out of [0, " + std::to_string(size_) + ")");
   const float* p = data_.data() + i * kCols;
   Transition t;
-  for (int j = 0; j < 3; ++j) t.su[j] = *p++;
-  for (int j = 0; j < 5; ++j) t.sg[j] = *p++;
+  for (int j = 0; j < kUpdateObsDim; ++j) t.su[j] = *p++;
+  for (int j = 0; j < kGainObsDim; ++j) t.sg[j] = *p++;
   t.a = int(*p++);
   t.k = *p++;
   t.r_update = *p++;
   t.r_gain = *p++;
-  for (int j = 0; j < 3; ++j) t.su_next[j] = *p++;
-  for (int j = 0; j < 5; ++j) t.sg_next[j] = *p++;
+  for (int j = 0; j < kUpdateObsDim; ++j) t.su_next[j] = *p++;
+  for (int j = 0; j < kGainObsDim; ++j) t.sg_next[j] = *p++;
   t.done = *p++ > 0.5f;
   return t;
 }

@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 
 #include "envs/policies.hpp"
+#include "envs/spaces.hpp"
 
 namespace isc3 {
 class Rng;
@@ -32,26 +33,27 @@ struct ObsScale {
   double tau_slots = 80.0;  // T
   double dx_mm = 20.0;      // δ_u
 };
-inline constexpr int kUpdateObsDim = 3;
-inline constexpr int kGainObsDim = 5;
+// The normalised observations the networks take (sizes from envs/spaces.hpp).
+using UpdateObsF = Eigen::Matrix<float, kUpdateObsDim, 1>;
+using GainObsF = Eigen::Matrix<float, kGainObsDim, 1>;
 double normalise_sigma2(double sigma2_mm2);
-Eigen::Vector3f normalise_update_obs(const UpdateObs& o, const ObsScale& s);
-Eigen::Matrix<float, 5, 1> normalise_gain_obs(const GainObs& o, const ObsScale& s);
+UpdateObsF normalise_update_obs(const UpdateObs& o, const ObsScale& s);
+GainObsF normalise_gain_obs(const GainObs& o, const ObsScale& s);
 
 struct Transition {
-  Eigen::Vector3f su = Eigen::Vector3f::Zero();             // ŝ_i, normalised
-  Eigen::Matrix<float, 5, 1> sg = Eigen::Matrix<float, 5, 1>::Zero();  // s_i, normalised
+  UpdateObsF su = UpdateObsF::Zero();                       // ŝ_i, normalised
+  GainObsF sg = GainObsF::Zero();                           // s_i, normalised
   int a = 0;                                                // a_i applied by the env
   float k = 0;                                              // k_i in [-1, 1] applied
   float r_update = 0, r_gain = 0;                           // scaled r_i and −v_i
-  Eigen::Vector3f su_next = Eigen::Vector3f::Zero();
-  Eigen::Matrix<float, 5, 1> sg_next = Eigen::Matrix<float, 5, 1>::Zero();
+  UpdateObsF su_next = UpdateObsF::Zero();
+  GainObsF sg_next = GainObsF::Zero();
   bool done = false;                                        // d_o: terminal, do not bootstrap
 };
 
 // A sampled batch, column-major (features x B) as the networks take it.
 struct Batch {
-  Eigen::MatrixXf su, sg, su_next, sg_next;  // 3xB, 5xB, 3xB, 5xB
+  Eigen::MatrixXf su, sg, su_next, sg_next;  // (kUpdateObsDim x B), (kGainObsDim x B), ...
   Eigen::VectorXi a;                         // B
   Eigen::RowVectorXf k, r_update, r_gain, not_done;  // 1xB
 };
@@ -72,7 +74,7 @@ class ReplayBuffer {
   void load_from(const nn::TensorFileReader& in, const std::string& prefix = "replay.");
 
  private:
-  static constexpr int kCols = 3 + 5 + 1 + 1 + 1 + 1 + 3 + 5 + 1;  // floats per transition
+  static constexpr int kCols = 2 * (kUpdateObsDim + kGainObsDim) + 5;  // floats per transition: su sg a k r_u r_g su' sg' done
   int64_t capacity_ = 0, size_ = 0, next_ = 0, added_ = 0;
   std::vector<float> data_;  // row-major: transition i at data_[i * kCols]
 };

@@ -80,13 +80,6 @@ std::string parse_scheme_spec(const std::string& spec, std::map<std::string, dou
   return base;
 }
 
-void SchemeBuild::install(TeleopEnv& env) const {
-  env.set_update_policy(update ? update->clone() : nullptr);
-  env.set_gain_policy(gain ? gain->clone() : nullptr);
-  if (rx) env.set_receiver(rx->clone());
-  if (sfe) env.set_extractor(sfe->clone());
-}
-
 namespace {
 
 struct Params {
@@ -125,37 +118,43 @@ std::string require_model(const std::string& scheme, const std::string& dir, con
   return p;
 }
 
+// The SFE / SFR file: [env]'s key when set, else the models directory's.
+std::string semantic_file(const std::string& scheme, const std::string& dir, const std::string& env_key_value,
+                          const std::string& file, const std::string& what) {
+  return env_key_value.empty() ? require_model(scheme, dir, {file}, what) : env_key_value;
+}
+
 // T and F of a trained case, and the SI modules it runs with.
-void load_learned(SchemeBuild& b, const std::string& scheme, const std::string& case_name, bool update, bool gain,
-                  bool sfr, const std::string& dir) {
+std::string load_learned(SchemeBuild& b, const std::string& scheme, const std::string& case_name, bool update,
+                         bool gain, bool sfr, const std::string& dir) {
   const auto files = [&](const std::string& what) {
     return std::vector<std::string>{case_name + "_" + what + ".isc3nn", case_name + "/" + case_name + "_" + what + ".isc3nn"};
   };
   std::string mods;
   if (update) {
     const std::string p = require_model(scheme, dir, files("update"), "the trained update policy T of " + case_name);
-    b.update = load_update_policy(p, b.cfg);
+    b.modules.update = load_update_policy(p, b.cfg);
     mods += " T=" + p;
   }
   if (gain) {
     const std::string p = require_model(scheme, dir, files("gain"), "the trained gain policy F of " + case_name);
-    b.gain = load_gain_policy(p, b.cfg);
+    b.modules.gain = load_gain_policy(p, b.cfg);
     mods += " F=" + p;
   }
   if (update) {
-    const std::string p = require_model(scheme, dir, {"sfe_mine.isc3nn"}, "the SFE (MINE) model");
-    b.sfe = load_sfe(p, b.cfg);
+    const std::string p = semantic_file(scheme, dir, b.cfg.env.sfe_model, "sfe_mine.isc3nn", "the SFE (MINE) model");
+    b.modules.sfe = load_sfe(p, b.cfg);
     mods += " SFE=" + p;
   }
   if (sfr) {
-    const std::string p = require_model(scheme, dir, {"sfr_lstm.isc3nn"}, "the SFR (LSTM) model");
-    b.rx = std::make_unique<SelectorReceiver>(load_sfr(p, b.cfg));
+    const std::string p = semantic_file(scheme, dir, b.cfg.env.sfr_model, "sfr_lstm.isc3nn", "the SFR (LSTM) model");
+    b.modules.rx = std::make_shared<const SelectorReceiver>(load_sfr(p, b.cfg));
     mods += " SFR=" + p;
   } else {
-    b.rx = std::make_unique<SelectorReceiver>(std::make_unique<HoldReconstructor>());
+    b.modules.rx = std::make_shared<const SelectorReceiver>(std::make_unique<HoldReconstructor>());
     mods += " Rx=hold";
   }
-  b.modules = mods.empty() ? mods : mods.substr(1);
+  return mods.empty() ? mods : mods.substr(1);
 }
 
 }  // namespace
@@ -168,6 +167,8 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
   b.name = spec;
   b.cfg = cfg;
   b.cfg.control.feedforward = false;
+  b.cfg.env.update_policy = "external";  // the scheme's own policies replace [env]'s
+  b.cfg.env.gain_policy = "external";
   const std::string dir = models_dir.empty() ? default_models_dir() : models_dir;
   const double K = cfg.control.fixed_gain;
   auto fixed_gain = [&] { return std::make_unique<FixedGain>(p.get("gain", K), cfg.control.k_max); };
@@ -177,27 +178,27 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     if (S < 1 || S > 1000 || S != std::floor(S)) throw Error("scheme \"" + spec + "\": s must be an integer in [1, 1000]");
     return S;
   };
-  auto hold_rx = [] { return std::make_unique<SelectorReceiver>(std::make_unique<HoldReconstructor>()); };
+  auto hold_rx = [] { return std::make_shared<const SelectorReceiver>(std::make_unique<HoldReconstructor>()); };
   std::ostringstream mods;
 
   if (base == "case1" || base == "noise_free") {
-    b.update = std::make_unique<AlwaysSend>();
-    b.gain = fixed_gain();
-    b.rx = hold_rx();
+    b.modules.update = std::make_unique<AlwaysSend>();
+    b.modules.gain = fixed_gain();
+    b.modules.rx = hold_rx();
     b.noise_free = base == "noise_free";
     mods << "Tx=always Rx=hold K=" << p.get("gain", K) << (b.noise_free ? " channel noise-free" : "");
   } else if (base == "case2") {
     const double S = send_interval(2);
-    b.update = std::make_unique<EverySSend>(long(S));
-    b.gain = fixed_gain();
-    b.rx = hold_rx();
+    b.modules.update = std::make_unique<EverySSend>(long(S));
+    b.modules.gain = fixed_gain();
+    b.modules.rx = hold_rx();
     mods << "Tx=every " << long(S) << " Rx=hold K=" << p.get("gain", K);
   } else if (base == "every_s_sfr") {
     const double S = send_interval(4);
-    const std::string path = require_model(spec, dir, {"sfr_lstm.isc3nn"}, "the SFR (LSTM) model");
-    b.update = std::make_unique<EverySSend>(long(S));
-    b.gain = fixed_gain();
-    b.rx = std::make_unique<SelectorReceiver>(load_sfr(path, b.cfg));
+    const std::string path = semantic_file(spec, dir, b.cfg.env.sfr_model, "sfr_lstm.isc3nn", "the SFR (LSTM) model");
+    b.modules.update = std::make_unique<EverySSend>(long(S));
+    b.modules.gain = fixed_gain();
+    b.modules.rx = std::make_shared<const SelectorReceiver>(load_sfr(path, b.cfg));
     mods << "Tx=every " << long(S) << " SFR=" << path << " K=" << p.get("gain", K);
   } else if (base == "deadband_hold" || base == "deadband_pred" || base == "send_on_delta" || base == "mirror") {
     TriggerRule rule;
@@ -219,60 +220,58 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     } else {
       pred = std::make_unique<HoldPredictor>();
     }
-    b.rx = std::make_unique<PredictorReceiver>(pred->clone());
+    b.modules.rx = std::make_shared<const PredictorReceiver>(pred->clone());
     mods << "Tx=mirror(" << pred->name() << ") k=" << rule.weber_k << " thr=" << rule.threshold_mm << "mm";
-    b.update = std::make_unique<MirrorTrigger>(std::move(pred), rule, base);
-    b.gain = fixed_gain();
+    b.modules.update = std::make_unique<MirrorTrigger>(std::move(pred), rule, base);
+    b.modules.gain = fixed_gain();
     mods << " K=" << p.get("gain", K);
   } else if (base == "kalman" || base == "kalman_ff") {
     const double accel = p.get("accel", 0.1);
     if (!(accel > 0) || accel > 1e3) throw Error("scheme \"" + spec + "\": accel must be in (0, 1000] mm/slot^2");
-    b.update = std::make_unique<AlwaysSend>();
-    b.gain = fixed_gain();
-    b.rx = std::make_unique<PredictorReceiver>(std::make_unique<KalmanPredictor>(accel));
+    b.modules.update = std::make_unique<AlwaysSend>();
+    b.modules.gain = fixed_gain();
+    b.modules.rx = std::make_shared<const PredictorReceiver>(std::make_unique<KalmanPredictor>(accel));
     b.cfg.control.feedforward = base == "kalman_ff";
     mods << "Tx=always Rx=kalman(accel=" << accel << " mm/slot^2) K=" << p.get("gain", K) << (b.cfg.control.feedforward ? " feed-forward" : "");
   } else if (base == "scpc") {
-    const std::string path = require_model(spec, dir, {"scpc.json"}, "the SCPC model (isc3 baselines train scpc)");
+    const std::string path = require_model(spec, dir, {"scpc.json"}, "the SCPC model (isc3 train scpc)");
     auto model = std::make_shared<const ScpcModel>(ScpcModel::load(path));
-    b.update = std::make_unique<ScpcUpdate>(model);
-    b.rx = std::make_unique<PredictorReceiver>(std::make_unique<ScpcPredictor>(model));
-    b.gain = fixed_gain();
+    b.modules.update = std::make_unique<ScpcUpdate>(model);
+    b.modules.rx = std::make_shared<const PredictorReceiver>(std::make_unique<ScpcPredictor>(model));
+    b.modules.gain = fixed_gain();
     mods << "SCPC=" << path << " K=" << p.get("gain", K);
   } else if (base == "semccc") {
-    const std::string path = require_model(spec, dir, {"semccc.json"}, "the SemCCC model (isc3 baselines train semccc)");
+    const std::string path = require_model(spec, dir, {"semccc.json"}, "the SemCCC model (isc3 train semccc)");
     auto model = std::make_shared<const KoopmanAE>(KoopmanAE::load(path));
     const double thr = p.get("thr", 2.0), h = p.get("h", 40);
     if (thr < 0 || h < 0) throw Error("scheme \"" + spec + "\": thr and h must be >= 0");
     TriggerRule rule;
     rule.threshold_mm = thr;
-    b.rx = std::make_unique<PredictorReceiver>(std::make_unique<KoopmanPredictor>(model, long(h)));
-    b.update = std::make_unique<MirrorTrigger>(std::make_unique<KoopmanPredictor>(model, long(h)), rule, "semccc");
-    b.gain = fixed_gain();
+    b.modules.rx = std::make_shared<const PredictorReceiver>(std::make_unique<KoopmanPredictor>(model, long(h)));
+    b.modules.update = std::make_unique<MirrorTrigger>(std::make_unique<KoopmanPredictor>(model, long(h)), rule, "semccc");
+    b.modules.gain = fixed_gain();
     mods << "SemCCC=" << path << " thr=" << thr << "mm h=" << long(h) << " K=" << p.get("gain", K);
   } else if (base == "case3") {
-    b.update = std::make_unique<AlwaysSend>();
-    load_learned(b, spec, "case3", false, true, false, dir);
-    mods << "Tx=always " << b.modules;
+    b.modules.update = std::make_unique<AlwaysSend>();
+    mods << "Tx=always " << load_learned(b, spec, "case3", false, true, false, dir);
   } else if (base == "case4") {
-    load_learned(b, spec, "hr-madrl", true, true, false, dir);
-    mods << b.modules;
+    mods << load_learned(b, spec, "hr-madrl", true, true, false, dir);
   } else if (base == "case5") {
-    load_learned(b, spec, "case5", true, false, true, dir);
-    b.gain = fixed_gain();
-    mods << b.modules << " K=" << p.get("gain", K);
+    mods << load_learned(b, spec, "case5", true, false, true, dir);
+    b.modules.gain = fixed_gain();
+    mods << " K=" << p.get("gain", K);
   } else if (base == "case6" || base == "case7" || base == "hr-madrl" || base == "hr-madrl_ff") {
     const std::string c = base == "hr-madrl_ff" ? "hr-madrl" : base;
-    load_learned(b, spec, c, true, true, true, dir);
+    mods << load_learned(b, spec, c, true, true, true, dir);
     b.cfg.control.feedforward = base == "hr-madrl_ff";
-    mods << b.modules << (b.cfg.control.feedforward ? " feed-forward" : "");
+    mods << (b.cfg.control.feedforward ? " feed-forward" : "");
   } else {
     std::string known;
     for (const auto& s : scheme_catalog()) known += (known.empty() ? "" : ", ") + s.name;
     throw Error("scheme \"" + spec + "\": unknown (known: " + known + ")");
   }
   p.check_all_used();
-  b.modules = mods.str();
+  b.description = mods.str();
   return b;
 }
 

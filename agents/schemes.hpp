@@ -3,7 +3,8 @@
 // `isc3 eval --schemes case1,kalman,...` and the sweep build schemes only through here.
 //
 // A name may carry parameters: "deadband_hold:k=0.05,thr=1", "case2:s=6", "kalman:accel=0.2".
-// Learned schemes load their files from a models directory (default assets/models/):
+// Learned schemes load their files from a models directory (default assets/models/; env.sfe_model and
+// env.sfr_model, when set, name the SFE and SFR instead):
 //   sfe_mine.isc3nn, sfr_lstm.isc3nn                       (the SI engineers' SFE and SFR)
 //   <case>_update.isc3nn, <case>_gain.isc3nn               (HR-MADRL trainer; case = hr-madrl, case3, ...)
 //     also looked up as <case>/<case>_update.isc3nn
@@ -16,6 +17,7 @@
 
 #include "core/config.hpp"
 #include "core/error.hpp"
+#include "agents/env_builder.hpp"
 #include "envs/teleop_env.hpp"
 
 namespace isc3 {
@@ -36,25 +38,21 @@ const std::vector<SchemeInfo>& scheme_catalog();
 // Every scheme of the catalogue with its default parameters (Case 2 expanded into S = 2, 3, 4).
 std::vector<std::string> all_scheme_names();
 
-// A scheme ready to configure environments: prototypes that install() clones into each env.
+// What a scheme puts into an env; agents/env_builder.hpp turns it into environments.
 struct SchemeBuild {
   std::string name;                 // as requested (with parameters)
   Config cfg;                       // the env's configuration for this scheme (e.g. feed-forward on)
   bool noise_free = false;          // run the channel without noise (the row keeps the grid's PSNR)
-  std::unique_ptr<UpdatePolicy> update;
-  std::unique_ptr<GainPolicy> gain;
-  std::unique_ptr<Receiver> rx;                 // null: the env's default (selector with hold)
-  std::unique_ptr<FeatureExtractor> sfe;        // null: the env's default
-  std::string modules;              // human-readable description (files used, parameters)
-
-  void install(TeleopEnv& env) const;
+  EnvModules modules;               // both policies always set; rx / sfe null: the env's defaults
+  std::string description;          // human-readable (files used, parameters)
 };
 
 // Splits "base:k=v,k2=v2" into the base and its parameters; throws isc3::Error on bad syntax.
 std::string parse_scheme_spec(const std::string& spec, std::map<std::string, double>* params);
 
-// Builds a scheme. Throws SchemeUnavailable when model files are missing, isc3::Error for unknown
-// names or parameters (the message lists the known ones).
+// Builds a scheme (use EnvBuilder::for_scheme to get environments). Throws SchemeUnavailable when
+// model files are missing, isc3::Error for unknown names or parameters (the message lists the known
+// ones). env.sfe_model / env.sfr_model, when set, replace the models dir's SFE / SFR.
 SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::string& models_dir);
 
 // The default models directory: assets_dir()/models.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include <Eigen/Dense>
@@ -239,6 +240,28 @@ Vec3mm ScpcPredictor::advance(const std::optional<Vec3mm>& rx, double sigma2_mm2
 
 Vec3mm ScpcPredictor::velocity_mm() const {
   return (bin_ && since_ < bin_->horizon_slots) ? predicted_velocity() : Vec3mm::Zero();
+}
+
+}  // namespace isc3
+
+namespace isc3 {
+
+std::string scpc_model_card(const ScpcModel& m, const ScpcTrainOptions& opt, const std::string& data_dir,
+                            size_t train_trajectories, const std::string& model_file, uint64_t seed) {
+  std::ostringstream md;
+  md << "# SCPC model (" << std::filesystem::path(model_file).filename().string() << ")\n\n"
+     << "After Meng et al., JSAC 2023 (sampling, communication and prediction co-design); see docs/baselines.md.\n\n"
+     << "- Data: " << data_dir << " (train split, " << train_trajectories << " trajectories)\n"
+     << "- Command: `isc3 train scpc --data " << data_dir << " --out " << model_file << " --seed " << seed << "`\n"
+     << "- " << m.note << "\n- Objective: the largest sampling interval S whose reconstruction error (mm, Rx value vs sensed"
+     << " target, no robot) is within " << int(opt.slack * 100) << " % of the best (S, H) of the PSNR bin.\n\n"
+     << "| PSNR dB | S (slots) | H (slots) | AR coefficients | reconstruction error mm |\n|---|---|---|---|---|\n";
+  for (const auto& b : m.bins) {
+    md << "| " << b.psnr_db << " | " << b.interval_slots << " | " << b.horizon_slots << " | ";
+    for (size_t i = 0; i < b.ar.size(); ++i) md << (i ? ", " : "") << std::round(b.ar[i] * 1000) / 1000;
+    md << " | " << std::round(b.recon_error_mm * 100) / 100 << " |\n";
+  }
+  return md.str();
 }
 
 }  // namespace isc3

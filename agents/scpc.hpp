@@ -55,6 +55,10 @@ struct ScpcTrainOptions {
 // Learns S, H and the predictor per PSNR bin from training trajectories (Touch mm at the slot rate).
 ScpcModel train_scpc(const Config& cfg, const std::vector<Trajectory>& train, const ScpcTrainOptions& opt,
                      const std::function<void(int done, int total)>& progress = {});
+// The model card (Markdown) of a trained model: data, seed, command, the chosen (S, H) per PSNR.
+// data_dir and model_file are written as given (pass repository-relative paths).
+std::string scpc_model_card(const ScpcModel& m, const ScpcTrainOptions& opt, const std::string& data_dir,
+                            size_t train_trajectories, const std::string& model_file, uint64_t seed);
 
 // The Tx: sends every S slots, S from the bin of the current σ².
 class ScpcUpdate final : public UpdatePolicy {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -288,6 +289,28 @@ Vec3mm KoopmanPredictor::advance(const std::optional<Vec3mm>& rx, double) {
   }
   ++since_;
   return x_;
+}
+
+}  // namespace isc3
+
+namespace isc3 {
+
+std::string semccc_model_card(const SemcccTrainResult& r, const SemcccTrainOptions& opt, const std::string& data_dir,
+                              size_t train_trajectories, const std::string& model_file, uint64_t seed) {
+  std::ostringstream md;
+  md << "# SemCCC Koopman autoencoder (" << std::filesystem::path(model_file).filename().string() << ")\n\n"
+     << "After Girgis et al., 2024 (semantic communication and control co-design); see docs/baselines.md.\n\n"
+     << "- Data: " << data_dir << " (train split, " << train_trajectories << " trajectories)\n"
+     << "- Command: `isc3 train semccc --data " << data_dir << " --out " << model_file << " --seed " << seed << "`\n"
+     << "- Architecture: window " << opt.window << " velocities -> tanh " << opt.hidden << " -> latent " << opt.latent
+     << " (linear), Koopman K " << opt.latent << "x" << opt.latent << ", linear decoder to 3 velocities; rollout "
+     << opt.rollout << " slots\n- Training: Adam lr " << opt.lr << ", " << opt.steps << " steps of " << opt.batch
+     << " windows, status noise PSNR uniform " << opt.psnr_lo_db << "-" << opt.psnr_hi_db << " dB on "
+     << int((1 - opt.clean_fraction) * 100) << " % of windows\n"
+     << "- Result: " << r.model.note << "\n- Loss every 100 steps: ";
+  for (size_t i = 0; i < r.loss_curve.size(); i += std::max<size_t>(1, r.loss_curve.size() / 10)) md << r.loss_curve[i] << " ";
+  md << "\n";
+  return md.str();
 }
 
 }  // namespace isc3

@@ -64,6 +64,9 @@ struct SemcccTrainResult {
 };
 SemcccTrainResult train_semccc(const Config& cfg, const std::vector<Trajectory>& train, const SemcccTrainOptions& opt,
                                const std::function<void(int step, int total, double loss)>& progress = {});
+// The model card (Markdown): data, seed, command, architecture, training, result, loss curve.
+std::string semccc_model_card(const SemcccTrainResult& r, const SemcccTrainOptions& opt, const std::string& data_dir,
+                              size_t train_trajectories, const std::string& model_file, uint64_t seed);
 
 // The Rx predictor: on a packet, re-encode the window of reconstructed velocities; between packets
 // advance the latent with K and move by the decoded velocity (at most horizon slots, then hold).

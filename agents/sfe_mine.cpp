@@ -140,15 +140,19 @@ void VelocityPairSampler::sample(int batch, Rng& rng, MatXf& x, MatXf& z, int la
 
 // ------------------------------------------------------------------------------------------------
 MineExtractor::MineExtractor(nn::Mlp<float> net, double velocity_scale_mm, double log_norm)
-    : net_(std::move(net)), scale_(velocity_scale_mm), log_norm_(log_norm), in_(net_.in_size()) {
-  if (net_.in_size() != 6 || net_.out_size() != 1)
-    throw Error("sfe: the MINE network must have 6 inputs and 1 output, got " + net_.description());
+    : net_(std::make_shared<const nn::Mlp<float>>(std::move(net))),
+      buffers_(net_->make_buffers()),
+      scale_(velocity_scale_mm),
+      log_norm_(log_norm),
+      in_(net_->in_size()) {
+  if (net_->in_size() != 6 || net_->out_size() != 1)
+    throw Error("sfe: the MINE network must have 6 inputs and 1 output, got " + net_->description());
 }
 
 double MineExtractor::statistic(const Eigen::Vector3d& v_now_mm, const Eigen::Vector3d& v_sent_mm) {
   in_.head(3) = (v_now_mm / scale_).cast<float>();
   in_.tail(3) = (v_sent_mm / scale_).cast<float>();
-  return double(net_.infer(in_)(0)) - log_norm_;
+  return double(net_->infer(in_, buffers_)(0)) - log_norm_;
 }
 
 void save_sfe_model(const std::string& path, const Mine& mine, const SfeModel& meta) {

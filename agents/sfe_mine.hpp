@@ -81,7 +81,8 @@ class VelocityPairSampler {
   std::vector<double> cum_len_;  // sampling a trajectory by its length
 };
 
-// The online SFE: m_i = T(V̂_i/s, V_t/s) − log Z (see above). Allocation-free per call.
+// The online SFE: m_i = T(V̂_i/s, V_t/s) − log Z (see above). Allocation-free per call. The weights are
+// immutable and shared by every clone; each clone owns its activations.
 class MineExtractor final : public FeatureExtractor {
  public:
   MineExtractor(nn::Mlp<float> net, double velocity_scale_mm, double log_norm);
@@ -92,7 +93,8 @@ class MineExtractor final : public FeatureExtractor {
   double log_norm() const { return log_norm_; }
 
  private:
-  nn::Mlp<float> net_;
+  std::shared_ptr<const nn::Mlp<float>> net_;
+  nn::Mlp<float>::Buffers buffers_;
   double scale_, log_norm_;
   nn::VecX<float> in_;
 };

@@ -12,8 +12,6 @@ target_link_libraries(isc3 PRIVATE isc3_core isc3_nn isc3_robot isc3_envs isc3_a
 set_target_properties(isc3 PROPERTIES
   C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
-# Internal code and tests include the header as "isc3/isc3.h".
-target_include_directories(isc3_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 
 # The CLI. CLI11 is slow to compile: only main.cpp includes it.
 file(GLOB ISC3_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)

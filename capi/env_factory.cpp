@@ -3,10 +3,8 @@
 #include <cmath>
 #include <cstring>
 
-#include "agents/policy_models.hpp"
-#include "agents/semantic_models.hpp"
 #include "capi/capi_internal.hpp"
-#include "core/signal.hpp"
+#include "envs/spaces.hpp"
 
 namespace isc3 {
 
@@ -14,8 +12,7 @@ EnvSetup setup_from_config(const Config& cfg) {
   EnvSetup s;
   s.cfg = cfg;
   try {
-    s.cfg.validate();
-    s.source = std::make_shared<TrajectorySource>(s.cfg, s.cfg.env.trajectories);
+    s.builder = std::make_shared<const EnvBuilder>(EnvBuilder::from_config(s.cfg));
   } catch (const Error& e) {
     throw capi::ConfigError(e.what());
   }
@@ -46,64 +43,28 @@ EnvSetup setup_from_def(const isc3_env_def& def) {
   return setup_from_config(cfg);
 }
 
-std::unique_ptr<TeleopEnv> make_env(const EnvSetup& setup, int) {
-  auto env = std::make_unique<TeleopEnv>(setup.cfg, setup.source);
-  const EnvConfig& ec = setup.cfg.env;
-  // Model files named in [env]: a missing or bad file is a configuration error naming the key.
-  auto need_file = [](const std::string& key, const std::string& path) {
-    if (path.empty()) throw capi::ConfigError(key + " must name a model file when the policy is \"model\"");
-  };
-  try {
-    if (!ec.sfe_model.empty()) env->set_extractor(load_sfe(ec.sfe_model, setup.cfg));
-    if (!ec.sfr_model.empty()) env->set_reconstructor(load_sfr(ec.sfr_model, setup.cfg));
-    if (ec.update_policy == "model") {
-      need_file("env.update_model", ec.update_model);
-      env->set_update_policy(load_update_policy(ec.update_model, setup.cfg));
-    }
-    if (ec.gain_policy == "model") {
-      need_file("env.gain_model", ec.gain_model);
-      env->set_gain_policy(load_gain_policy(ec.gain_model, setup.cfg));
-    }
-  } catch (const capi::ConfigError&) {
-    throw;
-  } catch (const Error& e) {
-    throw capi::ConfigError(e.what());
-  }
-  return env;
-}
+std::unique_ptr<TeleopEnv> make_env(const EnvSetup& setup, int) { return setup.builder->make(); }
 
 namespace {
-void set_space(isc3_space_spec* s, const char* name, isc3_dtype dtype, int discrete, int64_t n, int64_t dim,
-               const double* lo, const double* hi) {
+void copy_space(const Space& from, isc3_space_spec* s) {
   std::memset(s, 0, sizeof *s);
-  std::strncpy(s->name, name, sizeof s->name - 1);
-  s->dtype = dtype;
-  s->discrete = discrete;
-  s->n = n;
+  std::strncpy(s->name, from.name.c_str(), sizeof s->name - 1);
+  s->dtype = from.discrete ? ISC3_INT32 : ISC3_FLOAT32;
+  s->discrete = from.discrete ? 1 : 0;
+  s->n = from.n;
   s->ndim = 1;
-  s->shape[0] = dim;
-  for (int64_t j = 0; j < dim; ++j) {
-    s->low[j] = lo[j];
-    s->high[j] = hi[j];
+  s->shape[0] = from.dim();
+  for (int j = 0; j < from.dim(); ++j) {
+    s->low[j] = from.low[size_t(j)];
+    s->high[j] = from.high[size_t(j)];
   }
 }
 }  // namespace
 
 void fill_specs(const Config& cfg, int agent, isc3_space_spec* obs, isc3_space_spec* act) {
-  const double inf = 1e300;
-  const double range_sq = panda_range_sq_mm2(cfg.spaces);
-  const double s2_hi = sigma2_from_psnr(-20.0, range_sq);  // the lowest PSNR the config accepts
-  if (agent == ISC3_AGENT_UPDATE) {
-    const double lo[3] = {-inf, 0.0, 0.0}, hi[3] = {inf, inf, s2_hi};
-    if (obs) set_space(obs, "update.observation", ISC3_FLOAT32, 0, 0, 3, lo, hi);
-    const double alo[1] = {0}, ahi[1] = {1};
-    if (act) set_space(act, "update.action", ISC3_INT32, 1, 2, 1, alo, ahi);
-  } else {
-    const double lo[5] = {-inf, -inf, -inf, 0.0, 0.0}, hi[5] = {inf, inf, inf, 1.0, s2_hi};
-    if (obs) set_space(obs, "gain.observation", ISC3_FLOAT32, 0, 0, 5, lo, hi);
-    const double alo[1] = {-1}, ahi[1] = {1};
-    if (act) set_space(act, "gain.action", ISC3_FLOAT32, 0, 0, 1, alo, ahi);
-  }
+  const AgentSpaces s = agent_spaces(cfg, agent == ISC3_AGENT_UPDATE ? AgentId::Update : AgentId::Gain);
+  if (obs) copy_space(s.observation, obs);
+  if (act) copy_space(s.action, act);
 }
 
 }  // namespace isc3

@@ -37,13 +37,6 @@ double UpdateReward::operator()(int a, double e) const {
 
 Channel::Channel(const ChannelConfig& cfg, double sigma_mm, Rng rng) : cfg_(cfg), sigma_mm_(sigma_mm), rng_(rng) {}
 
-void Channel::reset() {
-  bad_ = false;
-  slot_ = 0;
-  lost_ = 0;
-  in_flight_.clear();
-}
-
 bool Channel::drop() {
   if (cfg_.loss_model == "bernoulli") return rng_.bernoulli(cfg_.loss_p);
   if (cfg_.loss_model == "gilbert_elliott") {

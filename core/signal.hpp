@@ -60,13 +60,8 @@ class Channel {
     int64_t sent_slot; // slot the Tx sent it in
   };
   Channel(const ChannelConfig& cfg, double channel_sigma_mm, Rng rng);
-  void reset();
   std::optional<Packet> step(bool send, const Vec3& x_hat_b_mm);
-  double sigma_mm() const { return sigma_mm_; }
-  void set_sigma_mm(double s) { sigma_mm_ = s; }
-  bool bad_state() const { return bad_; }
-  int64_t slot() const { return slot_; }
-  int64_t lost() const { return lost_; }
+  int64_t lost() const { return lost_; }  // packets dropped so far
 
  private:
   bool drop();

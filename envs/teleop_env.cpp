@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <sstream>
 
 #include "core/error.hpp"
 #include "core/synth_operator.hpp"
@@ -259,12 +258,11 @@ EpisodeSummary TeleopEnv::summary() const {
   return s;
 }
 
-std::string TeleopEnv::describe() const {
-  std::ostringstream o;
-  o << "sfe=" << sfe_->name() << " rx=" << rx_->name()
-    << " update=" << (update_policy_ ? update_policy_->name() : "external")
-    << " gain=" << (gain_policy_ ? gain_policy_->name() : "external");
-  return o.str();
+GainObs TeleopEnv::next_gain_obs() const {
+  GainObs g;
+  if (slot_ == 0 && phase_ == Phase::Update) g << 0.0, 0.0, 0.0, 0.0, sigma2_;
+  else g << x_tilde_ - plant_->hand_mm(), delivered_ ? 1.0 : 0.0, sigma2_;
+  return g;
 }
 
 }  // namespace isc3

@@ -97,6 +97,10 @@ class TeleopEnv {
 
   const UpdateObs& update_obs() const { return update_obs_; }
   const GainObs& gain_obs() const { return gain_obs_; }
+  // The gain agent's view of the Rx after the slot's motion, before the next slot's packet:
+  // [x̃_i − x̄_i (3, mm), whether a packet arrived in slot i, σ² (mm²)]; after reset() [0, 0, 0, 0, σ²].
+  // What a caller that steps both agents at once (a parallel-agents view) gives the gain agent.
+  GainObs next_gain_obs() const;
   const TxView& tx_view() const { return tx_; }
   // The update action the built-in policy (if any) takes now; external: nullopt.
   std::optional<int> builtin_update_action();
@@ -109,7 +113,6 @@ class TeleopEnv {
   const Plant& plant() const { return *plant_; }
   const Trajectory& trajectory() const { return traj_; }
   double sigma2_mm2() const { return sigma2_; }
-  std::string describe() const;  // modules and policies in use
 
  private:
   enum class Phase { Fresh, Update, Gain, Done };

@@ -6,13 +6,13 @@
 //   5. render a video of the proposed scheme (or Case 1 when its models are missing) at 20 dB.
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 
 #include "agents/evaluation.hpp"
 #include "agents/schemes.hpp"
 #include "capi/cli/cmd_render.hpp"
 #include "capi/cli/commands.hpp"
+#include "capi/cli/python_script.hpp"
 #include "capi/cli/simulate.hpp"
 #include "core/dataset.hpp"
 #include "core/error.hpp"
@@ -24,12 +24,6 @@ namespace {
 
 double since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
 }
 
 }  // namespace
@@ -63,13 +57,14 @@ int demo(const Global& g, const DemoArgs& a) {
   std::printf("%s\n%s\n%s\n", stats_table_header().c_str(), stats_table_row("train", ds.train_stats).c_str(),
               stats_table_row("test", ds.test_stats).c_str());
   if (!ds.test.empty()) {
-    const std::string csv = data_dir + "/" + ds.test.front().file;
     const std::string png = out + "/trajectory.png";
-    const std::string cmd = "/usr/bin/python3 " + shell_quote(scripts_dir() + "/plot_trajectory.py") +
-                            " " + shell_quote(csv) + " --out " + shell_quote(png) + " --seconds 10";
-    std::fflush(stdout);
-    if (std::system((cmd + " >/dev/null").c_str()) == 0) std::printf("      trajectory plot -> %s\n", png.c_str());
-    else std::printf("      trajectory plot failed (is python3-matplotlib installed? scripts/install-deps.sh)\n");
+    try {
+      const ScriptRun r = run_python_script("plot_trajectory.py", {data_dir + "/" + ds.test.front().file, "--out", png, "--seconds", "10"});
+      if (r.status != 0) throw Error(r.output);
+      std::printf("      trajectory plot -> %s\n", png.c_str());
+    } catch (const Error& e) {
+      std::printf("      trajectory plot failed: %s\n", e.what());
+    }
   }
 
   // 2. Models.
@@ -82,7 +77,7 @@ int demo(const Global& g, const DemoArgs& a) {
     try {
       const SchemeBuild b = build_scheme(s, cfg, models);
       runnable.push_back(s);
-      std::printf("      %-24s %s\n", s.c_str(), b.modules.c_str());
+      std::printf("      %-24s %s\n", s.c_str(), b.description.c_str());
     } catch (const SchemeUnavailable& e) {
       std::printf("      %-24s unavailable: %s\n", s.c_str(), e.what());
     }
@@ -116,13 +111,13 @@ int demo(const Global& g, const DemoArgs& a) {
               res.seconds);
 
   // 4. Report.
-  ReportRequest rr;
-  rr.results_csv = results;
+  ReportArgs rr;
+  rr.results = results;
   rr.out_dir = out + "/report";
   rr.models_dir = models;
   rr.traces_dir = er.trace_dir;
   try {
-    const std::string md = write_report(rr);
+    const std::string md = make_report(rr);
     std::printf("\n[4/5] report -> %s\n", md.c_str());
   } catch (const Error& e) {
     std::printf("\n[4/5] report failed: %s\n", e.what());

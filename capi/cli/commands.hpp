@@ -8,6 +8,11 @@
 
 #include "core/config.hpp"
 
+namespace isc3 {
+struct EvalOutputs;
+struct EvalResult;
+}  // namespace isc3
+
 namespace isc3::cli {
 
 struct Global {
@@ -69,7 +74,8 @@ int train_sfe(const Global& g, const TrainSiArgs& a);
 int train_sfr(const Global& g, const TrainSiArgs& a);
 
 // `isc3 eval`, `isc3 report`, `isc3 sweep`, `isc3 train scpc|semccc`, `isc3 baselines`
-// (capi/cli/cmd_eval.cpp; docs/baselines.md, docs/results.md, docs/cluster.md).
+// (capi/cli/cmd_eval.cpp, cmd_report.cpp, cmd_sweep.cpp, cmd_baselines.cpp; docs/baselines.md,
+// docs/results.md, docs/cluster.md).
 struct EvalArgs {
   std::string schemes = "all";            // comma list (scheme parameters: name:k=v,k2=v2) or "all"
   std::string psnr = "10,20,30,40,50";    // dB, comma list
@@ -90,7 +96,12 @@ struct ReportArgs {
   std::string results, out_dir, models_dir, traces_dir, tuning;
 };
 int report(const Global& g, const ReportArgs& a);
+std::string make_report(const ReportArgs& a);  // returns report.md's path; throws isc3::Error
 int sweep(const Global& g, const std::string& sweep_path);
+// Shared by eval and sweep (cmd_eval.cpp).
+std::vector<std::string> split_list(const std::string& s);  // comma list; "name:k=v,k2=v2" stays one item
+std::vector<double> parse_numbers(const std::string& s, const std::string& what);
+void print_eval_outputs(const EvalOutputs& o, const EvalResult& res, const std::string& tune_param);
 struct TrainBaselineArgs {
   std::string scheme;  // scpc | semccc
   std::string data_dir, out;

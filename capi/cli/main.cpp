@@ -96,10 +96,10 @@ int main(int argc, char** argv) {
   train_sfr->add_flag("--no-eval", si.no_eval, "skip the prediction-error table on the test split");
   train_sfr->add_option("--init", si.init, "start from this SFR model's weights (fine-tuning, e.g. with [sfr] closed_loop_fraction)")->check(CLI::ExistingFile);
 
-  // eval / report / sweep / train scpc|semccc / baselines (capi/cli/cmd_eval.cpp, docs/baselines.md)
+  // eval / report / sweep / train scpc|semccc / baselines (capi/cli/cmd_*.cpp, docs/baselines.md)
   cli::EvalArgs ea;
   auto* eval = app.add_subcommand("eval", "evaluate schemes: one row per (scheme, PSNR, seed, trajectory), summary with 95 % CIs");
-  eval->add_option("--schemes", ea.schemes, "comma list of schemes (isc3 baselines list) or all")->capture_default_str();
+  eval->add_option("--schemes", ea.schemes, "comma list of schemes (isc3 baselines) or all")->capture_default_str();
   eval->add_option("--psnr", ea.psnr, "comma list of PSNRs in dB")->capture_default_str();
   eval->add_option("--trajectories", ea.trajectories, "trajectory CSV files or directories")->required();
   eval->add_option("--seeds", ea.seeds, "seeds per (scheme, PSNR, trajectory)")->check(CLI::Range(1, 100000))->capture_default_str();

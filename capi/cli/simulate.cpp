@@ -11,16 +11,16 @@ namespace isc3::cli {
 
 SimulatedRun simulate_scheme(const Config& cfg_in, const std::string& scheme, double psnr_db, const Trajectory& traj_in,
                              uint64_t seed, const std::string& models_dir) {
-  SchemeBuild build = build_scheme(scheme, cfg_in, models_dir.empty() ? default_models_dir() : models_dir);
-  Config cfg = build.cfg;
+  Config cfg = cfg_in;
   const Trajectory traj = at_rate(traj_in, cfg.time.slot_hz);
   cfg.episode.length_slots = static_cast<int64_t>(traj.size());
   cfg.episode.max_steps = 0;
-  TeleopEnv env(cfg, std::make_shared<TrajectorySource>(cfg, "synthetic"));
-  build.install(env);
-  env.reset(seed, psnr_db, traj);
+  const EnvBuilder build = EnvBuilder::for_scheme(scheme, cfg, models_dir.empty() ? default_models_dir() : models_dir);
+  const std::unique_ptr<TeleopEnv> envp = build.make();
+  TeleopEnv& env = *envp;
+  env.reset(seed, build.episode_psnr_db(psnr_db), traj);
   SimulatedRun run;
-  run.modules = build.modules;
+  run.modules = build.modules();
   SlotSeries& s = run.series;
   s.psnr_db = {psnr_db};
   while (!env.needs_reset()) {

@@ -15,8 +15,14 @@ Mlp<S>::Mlp(std::vector<int> sizes, Activation hidden, Activation output, Rng& r
     layers_.emplace_back(params_, "layer" + std::to_string(l), sizes_[l], sizes_[l + 1], rng);
   acts_.resize(sizes_.size());
   deltas_.resize(sizes_.size());
-  infer_.resize(sizes_.size());
-  for (size_t l = 0; l < sizes_.size(); ++l) infer_[l].setZero(sizes_[l]);
+  infer_ = make_buffers();
+}
+
+template <typename S>
+typename Mlp<S>::Buffers Mlp<S>::make_buffers() const {
+  Buffers b(sizes_.size());
+  for (size_t l = 0; l < sizes_.size(); ++l) b[l].setZero(sizes_[l]);
+  return b;
 }
 
 template <typename S>
@@ -65,21 +71,27 @@ const typename Mlp<S>::Mat& Mlp<S>::backward(const Eigen::Ref<const Mat>& dy, Pa
 
 template <typename S>
 const typename Mlp<S>::Vec& Mlp<S>::infer(const Eigen::Ref<const Vec>& x) {
+  return static_cast<const Mlp<S>&>(*this).infer(x, infer_);
+}
+
+template <typename S>
+const typename Mlp<S>::Vec& Mlp<S>::infer(const Eigen::Ref<const Vec>& x, Buffers& buffers) const {
   if (x.size() != in_size())
     throw Error("nn: " + description() + ": infer input has " + std::to_string(x.size()) + " values, expected " +
                 std::to_string(in_size()));
+  if (buffers.size() != sizes_.size()) throw Error("nn: " + description() + ": infer buffers do not fit (make_buffers())");
   const size_t L = layers_.size();
   for (size_t l = 0; l < L; ++l) {
     const auto& layer = layers_[l];
-    Vec& y = infer_[l + 1];
+    Vec& y = buffers[l + 1];
     if (l == 0)
       detail::gemm<S>(false, params_.value(layer.weight_index()), false, x, false, y);
     else
-      detail::gemm<S>(false, params_.value(layer.weight_index()), false, infer_[l], false, y);
+      detail::gemm<S>(false, params_.value(layer.weight_index()), false, buffers[l], false, y);
     y += params_.value(layer.bias_index()).col(0);
     activate<S>(l + 1 == L ? output_ : hidden_, y);
   }
-  return infer_.back();
+  return buffers.back();
 }
 
 template <typename S>

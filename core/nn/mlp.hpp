@@ -31,6 +31,11 @@ class Mlp {
   const Mat& backward(const Eigen::Ref<const Mat>& dy, ParamGrads mode = ParamGrads::Accumulate);
   // Inference for one sample: no allocation, no cache; the result is valid until the next infer().
   const Vec& infer(const Eigen::Ref<const Vec>& x);
+  // The same on read-only weights with the caller's activations (make_buffers()), so that one set of
+  // weights serves many users (every env of a vector env); the result lives in `buffers`.
+  using Buffers = std::vector<Vec>;
+  Buffers make_buffers() const;
+  const Vec& infer(const Eigen::Ref<const Vec>& x, Buffers& buffers) const;
 
   Parameters<S>& params() { return params_; }
   const Parameters<S>& params() const { return params_; }

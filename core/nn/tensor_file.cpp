@@ -1,5 +1,6 @@
 #include "core/nn/tensor_file.hpp"
 
+#include <atomic>
 #include <bit>
 #include <cstring>
 #include <limits>
@@ -78,10 +79,17 @@ std::string TensorFileWriter::bytes() const {
 
 void TensorFileWriter::write(const std::string& path) const { write_file_atomic(path, bytes()); }
 
+namespace {
+std::atomic<int64_t> g_files_read{0};
+}  // namespace
+
 TensorFileReader::TensorFileReader(const std::string& path)
     : bytes_(read_file(path, kMaxFileBytes)), origin_(path) {
+  g_files_read.fetch_add(1, std::memory_order_relaxed);
   parse();
 }
+
+int64_t TensorFileReader::files_read() { return g_files_read.load(std::memory_order_relaxed); }
 
 TensorFileReader::TensorFileReader(std::string bytes, std::string origin)
     : bytes_(std::move(bytes)), origin_(std::move(origin)) {

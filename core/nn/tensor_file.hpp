@@ -52,6 +52,9 @@ class TensorFileReader {
  public:
   // Reads and verifies a whole file; throws isc3::Error (what and where) on any defect.
   explicit TensorFileReader(const std::string& path);
+  // How many files this process has read so far (all threads): lets tests check that a model file
+  // is loaded once however many environments use it.
+  static int64_t files_read();
   // Verifies an in-memory image; `origin` names it in messages.
   TensorFileReader(std::string bytes, std::string origin);
 

@@ -43,10 +43,10 @@ Config small_config() {
 // Runs a scheme for one episode; returns the per-slot infos.
 std::vector<SlotInfo> run(const std::string& scheme, const Config& cfg, const Trajectory& traj, double psnr_db,
                           uint64_t seed = 7, const std::string& models = "/nonexistent") {
-  SchemeBuild b = build_scheme(scheme, cfg, models);
-  TeleopEnv env(b.cfg);
-  b.install(env);
-  env.reset(seed, b.noise_free ? 300.0 : psnr_db, traj);
+  const EnvBuilder b = EnvBuilder::for_scheme(scheme, cfg, models);
+  const auto envp = b.make();
+  TeleopEnv& env = *envp;
+  env.reset(seed, b.episode_psnr_db(psnr_db), traj);
   std::vector<SlotInfo> out;
   SlotInfo s;
   do {
@@ -123,9 +123,9 @@ TEST(Deadband, SendsOnlyAboveTheWeberThreshold) {
 
 TEST(Deadband, InTheEnvEverySendAfterWarmupExceedsTheThreshold) {
   const Config cfg = small_config();
-  SchemeBuild b = build_scheme("deadband_hold:k=0.02,thr=1", cfg, "");
-  TeleopEnv env(b.cfg);
-  b.install(env);
+  const EnvBuilder b = EnvBuilder::for_scheme("deadband_hold:k=0.02,thr=1", cfg, "");
+  const auto envp = b.make();
+  TeleopEnv& env = *envp;
   env.reset(5, 40.0, circle(300));
   auto* tx = dynamic_cast<MirrorTrigger*>(env.update_policy());
   ASSERT_NE(tx, nullptr);

@@ -1,0 +1,95 @@
+// `mpirun -np N isc3 sweep FILE`: the evaluation grid of a sweep file dealt across MPI ranks
+// (agents/sweep.hpp; docs/cluster.md). This file is the transport: each rank runs its share, rank 0
+// gathers the rows as text, agents/sweep merges them and writes the outputs.
+#include <cstdio>
+#include <memory>
+
+#ifdef ISC3_HAVE_MPI
+#include <mpi.h>
+#endif
+
+#include "agents/sweep.hpp"
+#include "capi/cli/commands.hpp"
+#include "core/error.hpp"
+#include "core/progress.hpp"
+
+namespace isc3::cli {
+
+namespace {
+
+// Every rank's payload on rank 0, in rank order (other ranks get an empty list).
+std::vector<std::string> gather_payloads(const std::string& mine, int rank, int size) {
+#ifdef ISC3_HAVE_MPI
+  int len = int(mine.size());
+  std::vector<int> lens(static_cast<size_t>(size)), offs(static_cast<size_t>(size));
+  MPI_Gather(&len, 1, MPI_INT, lens.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+  std::string all;
+  int total = 0;
+  if (rank == 0) {
+    for (int i = 0; i < size; ++i) offs[size_t(i)] = total, total += lens[size_t(i)];
+    all.resize(size_t(total));
+  }
+  MPI_Gatherv(mine.data(), len, MPI_CHAR, all.data(), lens.data(), offs.data(), MPI_CHAR, 0, MPI_COMM_WORLD);
+  std::vector<std::string> out;
+  if (rank == 0)
+    for (int i = 0; i < size; ++i) out.push_back(all.substr(size_t(offs[size_t(i)]), size_t(lens[size_t(i)])));
+  return out;
+#else
+  (void)rank;
+  (void)size;
+  return {mine};
+#endif
+}
+
+}  // namespace
+
+int sweep(const Global& g0, const std::string& sweep_path) {
+  int rank = 0, size = 1;
+#ifdef ISC3_HAVE_MPI
+  int inited = 0;
+  MPI_Initialized(&inited);
+  if (!inited) MPI_Init(nullptr, nullptr);
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+#endif
+  std::string error;
+  SweepSpec sf;
+  EvalResult res;
+  try {
+    sf = read_sweep_file(sweep_path);
+    Global g = g0;
+    if (!sf.config_path.empty()) g.config_path = sf.config_path;
+    sf.request.cfg = g.load_config();
+    if (sf.has_seed) sf.request.cfg.seed = sf.seed;
+    if (rank != 0) sf.request.trace_dir.clear();  // traces: rank 0 would need all tasks; only its own are written
+    std::unique_ptr<Progress> prog;
+    res = run_evaluation(sf.request, [&](int64_t done, int64_t total) {
+      if (rank != 0) return;
+      if (!prog) prog = std::make_unique<Progress>("sweep rank 0/" + std::to_string(size), total, "episodes");
+      prog->update(done);
+    }, size_t(rank), size_t(size));
+    if (prog) prog->finish();
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  const std::vector<std::string> payloads = gather_payloads(rank_payload(res.rows, error), rank, size);
+  int rc = 0;
+  if (rank == 0) {
+    try {
+      res.rows = merge_rank_payloads(payloads);
+      const EvalOutputs o = write_eval_outputs(sf.out, res.rows, sf.tune, sf.tune_param, sf.tune_values);
+      print_eval_outputs(o, res, sf.tune_param);
+      std::printf("%zu rows from %d ranks\n", res.rows.size(), size);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "isc3: %s\n", e.what());
+      rc = 1;
+    }
+  }
+#ifdef ISC3_HAVE_MPI
+  MPI_Bcast(&rc, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  MPI_Finalize();
+#endif
+  return rc;
+}
+
+}  // namespace isc3::cli

@@ -5,13 +5,10 @@
 
 namespace isc3 {
 
-namespace {
-std::vector<int> d3qn_sizes() { return {3, 64, 128, 128, 64, 3}; }
-}  // namespace
-
 D3qn::D3qn(const D3qnOptions& options, Rng& init_rng)
     : options_(options),
-      online_(d3qn_sizes(), nn::Activation::Relu, nn::Activation::Identity, init_rng),
+      online_(agent_layer_sizes(kUpdateObsDim, options.hidden, 3, "d3qn"), nn::Activation::Relu,
+              nn::Activation::Identity, init_rng),
       target_(online_),
       adam_(online_.params(), nn::AdamOptions{.lr = options.lr, .max_grad_norm = options.max_grad_norm}) {}
 

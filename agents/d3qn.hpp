@@ -20,6 +20,7 @@ struct D3qnOptions {
   bool huber = true;          // false: squared TD error
   double huber_delta = 1.0;   // in scaled-reward units
   double max_grad_norm = 10.0;
+  std::vector<int> hidden = kAgentHidden;  // hidden layer widths of every network
 };
 
 class D3qn {

@@ -48,10 +48,10 @@ void PpoRollout::clear() {
 
 Ppo::Ppo(const PpoOptions& o, Rng& rng)
     : options_(o),
-      pi_u_({3, 64, 128, 128, 64, 2}, Activation::Relu, Activation::Identity, rng),
-      value_u_({3, 64, 128, 128, 64, 1}, Activation::Relu, Activation::Identity, rng),
-      mu_g_({5, 64, 128, 128, 64, 1}, Activation::Relu, Activation::Identity, rng),
-      value_g_({5, 64, 128, 128, 64, 1}, Activation::Relu, Activation::Identity, rng),
+      pi_u_(agent_layer_sizes(kUpdateObsDim, o.hidden, 2, "ppo"), Activation::Relu, Activation::Identity, rng),
+      value_u_(agent_layer_sizes(kUpdateObsDim, o.hidden, 1, "ppo"), Activation::Relu, Activation::Identity, rng),
+      mu_g_(agent_layer_sizes(kGainObsDim, o.hidden, 1, "ppo"), Activation::Relu, Activation::Identity, rng),
+      value_g_(agent_layer_sizes(kGainObsDim, o.hidden, 1, "ppo"), Activation::Relu, Activation::Identity, rng),
       log_std_(make_log_std(o.init_log_std)),
       pi_u_adam_(pi_u_.params(), nn::AdamOptions{.lr = o.lr, .max_grad_norm = o.max_grad_norm}),
       value_u_adam_(value_u_.params(), nn::AdamOptions{.lr = o.lr, .max_grad_norm = o.max_grad_norm}),

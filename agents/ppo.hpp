@@ -26,6 +26,7 @@ struct PpoOptions {
   double entropy_coef = 0.0;
   double max_grad_norm = 0.5;
   double init_log_std = -0.5;
+  std::vector<int> hidden = kAgentHidden;  // hidden layer widths of every network
 };
 
 // One episode of both agents' experience (index t = slot).

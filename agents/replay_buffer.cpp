@@ -24,6 +24,16 @@ Eigen::Matrix<float, 5, 1> normalise_gain_obs(const GainObs& o, const ObsScale& 
   return n;
 }
 
+std::vector<int> agent_layer_sizes(int in, const std::vector<int>& hidden, int out, const std::string& who) {
+  std::vector<int> sizes{in};
+  for (int h : hidden) {
+    if (h < 1) throw Error(who + ": hidden layer widths must be >= 1, got " + std::to_string(h));
+    sizes.push_back(h);
+  }
+  sizes.push_back(out);
+  return sizes;
+}
+
 ReplayBuffer::ReplayBuffer(int64_t capacity) : capacity_(capacity) {
   if (capacity < 1) throw Error("replay buffer: capacity must be >= 1, got " + std::to_string(capacity));
 }

@@ -34,6 +34,12 @@ struct ObsScale {
 };
 inline constexpr int kUpdateObsDim = 3;
 inline constexpr int kGainObsDim = 5;
+
+// Hidden layer widths of every agent network (SPEC §5: FC 64-128-128-64). The agents take them as an
+// option so that the known-optimum tests (tests/rl/test_known_optimum.cpp) can run small networks.
+inline const std::vector<int> kAgentHidden{64, 128, 128, 64};
+// {in, hidden..., out}; throws isc3::Error naming `who` when a width is below 1.
+std::vector<int> agent_layer_sizes(int in, const std::vector<int>& hidden, int out, const std::string& who);
 double normalise_sigma2(double sigma2_mm2);
 Eigen::Vector3f normalise_update_obs(const UpdateObs& o, const ObsScale& s);
 Eigen::Matrix<float, 5, 1> normalise_gain_obs(const GainObs& o, const ObsScale& s);

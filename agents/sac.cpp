@@ -26,9 +26,9 @@ constexpr float kSquashEps = 1e-6f;
 
 Sac::Sac(const SacOptions& o, Rng& rng)
     : options_(o),
-      actor_({5, 64, 128, 128, 64, 2}, Activation::Relu, Activation::Identity, rng),
-      q1_({6, 64, 128, 128, 64, 1}, Activation::Relu, Activation::Identity, rng),
-      q2_({6, 64, 128, 128, 64, 1}, Activation::Relu, Activation::Identity, rng),
+      actor_(agent_layer_sizes(kGainObsDim, o.hidden, 2, "sac"), Activation::Relu, Activation::Identity, rng),
+      q1_(agent_layer_sizes(kGainObsDim + 1, o.hidden, 1, "sac"), Activation::Relu, Activation::Identity, rng),
+      q2_(agent_layer_sizes(kGainObsDim + 1, o.hidden, 1, "sac"), Activation::Relu, Activation::Identity, rng),
       q1_t_(q1_),
       q2_t_(q2_),
       log_alpha_(make_log_alpha(o.init_alpha)),

@@ -24,6 +24,7 @@ struct SacOptions {
   double init_alpha = 0.2;
   double log_std_min = -5.0, log_std_max = 2.0;
   double max_grad_norm = 10.0;
+  std::vector<int> hidden = kAgentHidden;  // hidden layer widths of every network
 };
 
 struct SacStats {

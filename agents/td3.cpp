@@ -20,9 +20,9 @@ Eigen::MatrixXf critic_input(const Eigen::MatrixXf& s, const Eigen::MatrixXf& k)
 
 Td3::Td3(const Td3Options& o, Rng& rng)
     : options_(o),
-      actor_({5, 64, 128, 128, 64, 1}, Activation::Relu, Activation::Tanh, rng),
-      q1_({6, 64, 128, 128, 64, 1}, Activation::Relu, Activation::Identity, rng),
-      q2_({6, 64, 128, 128, 64, 1}, Activation::Relu, Activation::Identity, rng),
+      actor_(agent_layer_sizes(kGainObsDim, o.hidden, 1, "td3"), Activation::Relu, Activation::Tanh, rng),
+      q1_(agent_layer_sizes(kGainObsDim + 1, o.hidden, 1, "td3"), Activation::Relu, Activation::Identity, rng),
+      q2_(agent_layer_sizes(kGainObsDim + 1, o.hidden, 1, "td3"), Activation::Relu, Activation::Identity, rng),
       actor_t_(actor_),
       q1_t_(q1_),
       q2_t_(q2_),

@@ -23,6 +23,7 @@ struct Td3Options {
   double noise_clip = 0.1;        // ĉ
   int policy_delay = 3;           // τ_d
   double max_grad_norm = 10.0;
+  std::vector<int> hidden = kAgentHidden;  // hidden layer widths of every network
 };
 
 struct Td3Stats {

@@ -1,0 +1,345 @@
+// Known-optimum tasks: each learning algorithm (the agents' own classes and update code, as the trainer
+// uses them) must reach a stated fraction of an optimum computed in the test, on each of 3 seeds, and
+// its untrained policy must not. Small networks (the agents' `hidden` option) keep each task at seconds.
+//
+//   lock MDP (D3QN, PPO categorical head): 6 states, 2 actions, continuing. In state s the code action
+//     c_s advances (s → s + 1, reward 0; from the last state: reward 5 and back to 0); the other action
+//     pays a distractor 0.1 and resets to 0. With probability 0.1 the other action's effect happens
+//     (slip). γ = 0.9. V* by value iteration; a policy's value V^π by policy evaluation, both exact.
+//     Asserted: V^π(0) of the greedy policy ≥ 0.9 V*(0).
+//   scalar LQR (TD3, SAC, PPO Gaussian head): x' = x + u + w, w ~ N(0, 0.1²), u = k ∈ [−1, 1],
+//     reward −(x² + u²), γ = 0.9, episodes of 10 steps from x0 ~ U(−1.5, 1.5) (the end is a time limit:
+//     bootstrapped). Optimal u = −K* x with K* from the discounted Riccati equation (K* = 0.588, so
+//     |u*| < 1 wherever the task starts).
+//     Asserted: the least-squares gain of the deterministic policy over x ∈ [−1, 1] is within 10 % of K*.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+
+#include "agents/d3qn.hpp"
+#include "agents/ppo.hpp"
+#include "agents/replay_buffer.hpp"
+#include "agents/sac.hpp"
+#include "agents/td3.hpp"
+#include "core/rng.hpp"
+
+using namespace isc3;
+
+namespace {
+
+constexpr std::array<uint64_t, 3> kSeeds{1, 2, 3};
+const std::vector<int> kSmallHidden{64, 64};
+constexpr double kGamma = 0.9;
+
+// ------------------------------------------------------------------------------------------ lock MDP
+
+struct LockMdp {
+  static constexpr int kStates = 6;
+  static constexpr std::array<int, kStates> kCode{1, 0, 0, 1, 0, 1};
+  static constexpr double kSlip = 0.1, kDistractor = 0.1, kPrize = 5.0;
+
+  struct Outcome {
+    int next;
+    double reward;
+  };
+  // The effect of action a in state s (before slipping).
+  static Outcome effect(int s, int a) {
+    if (a != kCode[size_t(s)]) return {0, kDistractor};
+    return s + 1 < kStates ? Outcome{s + 1, 0.0} : Outcome{0, kPrize};
+  }
+  static Outcome step(int s, int a, Rng& rng) { return effect(s, rng.bernoulli(kSlip) ? 1 - a : a); }
+  // Three bits of s, as ±1.
+  static Eigen::Vector3f obs(int s) {
+    return {(s & 1) ? 1.f : -1.f, (s & 2) ? 1.f : -1.f, (s & 4) ? 1.f : -1.f};
+  }
+  static double q(int s, int a, const std::array<double, kStates>& v) {
+    double total = 0;
+    for (int taken : {a, 1 - a}) {
+      const Outcome o = effect(s, taken);
+      total += (taken == a ? 1.0 - kSlip : kSlip) * (o.reward + kGamma * v[size_t(o.next)]);
+    }
+    return total;
+  }
+  // V* (value iteration) or, with a policy, V^π (iterative policy evaluation); both converge as γ^n.
+  static std::array<double, kStates> values(const std::array<int, kStates>* policy = nullptr) {
+    std::array<double, kStates> v{};
+    for (int it = 0; it < 2000; ++it) {
+      std::array<double, kStates> next{};
+      for (int s = 0; s < kStates; ++s)
+        next[size_t(s)] = policy ? q(s, (*policy)[size_t(s)], v) : std::max(q(s, 0, v), q(s, 1, v));
+      v = next;
+    }
+    return v;
+  }
+  template <typename Greedy>
+  static double fraction_of_optimum(Greedy&& greedy) {
+    std::array<int, kStates> pi{};
+    for (int s = 0; s < kStates; ++s) pi[size_t(s)] = greedy(obs(s));
+    return values(&pi)[0] / values()[0];
+  }
+};
+
+// ------------------------------------------------------------------------------------------ scalar LQR
+
+struct Lqr {
+  static constexpr double kA = 1.0, kB = 1.0, kQ = 1.0, kR = 1.0, kNoiseSd = 0.1, kX0 = 1.5;
+  static constexpr int kHorizon = 10;
+
+  // Discounted Riccati: P = q + γ a² P − (γ a b P)² / (r + γ b² P), K* = γ a b P / (r + γ b² P).
+  static double riccati_p() {
+    double p = kQ;
+    for (int it = 0; it < 10000; ++it)
+      p = kQ + kGamma * kA * kA * p - std::pow(kGamma * kA * kB * p, 2) / (kR + kGamma * kB * kB * p);
+    return p;
+  }
+  static double optimal_gain() {
+    const double p = riccati_p();
+    return kGamma * kA * kB * p / (kR + kGamma * kB * kB * p);
+  }
+  // Expected discounted cost of u = −K x from x0 ~ U(−x0, x0): P_K (E x0² + γ σ_w² / (1 − γ)) with
+  // P_K = (q + r K²) / (1 − γ (a − b K)²); infinite when the closed loop is not γ-stable.
+  static double linear_policy_cost(double k) {
+    const double closed = kGamma * std::pow(kA - kB * k, 2);
+    if (closed >= 1) return INFINITY;
+    return (kQ + kR * k * k) / (1 - closed) * (kX0 * kX0 / 3 + kGamma * kNoiseSd * kNoiseSd / (1 - kGamma));
+  }
+  static Eigen::Matrix<float, 5, 1> obs(double x) {
+    Eigen::Matrix<float, 5, 1> o = Eigen::Matrix<float, 5, 1>::Zero();
+    o[0] = float(x);
+    return o;
+  }
+  static double start(Rng& rng) { return rng.uniform(-kX0, kX0); }
+  static double reward(double x, double u) { return -(kQ * x * x + kR * u * u); }
+  static double next(double x, double u, Rng& rng) { return kA * x + kB * u + kNoiseSd * rng.normal(); }
+  // Least-squares gain of u(x) = −K x over 41 points of [−1, 1].
+  template <typename Policy>
+  static double fitted_gain(Policy&& policy) {
+    double sxu = 0, sxx = 0;
+    for (int i = -20; i <= 20; ++i) {
+      const double x = i / 20.0;
+      sxu += x * std::clamp(double(policy(obs(x))), -1.0, 1.0);
+      sxx += x * x;
+    }
+    return -sxu / sxx;
+  }
+};
+
+struct GainResult {
+  double gain, cost_fraction;  // K and J(K*) / J(K) of the linear fit
+};
+template <typename Policy>
+GainResult gain_result(Policy&& policy) {
+  const double k = Lqr::fitted_gain(policy);
+  return {k, Lqr::linear_policy_cost(Lqr::optimal_gain()) / Lqr::linear_policy_cost(k)};
+}
+
+// Off-policy training on the LQR: `act(s, explore)` chooses k, `learn(batch)` is one update.
+template <typename Act, typename Learn>
+void train_off_policy_lqr(uint64_t seed, int steps, Act&& act, Learn&& learn) {
+  Rng env_rng = Rng::stream(seed, "lqr-env"), sample_rng = Rng::stream(seed, "lqr-replay");
+  ReplayBuffer replay(steps);
+  Batch batch;
+  double x = 0;
+  for (int t = 0; t < steps; ++t) {
+    if (t % Lqr::kHorizon == 0) x = Lqr::start(env_rng);
+    const double k = std::clamp(double(act(Lqr::obs(x), t)), -1.0, 1.0);
+    Transition tr;
+    tr.sg = Lqr::obs(x);
+    tr.k = float(k);
+    tr.r_gain = float(Lqr::reward(x, k));
+    x = Lqr::next(x, k, env_rng);
+    tr.sg_next = Lqr::obs(x);  // the episode's end is a time limit: every transition bootstraps
+    replay.add(tr);
+    if (replay.size() >= 64) {
+      replay.sample(64, sample_rng, batch);
+      learn(batch);
+    }
+  }
+}
+
+constexpr int kRandomSteps = 500;  // uniform actions first (TD3's start steps)
+
+}  // namespace
+
+TEST(KnownOptimum, LockMdpOptimumByValueIteration) {
+  // The code policy is optimal, and the distractor alone is worth less than a quarter of it.
+  const auto v = LockMdp::values();
+  std::array<int, LockMdp::kStates> code = LockMdp::kCode, wrong{};
+  for (int s = 0; s < LockMdp::kStates; ++s) wrong[size_t(s)] = 1 - code[size_t(s)];
+  EXPECT_NEAR(LockMdp::values(&code)[0], v[0], 1e-9);
+  EXPECT_LT(LockMdp::values(&wrong)[0], v[0] / 4);
+  std::printf("lock MDP: V*(0) = %.4f, distractor policy %.4f\n", v[0], LockMdp::values(&wrong)[0]);
+  // Riccati: a fixed point, and the linear-policy cost is smallest there.
+  const double k = Lqr::optimal_gain();
+  EXPECT_NEAR(k, 0.5884, 1e-4);
+  EXPECT_LT(Lqr::linear_policy_cost(k), Lqr::linear_policy_cost(k * 0.95));
+  EXPECT_LT(Lqr::linear_policy_cost(k), Lqr::linear_policy_cost(k * 1.05));
+}
+
+TEST(KnownOptimum, D3qnReachesNinetyPercentOfTheLockOptimum) {
+  constexpr int kSteps = 6000, kEpisode = 30;
+  for (uint64_t seed : kSeeds) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    Rng init = Rng::stream(seed, "lock-init"), env_rng = Rng::stream(seed, "lock-env"),
+        explore = Rng::stream(seed, "lock-explore"), sample_rng = Rng::stream(seed, "lock-replay");
+    D3qn agent({.gamma = kGamma, .lr = 1e-3, .hidden = kSmallHidden}, init);
+    const double untrained = LockMdp::fraction_of_optimum([&](const Eigen::Vector3f& o) { return agent.greedy(o); });
+    ReplayBuffer replay(kSteps);
+    Batch batch;
+    int s = 0;
+    for (int t = 0; t < kSteps; ++t) {
+      if (t % kEpisode == 0) s = 0;  // exploring starts from state 0; the cut is a time limit
+      const double eps = std::max(0.05, 1.0 - double(t) / (0.6 * kSteps));
+      const Eigen::Vector3f o = LockMdp::obs(s);
+      const int a = explore.bernoulli(eps) ? int(explore.below(2)) : agent.greedy(o);
+      const LockMdp::Outcome out = LockMdp::step(s, a, env_rng);
+      Transition tr;
+      tr.su = o;
+      tr.a = a;
+      tr.r_update = float(out.reward);
+      tr.su_next = LockMdp::obs(out.next);
+      replay.add(tr);
+      s = out.next;
+      if (replay.size() >= 64) {
+        replay.sample(64, sample_rng, batch);
+        agent.update(batch);
+        agent.update_target();
+      }
+    }
+    const double learned = LockMdp::fraction_of_optimum([&](const Eigen::Vector3f& o) { return agent.greedy(o); });
+    std::printf("D3QN lock seed %llu: untrained %.3f, learned %.3f of V*\n", (unsigned long long)seed, untrained, learned);
+    EXPECT_LT(untrained, 0.9);
+    EXPECT_GE(learned, 0.9);
+  }
+}
+
+TEST(KnownOptimum, PpoCategoricalHeadReachesNinetyPercentOfTheLockOptimum) {
+  constexpr int kRollout = 256, kRollouts = 60;
+  for (uint64_t seed : kSeeds) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    Rng init = Rng::stream(seed, "lock-init"), env_rng = Rng::stream(seed, "lock-env"),
+        explore = Rng::stream(seed, "lock-explore"), update_rng = Rng::stream(seed, "lock-update");
+    Ppo agent({.gamma = kGamma, .lr = 1e-3, .minibatch = 64, .entropy_coef = 0.01, .hidden = kSmallHidden}, init);
+    const auto greedy = [&](const Eigen::Vector3f& o) { return agent.greedy_update(o); };
+    const double untrained = LockMdp::fraction_of_optimum(greedy);
+    PpoRollout ro;
+    const Eigen::Matrix<float, 5, 1> no_gain_obs = Eigen::Matrix<float, 5, 1>::Zero();
+    int s = 0;
+    for (int r = 0; r < kRollouts; ++r) {
+      ro.clear();
+      for (int t = 0; t < kRollout; ++t) {  // one continuing chain, cut into rollouts
+        float logp = 0, value = 0, logp_k = 0, value_k = 0;
+        const Eigen::Vector3f o = LockMdp::obs(s);
+        const int a = agent.act_update(o, explore, &logp, &value);
+        const LockMdp::Outcome out = LockMdp::step(s, a, env_rng);
+        ro.su.push_back(o); ro.a.push_back(a); ro.logp_a.push_back(logp); ro.value_u.push_back(value);
+        ro.r_update.push_back(float(out.reward));
+        // The gain head is idle: zero observation and reward, so its advantages are zero.
+        const float k = agent.act_gain(no_gain_obs, explore, &logp_k, &value_k);
+        ro.sg.push_back(no_gain_obs); ro.k.push_back(k); ro.logp_k.push_back(logp_k); ro.value_g.push_back(value_k);
+        ro.r_gain.push_back(0.f);
+        ro.done.push_back(0.f);
+        s = out.next;
+      }
+      ro.last_value_u = agent.value_update(LockMdp::obs(s));
+      agent.update(ro, update_rng);
+    }
+    const double learned = LockMdp::fraction_of_optimum(greedy);
+    std::printf("PPO lock seed %llu: untrained %.3f, learned %.3f of V*\n", (unsigned long long)seed, untrained, learned);
+    EXPECT_LT(untrained, 0.9);
+    EXPECT_GE(learned, 0.9);
+  }
+}
+
+TEST(KnownOptimum, Td3LearnsTheLqrGainWithinTenPercent) {
+  const double k_star = Lqr::optimal_gain();
+  for (uint64_t seed : kSeeds) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    Rng init = Rng::stream(seed, "lqr-init"), explore = Rng::stream(seed, "lqr-explore"),
+        noise = Rng::stream(seed, "lqr-update");
+    Td3 agent({.gamma = kGamma, .lr = 5e-4, .policy_delay = 2, .hidden = kSmallHidden}, init);
+    const auto policy = [&](const Eigen::Matrix<float, 5, 1>& o) { return agent.act(o); };
+    const GainResult untrained = gain_result(policy);
+    int j = 0;
+    train_off_policy_lqr(
+        seed, 6000,
+        [&](const Eigen::Matrix<float, 5, 1>& o, int t) {
+          return t < kRandomSteps ? explore.uniform(-1, 1) : agent.act(o) + 0.3 * explore.normal();
+        },
+        [&](const Batch& b) { agent.update(b, ++j, noise); });
+    const GainResult learned = gain_result(policy);
+    std::printf("TD3 LQR seed %llu: K* %.4f, untrained K %.4f (cost fraction %.3f), learned K %.4f (%+.1f %%, cost fraction %.4f)\n",
+                (unsigned long long)seed, k_star, untrained.gain, untrained.cost_fraction, learned.gain,
+                100 * (learned.gain / k_star - 1), learned.cost_fraction);
+    EXPECT_GT(std::abs(untrained.gain - k_star), 0.1 * k_star);
+    EXPECT_LE(std::abs(learned.gain - k_star), 0.1 * k_star);
+  }
+}
+
+TEST(KnownOptimum, SacLearnsTheLqrGainWithinTenPercent) {
+  const double k_star = Lqr::optimal_gain();
+  for (uint64_t seed : kSeeds) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    Rng init = Rng::stream(seed, "lqr-init"), explore = Rng::stream(seed, "lqr-explore"),
+        noise = Rng::stream(seed, "lqr-update");
+    Sac agent({.gamma = kGamma, .lr = 1e-3, .hidden = kSmallHidden}, init);
+    const auto policy = [&](const Eigen::Matrix<float, 5, 1>& o) { return agent.act_deterministic(o); };
+    const GainResult untrained = gain_result(policy);
+    train_off_policy_lqr(
+        seed, 5000,
+        [&](const Eigen::Matrix<float, 5, 1>& o, int t) {
+          return t < kRandomSteps ? explore.uniform(-1, 1) : double(agent.act_sample(o, explore));
+        },
+        [&](const Batch& b) { agent.update(b, noise); });
+    const GainResult learned = gain_result(policy);
+    std::printf("SAC LQR seed %llu: K* %.4f, untrained K %.4f (cost fraction %.3f), learned K %.4f (%+.1f %%, cost fraction %.4f), alpha %.4f\n",
+                (unsigned long long)seed, k_star, untrained.gain, untrained.cost_fraction, learned.gain,
+                100 * (learned.gain / k_star - 1), learned.cost_fraction, agent.alpha());
+    EXPECT_GT(std::abs(untrained.gain - k_star), 0.1 * k_star);
+    EXPECT_LE(std::abs(learned.gain - k_star), 0.1 * k_star);
+  }
+}
+
+TEST(KnownOptimum, PpoGaussianHeadLearnsTheLqrGainWithinTenPercent) {
+  constexpr int kRollouts = 600;
+  const double k_star = Lqr::optimal_gain();
+  for (uint64_t seed : kSeeds) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    Rng init = Rng::stream(seed, "lqr-init"), env_rng = Rng::stream(seed, "lqr-env"),
+        explore = Rng::stream(seed, "lqr-explore"), update_rng = Rng::stream(seed, "lqr-update");
+    Ppo agent({.gamma = kGamma, .lr = 1e-3, .minibatch = 64, .hidden = kSmallHidden}, init);
+    const auto policy = [&](const Eigen::Matrix<float, 5, 1>& o) { return agent.mean_gain(o); };
+    const GainResult untrained = gain_result(policy);
+    PpoRollout ro;
+    const Eigen::Vector3f no_update_obs = Eigen::Vector3f::Zero();
+    for (int r = 0; r < kRollouts; ++r) {
+      ro.clear();
+      double x = Lqr::start(env_rng);
+      for (int t = 0; t < Lqr::kHorizon; ++t) {  // one episode per rollout, bootstrapped at the time limit
+        float logp = 0, value = 0, logp_a = 0, value_a = 0;
+        const Eigen::Matrix<float, 5, 1> o = Lqr::obs(x);
+        const float k = agent.act_gain(o, explore, &logp, &value);
+        const double u = std::clamp(double(k), -1.0, 1.0);
+        ro.sg.push_back(o); ro.k.push_back(k); ro.logp_k.push_back(logp); ro.value_g.push_back(value);
+        ro.r_gain.push_back(float(Lqr::reward(x, u)));
+        // The update head is idle: zero observation and reward, so its advantages are zero.
+        const int a = agent.act_update(no_update_obs, explore, &logp_a, &value_a);
+        ro.su.push_back(no_update_obs); ro.a.push_back(a); ro.logp_a.push_back(logp_a); ro.value_u.push_back(value_a);
+        ro.r_update.push_back(0.f);
+        ro.done.push_back(0.f);
+        x = Lqr::next(x, u, env_rng);
+      }
+      ro.last_value_g = agent.value_gain(Lqr::obs(x));
+      agent.update(ro, update_rng);
+    }
+    const GainResult learned = gain_result(policy);
+    std::printf("PPO LQR seed %llu: K* %.4f, untrained K %.4f (cost fraction %.3f), learned K %.4f (%+.1f %%, cost fraction %.4f), log sigma %.3f\n",
+                (unsigned long long)seed, k_star, untrained.gain, untrained.cost_fraction, learned.gain,
+                100 * (learned.gain / k_star - 1), learned.cost_fraction, agent.log_std());
+    EXPECT_GT(std::abs(untrained.gain - k_star), 0.1 * k_star);
+    EXPECT_LE(std::abs(learned.gain - k_star), 0.1 * k_star);
+  }
+}

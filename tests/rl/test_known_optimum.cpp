@@ -20,6 +20,8 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <string>
+#include <vector>
 
 #include "agents/d3qn.hpp"
 #include "agents/ppo.hpp"
@@ -170,7 +172,7 @@ void expect_lqr(const char* name, uint64_t seed, const LqrResult& untrained, con
   EXPECT_LE(std::abs(learned.gain - k_star), gain_tolerance * k_star);
 }
 
-// Off-policy training on the LQR: `act(s, explore)` chooses k, `learn(batch)` is one update.
+// Off-policy training on the LQR: `act(s, t)` chooses k at step t, `learn(batch)` is one update.
 template <typename Act, typename Learn>
 void train_off_policy_lqr(uint64_t seed, int steps, Act&& act, Learn&& learn) {
   Rng env_rng = Rng::stream(seed, "lqr-env"), sample_rng = Rng::stream(seed, "lqr-replay");

@@ -51,7 +51,7 @@ int run_mode(const std::string& mode, int n, int slots) {
   else for (int i = 0; i < n; ++i) builders.push_back(EnvBuilder::from_config(cfg));
   VectorEnv v(n, 2, [&](int i) { return builders[mode == "shared" ? 0 : size_t(i)].make(); });
   v.reset(1, nullptr);
-  std::vector<SlotInfo> info(size_t(n));
+  std::vector<SlotInfo> info(static_cast<size_t>(n));
   for (int s = 0; s < slots; ++s) v.step(nullptr, nullptr, info.data(), nullptr, nullptr);
   std::printf("%-10s envs %d  files read %lld  RSS %6.1f MB (%.1f MB above the empty process)  peak %6.1f MB\n",
               mode.c_str(), n, (long long)nn::TensorFileReader::files_read(), status_kb("VmRSS:") / 1024.0,

@@ -43,6 +43,10 @@ DriveParams DriveParams::from_config(const Config& config) {
   p.nullspace_gain_s = d.nullspace_gain_s;
   p.limit_margin_rad = d.limit_margin_rad;
   p.table = d.table;
+  for (int k = 0; k < 3; ++k) {
+    p.walls_lo_m[k] = config.spaces.workspace_origin_m[k] + 1e-3 * config.spaces.panda_lo_mm[k] - p.wall_margin_m;
+    p.walls_hi_m[k] = config.spaces.workspace_origin_m[k] + 1e-3 * config.spaces.panda_hi_mm[k] + p.wall_margin_m;
+  }
   return p;
 }
 
@@ -70,6 +74,9 @@ struct PandaDrive::Impl {
   Matrix6Xd jacobian;
   std::vector<Eigen::Isometry3d> frames;
   Eigen::VectorXd tau_gravity, dq_ref, accel_ref;
+  Matrix6Xd jacobian_free;
+  Eigen::VectorXd stop_lo, stop_hi, held, pull_free;
+  std::vector<bool> held_mask;
   Eigen::MatrixXd inertia;
 
   Impl(const Config& config, const RobotModel& model, const DriveParams& p)
@@ -86,6 +93,7 @@ struct PandaDrive::Impl {
     h_s = slot_s / p.substeps;
     origin_m = Eigen::Vector3d(config.spaces.workspace_origin_m[0], config.spaces.workspace_origin_m[1],
                                config.spaces.workspace_origin_m[2]);
+    stop_lo.resize(n), stop_hi.resize(n);
     lower.resize(n), upper.resize(n), dq_max.resize(n), ddq_max.resize(n), tau_max.resize(n);
     for (int i = 0; i < n; ++i) {
       const JointModel& j = *kin.joints()[i];
@@ -143,27 +151,90 @@ struct PandaDrive::Impl {
     hand_velocity = jacobian.topRows<3>() * dq;
   }
 
-  // Hand velocity -> joint velocity targets within the limits.
-  void solve_ik(const Eigen::Vector3d& v) {
+  // Largest speed towards a wall d metres away with which the hand can still stop before it, given
+  // the deceleration a and the command-to-motion latency t: v t + v^2 / (2 a) <= d. At or past the
+  // wall (d <= 0) the hand must come back, at -d / floor_return_s.
+  double allowed_speed(double d, double a) const {
+    if (d <= 0) return d / params.floor_return_s;
+    const double t = params.floor_latency_s;
+    return a * (std::sqrt(t * t + 2 * d / a) - t);
+  }
+
+  // The software floor and walls as braking constraints: the velocity towards each is bounded so that
+  // the hand can still stop before it with the deceleration the joints give along that axis in this
+  // pose (the joint acceleration limits, not the Cartesian 13 m/s^2, bind: about 4 m/s^2 when joint 2
+  // carries a descent) and after the latency of the drive (command hold, ramp, joint loop).
+  // u.col(k) is the joint velocity of a unit hand velocity along base axis k.
+  void apply_walls(Eigen::Vector3d& v, const Eigen::Matrix<double, Eigen::Dynamic, 3>& u) const {
+    Eigen::Vector3d lo = params.walls_lo_m, hi = params.walls_hi_m;
+    lo.z() = std::max(lo.z(), params.table_height_m + params.min_tcp_height_m);
+    const Eigen::Vector3d p = hand.translation();
+    for (int k = 0; k < 3; ++k) {
+      if (!std::isfinite(lo[k]) && !std::isfinite(hi[k])) continue;
+      double a = params.a_max_m_s2;
+      for (int i = 0; i < n; ++i) a = std::min(a, ddq_max[i] / std::max(std::abs(u(i, k)), 1e-12));
+      a *= params.floor_braking_fraction;
+      if (std::isfinite(lo[k])) v[k] = std::max(v[k], -allowed_speed(p[k] - lo[k], a));
+      if (std::isfinite(hi[k])) v[k] = std::min(v[k], allowed_speed(hi[k] - p[k], a));
+    }
+  }
+
+  // Hand velocity -> joint velocity targets within the limits (the floor and walls applied to v first).
+  // A joint that the solution would drive through its stop (the position limit shrunk by the margin)
+  // is held at the stop and the task is solved again with the other joints, so the hand keeps the
+  // commanded direction as far as the free joints allow; clamping the solution afterwards instead
+  // moves the hand somewhere else, and at the stretched-arm edge of the workspace that let the
+  // orientation error grow and the arm fold over under its own weight.
+  void solve_ik(Eigen::Vector3d& v) {
     Vector6d twist;
+    if (!params.hold_yaw) ArmKinematics::drop_rotation_about(hand.linear().col(2), jacobian);
+    {
+      Eigen::Matrix<double, 6, 6> a = jacobian * jacobian.transpose();
+      a.diagonal().array() += params.ik_damping * params.ik_damping;
+      Eigen::Matrix<double, 6, 3> unit = Eigen::Matrix<double, 6, 3>::Zero();
+      unit.topRows<3>().setIdentity();
+      apply_walls(v, jacobian.transpose() * a.llt().solve(unit));
+    }
     if (params.hold_yaw) {
       twist << v, params.orientation_gain_s * ArmKinematics::rotation_error(hand_orientation, hand.linear());
     } else {
       const Eigen::Vector3d z = hand.linear().col(2);
       twist << v, params.orientation_gain_s * z.cross(hand_orientation.col(2));
-      ArmKinematics::drop_rotation_about(z, jacobian);
     }
-    Eigen::Matrix<double, 6, 6> a = jacobian * jacobian.transpose();
-    a.diagonal().array() += params.ik_damping * params.ik_damping;
-    const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(a);
-    Eigen::VectorXd dq_new = jacobian.transpose() * llt.solve(twist);
-    // Null-space pull towards the home posture. Its projection uses an almost undamped inverse: the
-    // task-space leak of a damped projector is lambda^2 (J J^T + lambda^2)^-1 J pull, which would make
-    // a still hand creep by centimetres over seconds.
+    for (int i = 0; i < n; ++i) {
+      const double lo = lower[i] + params.limit_margin_rad, hi = upper[i] - params.limit_margin_rad;
+      stop_lo[i] = std::min(0.0, (lo - q_ref[i]) / slot_s);
+      stop_hi[i] = std::max(0.0, (hi - q_ref[i]) / slot_s);
+    }
     const Eigen::VectorXd pull = params.nullspace_gain_s * (q_home - q);
-    Eigen::Matrix<double, 6, 6> a_exact = jacobian * jacobian.transpose();
-    a_exact.diagonal().array() += 1e-10;
-    dq_new += pull - jacobian.transpose() * a_exact.ldlt().solve(jacobian * pull);
+    Eigen::VectorXd dq_new(n);
+    held.setZero(n);
+    held_mask.assign(n, false);
+    for (int pass = 0; pass < n; ++pass) {
+      jacobian_free = jacobian;
+      pull_free = pull;
+      for (int i = 0; i < n; ++i)
+        if (held_mask[i]) jacobian_free.col(i).setZero(), pull_free[i] = 0;
+      Eigen::Matrix<double, 6, 6> a = jacobian_free * jacobian_free.transpose();
+      a.diagonal().array() += params.ik_damping * params.ik_damping;
+      const Vector6d rest = twist - jacobian * held;
+      dq_new = jacobian_free.transpose() * a.llt().solve(rest);
+      // Null-space pull towards the home posture. Its projection uses an almost undamped inverse: the
+      // task-space leak of a damped projector is lambda^2 (J J^T + lambda^2)^-1 J pull, which would
+      // make a still hand creep by centimetres over seconds.
+      Eigen::Matrix<double, 6, 6> a_exact = jacobian_free * jacobian_free.transpose();
+      a_exact.diagonal().array() += 1e-10;
+      dq_new += pull_free - jacobian_free.transpose() * a_exact.ldlt().solve(jacobian_free * pull_free);
+      dq_new += held;
+      bool changed = false;
+      for (int i = 0; i < n; ++i) {
+        if (held_mask[i] || (dq_new[i] >= stop_lo[i] && dq_new[i] <= stop_hi[i])) continue;
+        held[i] = std::clamp(dq_new[i], stop_lo[i], stop_hi[i]);
+        held_mask[i] = true;
+        changed = true;
+      }
+      if (!changed) break;
+    }
 
     // Velocity limits: scale the whole vector, which keeps the hand's direction.
     double scale = 1.0;
@@ -176,11 +247,8 @@ struct PandaDrive::Impl {
     for (int i = 0; i < n; ++i)
       accel_scale = std::min(accel_scale, ddq_max[i] * slot_s / std::max(std::abs(change[i]), 1e-12));
     dq_new = dq_target + accel_scale * change;
-    // Position limits: stop each joint before it leaves the range shrunk by the margin.
-    for (int i = 0; i < n; ++i) {
-      const double lo = lower[i] + params.limit_margin_rad, hi = upper[i] - params.limit_margin_rad;
-      dq_new[i] = std::clamp(dq_new[i], std::min(0.0, (lo - q_ref[i]) / slot_s), std::max(0.0, (hi - q_ref[i]) / slot_s));
-    }
+    // Position limits, again after the acceleration limit moved the target.
+    for (int i = 0; i < n; ++i) dq_new[i] = std::clamp(dq_new[i], stop_lo[i], stop_hi[i]);
     dq_target_prev = dq_target;
     dq_target = dq_new;
   }
@@ -196,12 +264,8 @@ struct PandaDrive::Impl {
     const double dv_max = params.a_max_m_s2 * slot_s;
     if (dv.norm() > dv_max) dv *= dv_max / dv.norm();
     v = v_prev + dv;
-    // The floor above the table wins over the acceleration limit (a safety stop).
-    const double floor_z = params.table_height_m + params.min_tcp_height_m;
-    v.z() = std::max(v.z(), std::min(0.0, (floor_z - hand.translation().z()) / slot_s));
-    v_prev = v;
-
     solve_ik(v);
+    v_prev = v;
     inertia = kin.mass_matrix(q);
     const Eigen::Vector3d& g = arm.gravity();
     const int substeps = params.substeps;

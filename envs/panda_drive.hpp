@@ -14,6 +14,7 @@
 // spaces.workspace_origin_m, robot base frame) in mm. The home pose puts the TCP on that origin,
 // pointing down (TCP z = -base z, TCP x = base x); poses set by reset_hand_mm point down with the yaw
 // the IK finds nearest the home posture.
+#include <cmath>
 #include <memory>
 
 #include <Eigen/Core>
@@ -46,6 +47,16 @@ struct DriveParams {
   double min_tcp_height_m = 0.02;       // software floor: commands never take the TCP below this height
                                         // above the table (the finger tips reach 7 mm below the TCP);
                                         // -inf disables it (contacts then come from pushing into the table)
+  // Software walls (base frame, m): the hand stays inside [walls_lo_m, walls_hi_m] (and above the
+  // floor), braking in time as for the floor. from_config puts them wall_margin_m outside the Panda
+  // box: noisy targets far outside the box would otherwise drive the arm to its stretched edge.
+  double wall_margin_m = 0.05;
+  Eigen::Vector3d walls_lo_m = Eigen::Vector3d::Constant(-INFINITY);
+  Eigen::Vector3d walls_hi_m = Eigen::Vector3d::Constant(INFINITY);
+  double floor_braking_fraction = 0.5;  // the braking uses this share of the deceleration the joint
+                                        // acceleration limits allow (the rest: the hand's other motion)
+  double floor_latency_s = 0.025;       // command-to-motion delay the braking allows for
+  double floor_return_s = 0.1;          // past a wall, the hand returns at (distance past it) / this
   bool table = true;                    // a table plane that the arm can hit
   double table_height_m = 0.0;          // table top in the base frame (the base stands on it)
 

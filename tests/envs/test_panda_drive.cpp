@@ -242,16 +242,55 @@ TEST(PandaDrive, SameSeedGivesBitIdenticalJointStates) {
   EXPECT_TRUE(a.healthy());
 }
 
-TEST(PandaDrive, TheTableStopsTheHand) {
+// Down towards a target below the table, by the P law (K = 10, 0.2 m/s at first) or at the Cartesian
+// speed limit (1.7 m/s): the lowest the TCP gets, where it ends, and the substeps in table contact.
+struct Descent {
+  double min_z_mm = 1e9, end_z_mm = 0;
+  long contacts = 0;
+  bool healthy = true;
+};
+Descent descend(const DriveParams& params, bool full_speed) {
   Config cfg;
-  PandaDrive drive(cfg, panda());
-  // Down at 0.2 m/s towards a target 50 mm below the table top (workspace origin z = 100 mm).
-  for (int s = 0; s < 240; ++s) drive.step_slot(p_law(10, Eigen::Vector3d(0, 0, -150), drive));
-  std::printf("pressing into the table: TCP at z = %.2f mm in the base frame, %ld substeps in contact\n",
-              drive.hand_position_m().z() * 1e3, drive.stats().contact_substeps);
-  EXPECT_GT(drive.stats().contact_substeps, 0);
-  EXPECT_GT(drive.hand_position_m().z(), -0.01);  // the finger tips reach 7 mm below the TCP
-  EXPECT_TRUE(drive.healthy());
+  PandaDrive drive(cfg, panda(), params);
+  Descent d;
+  for (int s = 0; s < 240; ++s) {
+    const Eigen::Vector3d target(0, 0, -150);  // 50 mm below the table top (workspace origin z = 100 mm)
+    drive.step_slot(full_speed ? Eigen::Vector3d(0, 0, -1.7) : p_law(10, target, drive));
+    d.min_z_mm = std::min(d.min_z_mm, drive.hand_position_m().z() * 1e3);
+  }
+  d.end_z_mm = drive.hand_position_m().z() * 1e3;
+  d.contacts = drive.stats().contact_substeps;
+  d.healthy = drive.healthy();
+  return d;
+}
+
+TEST(PandaDrive, TheFloorAndTheWallsStopTheHandBeforeTheTable) {
+  Config cfg;
+  const DriveParams walls = DriveParams::from_config(cfg);
+  DriveParams floor_only = walls;
+  floor_only.walls_lo_m.setConstant(-INFINITY);
+  floor_only.walls_hi_m.setConstant(INFINITY);
+  DriveParams no_floor = floor_only;
+  no_floor.min_tcp_height_m = -INFINITY;
+  for (bool full_speed : {false, true}) {
+    const Descent w = descend(walls, full_speed), f = descend(floor_only, full_speed), t = descend(no_floor, full_speed);
+    std::printf("down %s: walls (bottom wall at %.0f mm) min %.2f end %.2f mm, %ld contacts; floor only (%.0f mm) min %.2f "
+                "end %.2f mm, %ld contacts; no floor: end %.2f mm, %ld contacts\n",
+                full_speed ? "at 1.7 m/s" : "by the P law", walls.walls_lo_m.z() * 1e3, w.min_z_mm, w.end_z_mm, w.contacts,
+                floor_only.min_tcp_height_m * 1e3, f.min_z_mm, f.end_z_mm, f.contacts, t.end_z_mm, t.contacts);
+    // The bottom wall of the default drive (50 mm below the Panda box) and the software floor stop
+    // the hand without touching the table and without overshoot past them.
+    EXPECT_NEAR(w.end_z_mm, walls.walls_lo_m.z() * 1e3, 0.5);
+    EXPECT_GT(w.min_z_mm, walls.walls_lo_m.z() * 1e3 - 1.0);
+    EXPECT_NEAR(f.end_z_mm, 20.0, 0.5);
+    EXPECT_GT(f.min_z_mm, 19.0);
+    EXPECT_EQ(w.contacts, 0);
+    EXPECT_EQ(f.contacts, 0);
+    // Without the floor the table itself stops the hand: the finger tips reach 7 mm below the TCP.
+    EXPECT_GT(t.contacts, 0);
+    EXPECT_GT(t.end_z_mm, -10.0);
+    EXPECT_TRUE(w.healthy && f.healthy && t.healthy);
+  }
 }
 
 TEST(PandaDrive, BadInputGivesClearErrors) {

@@ -132,7 +132,9 @@ struct DriveConfig {            // the Panda's drive system G (docs/panda.md)
   double joint_bandwidth_hz = 10.0;   // natural frequency of the joint PD loops
   double joint_damping_ratio = 1.0;
   double ik_damping = 0.02;           // damped-least-squares lambda
-  double orientation_gain_s = 10.0;   // 1/s, holds the hand pointing down
+  double orientation_gain_s = 10.0;   // 1/s, holds the hand axis
+  double hand_tilt_length_m = 0.4;    // the hand axis tilts outwards by atan(r / L) at horizontal distance r
+                                      // from the workspace origin (0: straight down everywhere)
   double nullspace_gain_s = 1.0;      // 1/s, pull of the redundancy towards the home posture
   double limit_margin_rad = 0.05;     // the IK stays this far inside the joint limits
   bool table = true;                  // a table plane at the base that the arm can touch

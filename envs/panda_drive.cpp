@@ -41,6 +41,7 @@ DriveParams DriveParams::from_config(const Config& config) {
   p.ik_damping = d.ik_damping;
   p.orientation_gain_s = d.orientation_gain_s;
   p.nullspace_gain_s = d.nullspace_gain_s;
+  p.hand_tilt_length_m = d.hand_tilt_length_m > 0 ? d.hand_tilt_length_m : INFINITY;
   p.limit_margin_rad = d.limit_margin_rad;
   p.table = d.table;
   for (int k = 0; k < 3; ++k) {
@@ -60,7 +61,6 @@ struct PandaDrive::Impl {
   double kp_s2 = 0, kd_s = 0;
   Eigen::VectorXd q_home, lower, upper, dq_max, ddq_max, tau_max;
   Eigen::Vector3d tcp_in_last;  // TCP in the last segment's frame
-  Eigen::Matrix3d hand_orientation;
 
   // State.
   Eigen::VectorXd q, dq, q_ref, dq_target, dq_target_prev, tau;
@@ -104,11 +104,11 @@ struct PandaDrive::Impl {
     }
     const Eigen::Isometry3d tool0 = kin.forward(Eigen::VectorXd::Zero(n), &frames);
     tcp_in_last = frames[n - 1].inverse() * tool0.translation();
-    hand_orientation = hand_down();
+    if (!(p.hand_tilt_length_m > 0)) throw Error("PandaDrive: hand_tilt_length_m must be > 0 (inf: straight down)");
 
     // Home: TCP on the workspace origin, pointing down, the redundancy resolved towards "ready".
     Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
-    target.linear() = hand_orientation;
+    target.linear() = hand_orientation_at(origin_m);
     target.translation() = origin_m;
     const auto ik = kin.solve_pose(target, ready_posture(), ready_posture(), p.limit_margin_rad, 2000, 1e-9);
     if (!ik.converged)
@@ -126,6 +126,21 @@ struct PandaDrive::Impl {
     kp_s2 = w * w;
     kd_s = 2 * p.joint_damping_ratio * w;
     reset(q_home);
+  }
+
+  // The hand axis at TCP position p: tilted outwards from straight down by atan(r / L), r the
+  // horizontal distance of p from the vertical through the workspace origin, L = hand_tilt_length_m
+  // (straight down at the origin and everywhere with L = inf).
+  Eigen::Vector3d tilt_direction(const Eigen::Vector3d& p) const {
+    return Eigen::Vector3d((p.x() - origin_m.x()) / params.hand_tilt_length_m, (p.y() - origin_m.y()) / params.hand_tilt_length_m, -1);
+  }
+  Eigen::Vector3d hand_axis_at(const Eigen::Vector3d& p) const {
+    if (!std::isfinite(params.hand_tilt_length_m)) return Eigen::Vector3d(0, 0, -1);
+    return tilt_direction(p).normalized();
+  }
+  // The full hand frame there: "down" (TCP x = base x) turned by the smallest rotation onto the axis.
+  Eigen::Matrix3d hand_orientation_at(const Eigen::Vector3d& p) const {
+    return Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(0, 0, -1), hand_axis_at(p)).toRotationMatrix() * hand_down();
   }
 
   void reset(const Eigen::VectorXd& q0) {
@@ -195,11 +210,14 @@ struct PandaDrive::Impl {
       unit.topRows<3>().setIdentity();
       apply_walls(v, jacobian.transpose() * a.llt().solve(unit));
     }
+    // The axis target moves with the hand; its rate is not fed forward (the orientation loop follows
+    // at orientation_gain_s; feeding it forward cut the gain trade-off's ringing at K_max by a third).
+    const Eigen::Vector3d z_t = hand_axis_at(hand.translation());
     if (params.hold_yaw) {
-      twist << v, params.orientation_gain_s * ArmKinematics::rotation_error(hand_orientation, hand.linear());
+      twist << v, params.orientation_gain_s * ArmKinematics::rotation_error(hand_orientation_at(hand.translation()), hand.linear());
     } else {
       const Eigen::Vector3d z = hand.linear().col(2);
-      twist << v, params.orientation_gain_s * z.cross(hand_orientation.col(2));
+      twist << v, params.orientation_gain_s * z.cross(z_t);
     }
     for (int i = 0; i < n; ++i) {
       const double lo = lower[i] + params.limit_margin_rad, hi = upper[i] - params.limit_margin_rad;
@@ -318,8 +336,8 @@ Eigen::VectorXd PandaDrive::solve_hand_mm(const Eigen::Vector3d& hand_mm) const 
   const Impl& m = *impl_;
   if (!hand_mm.allFinite()) throw Error("PandaDrive::solve_hand_mm: the hand position is not finite");
   Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
-  target.linear() = m.hand_orientation;
   target.translation() = m.origin_m + hand_mm * 1e-3;
+  target.linear() = m.hand_orientation_at(target.translation());
   // Half the IK margin, as the joint controller allows: the far top corners of the Panda box need it.
   const auto ik = m.kin.solve_pose(target, m.q_home, m.q_home, 0.5 * m.params.limit_margin_rad, 3000, 1e-6, !m.params.hold_yaw);
   if (!ik.converged)
@@ -334,6 +352,9 @@ Eigen::Vector3d PandaDrive::hand_position_m() const { return impl_->hand.transla
 Eigen::Vector3d PandaDrive::hand_velocity_m_s() const { return impl_->hand_velocity; }
 Eigen::Isometry3d PandaDrive::hand_pose() const { return impl_->hand; }
 Eigen::Vector3d PandaDrive::workspace_origin_m() const { return impl_->origin_m; }
+Eigen::Vector3d PandaDrive::hand_axis_at_mm(const Eigen::Vector3d& hand_mm) const {
+  return impl_->hand_axis_at(impl_->origin_m + hand_mm * 1e-3);
+}
 Eigen::Vector3d PandaDrive::commanded_velocity_m_s() const { return impl_->v_prev; }
 const Eigen::VectorXd& PandaDrive::q() const { return impl_->q; }
 const Eigen::VectorXd& PandaDrive::dq() const { return impl_->dq; }

@@ -40,6 +40,8 @@ struct DriveParams {
   double orientation_gain_s = 10.0;     // 1/s, turns the hand's orientation error into angular velocity
   bool hold_yaw = false;                // false: only "pointing down" is held, the yaw about the hand
                                         // axis is redundancy (needed to reach the box's far top corners)
+  double hand_tilt_length_m = INFINITY; // the hand axis tilts outwards by atan(r / L), r the horizontal
+                                        // distance from the workspace origin (inf: straight down)
   double nullspace_gain_s = 1.0;        // 1/s, pull of the redundant joint towards the home posture
   double limit_margin_rad = 0.05;       // the IK keeps q_ref this far inside the joint limits
   double velocity_fraction = 0.95;      // dq_target stays within this fraction of the velocity limits
@@ -99,6 +101,7 @@ class PandaDrive {
   Eigen::Vector3d hand_velocity_m_s() const; // TCP velocity, base frame
   Eigen::Isometry3d hand_pose() const;       // TCP frame in the base frame
   Eigen::Vector3d workspace_origin_m() const;
+  Eigen::Vector3d hand_axis_at_mm(const Eigen::Vector3d& hand_mm) const;  // the held hand axis there (unit)
   Eigen::Vector3d commanded_velocity_m_s() const;  // the command after the Cartesian limits
 
   const Eigen::VectorXd& q() const;          // joint positions (rad), from ODE

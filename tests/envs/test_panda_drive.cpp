@@ -184,40 +184,54 @@ TEST(PandaDrive, TracksA100MmPerSecondCircle) {
     }
 }
 
-// KNOWN GAP (docs/panda.md): the near bottom centre (-200, 0, 0) mm (0.25 m in front of the base, 0.1 m
-// above the table) is not reached from home: the IK stalls with the hand 0.11 m short and tilted. The far
-// top corners are at the edge of the reach (wrist centre 0.32 m above the TCP) but are reached. The test
-// states the figures and holds the drive to the 26 points it reaches.
+// Every point of a 5 x 5 x 5 grid over the Panda box, driven there from home by the P law (not just
+// solved): reached within 1 mm, the hand on its held axis (tilted outwards, drive.hand_tilt_length_m)
+// within 1 deg, every joint clear of its limits by more than the IK's own margin.
 TEST(PandaDrive, ThePandaBoxGridIsReachedPointingDown) {
   Config cfg;
   PandaDrive drive(cfg, panda());
   const auto& lo = cfg.spaces.panda_lo_mm;
   const auto& hi = cfg.spaces.panda_hi_mm;
-  double worst_mm = 0, worst_deg = 0;
+  const int n = 5;
+  double worst_mm = 0, worst_deg = 0, worst_margin = 1e9, max_axis_tilt = 0;
+  Eigen::VectorXd joint_margin = Eigen::VectorXd::Constant(7, 1e9);
+  Eigen::Vector3d worst_margin_at = Eigen::Vector3d::Zero();
   int points = 0, reached = 0;
-  for (int ix = 0; ix < 3; ++ix)
-    for (int iy = 0; iy < 3; ++iy)
-      for (int iz = 0; iz < 3; ++iz) {
-        const Eigen::Vector3d target(lo[0] + ix * (hi[0] - lo[0]) / 2, lo[1] + iy * (hi[1] - lo[1]) / 2,
-                                     lo[2] + iz * (hi[2] - lo[2]) / 2);
-        // Driven there from home by the P law, not just solved.
+  for (int ix = 0; ix < n; ++ix)
+    for (int iy = 0; iy < n; ++iy)
+      for (int iz = 0; iz < n; ++iz) {
+        const Eigen::Vector3d target(lo[0] + ix * (hi[0] - lo[0]) / (n - 1), lo[1] + iy * (hi[1] - lo[1]) / (n - 1),
+                                     lo[2] + iz * (hi[2] - lo[2]) / (n - 1));
         drive.reset();
-        for (int s = 0; s < 360; ++s) drive.step_slot(p_law(10, target, drive));
-        const double tilt = std::acos(std::clamp(-drive.hand_pose().linear()(2, 2), -1.0, 1.0)) * 180 / M_PI;
+        for (int s = 0; s < 480; ++s) drive.step_slot(p_law(10, target, drive));
+        const double tilt = std::acos(std::clamp(drive.hand_pose().linear().col(2).dot(drive.hand_axis_at_mm(target)), -1.0, 1.0)) * 180 / M_PI;
         const double err = (drive.hand_position_mm() - target).norm();
+        max_axis_tilt = std::max(max_axis_tilt, std::acos(-drive.hand_axis_at_mm(target).z()) * 180 / M_PI);
+        double margin = 1e9;
+        for (int j = 0; j < 7; ++j) {
+          const JointModel& jm = *drive.kinematics().joints()[j];
+          const double m = std::min(drive.q()[j] - jm.lower, jm.upper - drive.q()[j]);
+          joint_margin[j] = std::min(joint_margin[j], m);
+          margin = std::min(margin, m);
+        }
+        if (margin < worst_margin) worst_margin = margin, worst_margin_at = target;
         ++points;
         if (err < 1.0 && tilt < 1.0) {
           ++reached;
           worst_mm = std::max(worst_mm, err), worst_deg = std::max(worst_deg, tilt);
         } else {
-          std::printf("  not reached: (%4.0f, %4.0f, %3.0f) mm, error %.2f mm, tilt %.2f deg\n", target.x(), target.y(),
-                      target.z(), err, tilt);
+          std::printf("  not reached: (%4.0f, %4.0f, %3.0f) mm, error %.2f mm, tilt %.2f deg, joint margin %.3f rad\n",
+                      target.x(), target.y(), target.z(), err, tilt, margin);
         }
         EXPECT_TRUE(drive.healthy());
       }
-  std::printf("Panda box: %d of %d grid points reached from home in 3 s at K = 10 (worst of those %.3f mm, tilt %.3f deg)\n",
-              reached, points, worst_mm, worst_deg);
-  EXPECT_GE(reached, 26);
+  std::printf("Panda box: %d of %d grid points reached from home in 4 s at K = 10 (worst %.3f mm, tilt %.3f deg); "
+              "held axis up to %.1f deg from straight down; smallest joint-limit margin %.3f rad at (%.0f, %.0f, %.0f) mm; per joint:",
+              reached, points, worst_mm, worst_deg, max_axis_tilt, worst_margin, worst_margin_at.x(), worst_margin_at.y(), worst_margin_at.z());
+  for (int j = 0; j < 7; ++j) std::printf(" %.3f", joint_margin[j]);
+  std::printf(" rad\n");
+  EXPECT_EQ(reached, points);
+  EXPECT_GT(worst_margin, 2 * drive.params().limit_margin_rad);
 }
 
 TEST(PandaDrive, SameSeedGivesBitIdenticalJointStates) {

@@ -119,7 +119,7 @@ void visit(Config& c, V& v) {
   v.field("drive", "joint_bandwidth_hz", dr.joint_bandwidth_hz, 0.1, 100.0, "natural frequency of the joint PD loops (Hz)");
   v.field("drive", "joint_damping_ratio", dr.joint_damping_ratio, 0.05, 10.0, "damping ratio of the joint PD loops");
   v.field("drive", "ik_damping", dr.ik_damping, 0.0, 1.0, "damped-least-squares lambda of the IK (m, rad)");
-  v.field("drive", "orientation_gain_s", dr.orientation_gain_s, 0.0, 1000.0, "gain holding the hand pointing down (1/s)");
+  v.field("drive", "orientation_gain_s", dr.orientation_gain_s, 0.0, 1000.0, "gain holding the hand axis (1/s)");
   v.field("drive", "hand_tilt_length_m", dr.hand_tilt_length_m, 0.0, 100.0,
           "the hand tilts outwards by atan(r / L), r its horizontal distance from the workspace origin (m; 0: straight down)");
   v.field("drive", "nullspace_gain_s", dr.nullspace_gain_s, 0.0, 1000.0, "null-space pull towards the home posture (1/s)");

@@ -342,7 +342,7 @@ Eigen::VectorXd PandaDrive::solve_hand_mm(const Eigen::Vector3d& hand_mm) const 
   const auto ik = m.kin.solve_pose(target, m.q_home, m.q_home, 0.5 * m.params.limit_margin_rad, 3000, 1e-6, !m.params.hold_yaw);
   if (!ik.converged)
     throw Error("PandaDrive: the hand position (" + std::to_string(hand_mm.x()) + ", " + std::to_string(hand_mm.y()) +
-                ", " + std::to_string(hand_mm.z()) + ") mm is out of reach with the hand pointing down (IK residual " +
+                ", " + std::to_string(hand_mm.z()) + ") mm is out of reach with the hand on its axis (IK residual " +
                 std::to_string(ik.position_error_m * 1e3) + " mm)");
   return ik.q;
 }

@@ -4,7 +4,7 @@
 //
 //   v_cmd --Cartesian limits (|v| <= 1.7 m/s, |dv/dt| <= 13 m/s^2, per slot; a software floor keeps the
 //        TCP min_tcp_height_m above the table, as Franka's Cartesian safety limits would)--> v
-//   v --damped-least-squares IK (6-D: v and an orientation correction holding the hand pointing down,
+//   v --damped-least-squares IK (6-D: v and an orientation correction holding the hand axis on its field,
 //        null-space pull to the home posture)--> dq_target, scaled into the joint velocity and
 //        acceleration limits and stopped short of the position limits
 //   per physics substep (10 per 120 Hz slot = 1200 Hz): dq_ref ramps to dq_target, q_ref integrates it,
@@ -12,7 +12,8 @@
 //
 // Panda space: hand_position_mm() is the TCP relative to the workspace origin (config
 // spaces.workspace_origin_m, robot base frame) in mm. The home pose puts the TCP on that origin,
-// pointing down (TCP z = -base z, TCP x = base x); poses set by reset_hand_mm point down with the yaw
+// pointing down (TCP z = -base z, TCP x = base x); elsewhere the hand axis tilts outwards by atan(r / L)
+// (hand_tilt_length_m); poses set by reset_hand_mm are on that axis with the yaw
 // the IK finds nearest the home posture.
 #include <cmath>
 #include <memory>
@@ -38,7 +39,7 @@ struct DriveParams {
   double joint_damping_ratio = 1.0;
   double ik_damping = 0.02;             // lambda of the damped least squares (m, rad)
   double orientation_gain_s = 10.0;     // 1/s, turns the hand's orientation error into angular velocity
-  bool hold_yaw = false;                // false: only "pointing down" is held, the yaw about the hand
+  bool hold_yaw = false;                // false: only the hand axis is held, the yaw about it
                                         // axis is redundancy (needed to reach the box's far top corners)
   double hand_tilt_length_m = INFINITY; // the hand axis tilts outwards by atan(r / L), r the horizontal
                                         // distance from the workspace origin (inf: straight down)
@@ -86,9 +87,9 @@ class PandaDrive {
   // Back to the home pose at rest (or to q, within limits); clears all controller state and stats.
   void reset();
   void reset(const Eigen::VectorXd& q);
-  // At rest with the TCP at hand_mm (Panda space), pointing down; throws isc3::Error if out of reach.
+  // At rest with the TCP at hand_mm (Panda space), on the held axis; throws isc3::Error if out of reach.
   void reset_hand_mm(const Eigen::Vector3d& hand_mm);
-  // Joint positions that put the TCP at hand_mm pointing down (IK from the home posture).
+  // Joint positions that put the TCP at hand_mm on the held axis (IK from the home posture).
   Eigen::VectorXd solve_hand_mm(const Eigen::Vector3d& hand_mm) const;
 
   // One slot: hold the hand velocity command (m/s, base frame) for 1/slot_hz seconds, with an optional

@@ -23,7 +23,7 @@ class PandaPlant final : public Plant {
  public:
   explicit PandaPlant(const Config& cfg) : model_(panda_model()), drive_(cfg, *model_) {}
 
-  // At rest with the hand on hand_mm; where that is out of reach pointing down (a corner of the Panda
+  // At rest with the hand on hand_mm; where that is out of reach (outside the Panda
   // box, docs/panda.md), at the nearest reachable point on the way from the workspace origin.
   void reset(const Eigen::Vector3d& hand_mm) override {
     for (int i = 10; i >= 0; --i) {

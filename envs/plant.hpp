@@ -13,7 +13,7 @@ namespace isc3 {
 class Plant {
  public:
   virtual ~Plant() = default;
-  // Put the arm at rest with the hand (TCP) at hand_mm, pointing down.
+  // Put the arm at rest with the hand (TCP) at hand_mm (the drive holds its axis, docs/panda.md).
   virtual void reset(const Eigen::Vector3d& hand_mm) = 0;
   virtual Eigen::Vector3d hand_mm() const = 0;
   // One slot (time.substeps physics steps) holding the Cartesian hand velocity command (m/s, base

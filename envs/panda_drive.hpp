@@ -4,7 +4,7 @@
 //
 //   v_cmd --Cartesian limits (|v| <= 1.7 m/s, |dv/dt| <= 13 m/s^2, per slot; a software floor keeps the
 //        TCP min_tcp_height_m above the table, as Franka's Cartesian safety limits would)--> v
-//   v --damped-least-squares IK (6-D: v and an orientation correction holding the hand pointing down,
+//   v --damped-least-squares IK (6-D: v and an orientation correction holding the hand axis on its field,
 //        null-space pull to the home posture)--> dq_target, scaled into the joint velocity and
 //        acceleration limits and stopped short of the position limits
 //   per physics substep (10 per 120 Hz slot = 1200 Hz): dq_ref ramps to dq_target, q_ref integrates it,
@@ -12,8 +12,10 @@
 //
 // Panda space: hand_position_mm() is the TCP relative to the workspace origin (config
 // spaces.workspace_origin_m, robot base frame) in mm. The home pose puts the TCP on that origin,
-// pointing down (TCP z = -base z, TCP x = base x); poses set by reset_hand_mm point down with the yaw
+// pointing down (TCP z = -base z, TCP x = base x); elsewhere the hand axis tilts outwards by atan(r / L)
+// (hand_tilt_length_m); poses set by reset_hand_mm are on that axis with the yaw
 // the IK finds nearest the home posture.
+#include <cmath>
 #include <memory>
 
 #include <Eigen/Core>
@@ -37,8 +39,10 @@ struct DriveParams {
   double joint_damping_ratio = 1.0;
   double ik_damping = 0.02;             // lambda of the damped least squares (m, rad)
   double orientation_gain_s = 10.0;     // 1/s, turns the hand's orientation error into angular velocity
-  bool hold_yaw = false;                // false: only "pointing down" is held, the yaw about the hand
+  bool hold_yaw = false;                // false: only the hand axis is held, the yaw about it
                                         // axis is redundancy (needed to reach the box's far top corners)
+  double hand_tilt_length_m = INFINITY; // the hand axis tilts outwards by atan(r / L), r the horizontal
+                                        // distance from the workspace origin (inf: straight down)
   double nullspace_gain_s = 1.0;        // 1/s, pull of the redundant joint towards the home posture
   double limit_margin_rad = 0.05;       // the IK keeps q_ref this far inside the joint limits
   double velocity_fraction = 0.95;      // dq_target stays within this fraction of the velocity limits
@@ -46,6 +50,16 @@ struct DriveParams {
   double min_tcp_height_m = 0.02;       // software floor: commands never take the TCP below this height
                                         // above the table (the finger tips reach 7 mm below the TCP);
                                         // -inf disables it (contacts then come from pushing into the table)
+  // Software walls (base frame, m): the hand stays inside [walls_lo_m, walls_hi_m] (and above the
+  // floor), braking in time as for the floor. from_config puts them wall_margin_m outside the Panda
+  // box: noisy targets far outside the box would otherwise drive the arm to its stretched edge.
+  double wall_margin_m = 0.05;
+  Eigen::Vector3d walls_lo_m = Eigen::Vector3d::Constant(-INFINITY);
+  Eigen::Vector3d walls_hi_m = Eigen::Vector3d::Constant(INFINITY);
+  double floor_braking_fraction = 0.5;  // the braking uses this share of the deceleration the joint
+                                        // acceleration limits allow (the rest: the hand's other motion)
+  double floor_latency_s = 0.025;       // command-to-motion delay the braking allows for
+  double floor_return_s = 0.1;          // past a wall, the hand returns at (distance past it) / this
   bool table = true;                    // a table plane that the arm can hit
   double table_height_m = 0.0;          // table top in the base frame (the base stands on it)
 
@@ -73,9 +87,9 @@ class PandaDrive {
   // Back to the home pose at rest (or to q, within limits); clears all controller state and stats.
   void reset();
   void reset(const Eigen::VectorXd& q);
-  // At rest with the TCP at hand_mm (Panda space), pointing down; throws isc3::Error if out of reach.
+  // At rest with the TCP at hand_mm (Panda space), on the held axis; throws isc3::Error if out of reach.
   void reset_hand_mm(const Eigen::Vector3d& hand_mm);
-  // Joint positions that put the TCP at hand_mm pointing down (IK from the home posture).
+  // Joint positions that put the TCP at hand_mm on the held axis (IK from the home posture).
   Eigen::VectorXd solve_hand_mm(const Eigen::Vector3d& hand_mm) const;
 
   // One slot: hold the hand velocity command (m/s, base frame) for 1/slot_hz seconds, with an optional
@@ -88,6 +102,7 @@ class PandaDrive {
   Eigen::Vector3d hand_velocity_m_s() const; // TCP velocity, base frame
   Eigen::Isometry3d hand_pose() const;       // TCP frame in the base frame
   Eigen::Vector3d workspace_origin_m() const;
+  Eigen::Vector3d hand_axis_at_mm(const Eigen::Vector3d& hand_mm) const;  // the held hand axis there (unit)
   Eigen::Vector3d commanded_velocity_m_s() const;  // the command after the Cartesian limits
 
   const Eigen::VectorXd& q() const;          // joint positions (rad), from ODE

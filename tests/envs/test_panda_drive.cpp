@@ -184,40 +184,54 @@ TEST(PandaDrive, TracksA100MmPerSecondCircle) {
     }
 }
 
-// KNOWN GAP (docs/panda.md): the near bottom centre (-200, 0, 0) mm (0.25 m in front of the base, 0.1 m
-// above the table) is not reached from home: the IK stalls with the hand 0.11 m short and tilted. The far
-// top corners are at the edge of the reach (wrist centre 0.32 m above the TCP) but are reached. The test
-// states the figures and holds the drive to the 26 points it reaches.
+// Every point of a 5 x 5 x 5 grid over the Panda box, driven there from home by the P law (not just
+// solved): reached within 1 mm, the hand on its held axis (tilted outwards, drive.hand_tilt_length_m)
+// within 1 deg, every joint clear of its limits by more than the IK's own margin.
 TEST(PandaDrive, ThePandaBoxGridIsReachedPointingDown) {
   Config cfg;
   PandaDrive drive(cfg, panda());
   const auto& lo = cfg.spaces.panda_lo_mm;
   const auto& hi = cfg.spaces.panda_hi_mm;
-  double worst_mm = 0, worst_deg = 0;
+  const int n = 5;
+  double worst_mm = 0, worst_deg = 0, worst_margin = 1e9, max_axis_tilt = 0;
+  Eigen::VectorXd joint_margin = Eigen::VectorXd::Constant(7, 1e9);
+  Eigen::Vector3d worst_margin_at = Eigen::Vector3d::Zero();
   int points = 0, reached = 0;
-  for (int ix = 0; ix < 3; ++ix)
-    for (int iy = 0; iy < 3; ++iy)
-      for (int iz = 0; iz < 3; ++iz) {
-        const Eigen::Vector3d target(lo[0] + ix * (hi[0] - lo[0]) / 2, lo[1] + iy * (hi[1] - lo[1]) / 2,
-                                     lo[2] + iz * (hi[2] - lo[2]) / 2);
-        // Driven there from home by the P law, not just solved.
+  for (int ix = 0; ix < n; ++ix)
+    for (int iy = 0; iy < n; ++iy)
+      for (int iz = 0; iz < n; ++iz) {
+        const Eigen::Vector3d target(lo[0] + ix * (hi[0] - lo[0]) / (n - 1), lo[1] + iy * (hi[1] - lo[1]) / (n - 1),
+                                     lo[2] + iz * (hi[2] - lo[2]) / (n - 1));
         drive.reset();
-        for (int s = 0; s < 360; ++s) drive.step_slot(p_law(10, target, drive));
-        const double tilt = std::acos(std::clamp(-drive.hand_pose().linear()(2, 2), -1.0, 1.0)) * 180 / M_PI;
+        for (int s = 0; s < 480; ++s) drive.step_slot(p_law(10, target, drive));
+        const double tilt = std::acos(std::clamp(drive.hand_pose().linear().col(2).dot(drive.hand_axis_at_mm(target)), -1.0, 1.0)) * 180 / M_PI;
         const double err = (drive.hand_position_mm() - target).norm();
+        max_axis_tilt = std::max(max_axis_tilt, std::acos(-drive.hand_axis_at_mm(target).z()) * 180 / M_PI);
+        double margin = 1e9;
+        for (int j = 0; j < 7; ++j) {
+          const JointModel& jm = *drive.kinematics().joints()[j];
+          const double m = std::min(drive.q()[j] - jm.lower, jm.upper - drive.q()[j]);
+          joint_margin[j] = std::min(joint_margin[j], m);
+          margin = std::min(margin, m);
+        }
+        if (margin < worst_margin) worst_margin = margin, worst_margin_at = target;
         ++points;
         if (err < 1.0 && tilt < 1.0) {
           ++reached;
           worst_mm = std::max(worst_mm, err), worst_deg = std::max(worst_deg, tilt);
         } else {
-          std::printf("  not reached: (%4.0f, %4.0f, %3.0f) mm, error %.2f mm, tilt %.2f deg\n", target.x(), target.y(),
-                      target.z(), err, tilt);
+          std::printf("  not reached: (%4.0f, %4.0f, %3.0f) mm, error %.2f mm, tilt %.2f deg, joint margin %.3f rad\n",
+                      target.x(), target.y(), target.z(), err, tilt, margin);
         }
         EXPECT_TRUE(drive.healthy());
       }
-  std::printf("Panda box: %d of %d grid points reached from home in 3 s at K = 10 (worst of those %.3f mm, tilt %.3f deg)\n",
-              reached, points, worst_mm, worst_deg);
-  EXPECT_GE(reached, 26);
+  std::printf("Panda box: %d of %d grid points reached from home in 4 s at K = 10 (worst %.3f mm, tilt %.3f deg); "
+              "held axis up to %.1f deg from straight down; smallest joint-limit margin %.3f rad at (%.0f, %.0f, %.0f) mm; per joint:",
+              reached, points, worst_mm, worst_deg, max_axis_tilt, worst_margin, worst_margin_at.x(), worst_margin_at.y(), worst_margin_at.z());
+  for (int j = 0; j < 7; ++j) std::printf(" %.3f", joint_margin[j]);
+  std::printf(" rad\n");
+  EXPECT_EQ(reached, points);
+  EXPECT_GT(worst_margin, 2 * drive.params().limit_margin_rad);
 }
 
 TEST(PandaDrive, SameSeedGivesBitIdenticalJointStates) {
@@ -242,16 +256,55 @@ TEST(PandaDrive, SameSeedGivesBitIdenticalJointStates) {
   EXPECT_TRUE(a.healthy());
 }
 
-TEST(PandaDrive, TheTableStopsTheHand) {
+// Down towards a target below the table, by the P law (K = 10, 0.2 m/s at first) or at the Cartesian
+// speed limit (1.7 m/s): the lowest the TCP gets, where it ends, and the substeps in table contact.
+struct Descent {
+  double min_z_mm = 1e9, end_z_mm = 0;
+  long contacts = 0;
+  bool healthy = true;
+};
+Descent descend(const DriveParams& params, bool full_speed) {
   Config cfg;
-  PandaDrive drive(cfg, panda());
-  // Down at 0.2 m/s towards a target 50 mm below the table top (workspace origin z = 100 mm).
-  for (int s = 0; s < 240; ++s) drive.step_slot(p_law(10, Eigen::Vector3d(0, 0, -150), drive));
-  std::printf("pressing into the table: TCP at z = %.2f mm in the base frame, %ld substeps in contact\n",
-              drive.hand_position_m().z() * 1e3, drive.stats().contact_substeps);
-  EXPECT_GT(drive.stats().contact_substeps, 0);
-  EXPECT_GT(drive.hand_position_m().z(), -0.01);  // the finger tips reach 7 mm below the TCP
-  EXPECT_TRUE(drive.healthy());
+  PandaDrive drive(cfg, panda(), params);
+  Descent d;
+  for (int s = 0; s < 240; ++s) {
+    const Eigen::Vector3d target(0, 0, -150);  // 50 mm below the table top (workspace origin z = 100 mm)
+    drive.step_slot(full_speed ? Eigen::Vector3d(0, 0, -1.7) : p_law(10, target, drive));
+    d.min_z_mm = std::min(d.min_z_mm, drive.hand_position_m().z() * 1e3);
+  }
+  d.end_z_mm = drive.hand_position_m().z() * 1e3;
+  d.contacts = drive.stats().contact_substeps;
+  d.healthy = drive.healthy();
+  return d;
+}
+
+TEST(PandaDrive, TheFloorAndTheWallsStopTheHandBeforeTheTable) {
+  Config cfg;
+  const DriveParams walls = DriveParams::from_config(cfg);
+  DriveParams floor_only = walls;
+  floor_only.walls_lo_m.setConstant(-INFINITY);
+  floor_only.walls_hi_m.setConstant(INFINITY);
+  DriveParams no_floor = floor_only;
+  no_floor.min_tcp_height_m = -INFINITY;
+  for (bool full_speed : {false, true}) {
+    const Descent w = descend(walls, full_speed), f = descend(floor_only, full_speed), t = descend(no_floor, full_speed);
+    std::printf("down %s: walls (bottom wall at %.0f mm) min %.2f end %.2f mm, %ld contacts; floor only (%.0f mm) min %.2f "
+                "end %.2f mm, %ld contacts; no floor: end %.2f mm, %ld contacts\n",
+                full_speed ? "at 1.7 m/s" : "by the P law", walls.walls_lo_m.z() * 1e3, w.min_z_mm, w.end_z_mm, w.contacts,
+                floor_only.min_tcp_height_m * 1e3, f.min_z_mm, f.end_z_mm, f.contacts, t.end_z_mm, t.contacts);
+    // The bottom wall of the default drive (50 mm below the Panda box) and the software floor stop
+    // the hand without touching the table and without overshoot past them.
+    EXPECT_NEAR(w.end_z_mm, walls.walls_lo_m.z() * 1e3, 0.5);
+    EXPECT_GT(w.min_z_mm, walls.walls_lo_m.z() * 1e3 - 1.0);
+    EXPECT_NEAR(f.end_z_mm, 20.0, 0.5);
+    EXPECT_GT(f.min_z_mm, 19.0);
+    EXPECT_EQ(w.contacts, 0);
+    EXPECT_EQ(f.contacts, 0);
+    // Without the floor the table itself stops the hand: the finger tips reach 7 mm below the TCP.
+    EXPECT_GT(t.contacts, 0);
+    EXPECT_GT(t.end_z_mm, -10.0);
+    EXPECT_TRUE(w.healthy && f.healthy && t.healthy);
+  }
 }
 
 TEST(PandaDrive, BadInputGivesClearErrors) {

@@ -75,16 +75,4 @@ double D3qn::update(const Batch& b) {
   return loss;
 }
 
-void D3qn::save_into(nn::TensorFileWriter& out, const std::string& prefix) const {
-  online_.params().save_into(out, prefix + "online.");
-  target_.params().save_into(out, prefix + "target.");
-  adam_.save_into(out, prefix + "adam.");
-}
-
-void D3qn::load_from(const nn::TensorFileReader& in, const std::string& prefix) {
-  online_.params().load_from(in, prefix + "online.");
-  target_.params().load_from(in, prefix + "target.");
-  adam_.load_from(in, prefix + "adam.");
-}
-
 }  // namespace isc3

@@ -8,18 +8,21 @@
 #include <string>
 
 #include "agents/replay_buffer.hpp"
+#include "agents/saved_parts.hpp"
 #include "core/nn/adam.hpp"
 #include "core/nn/mlp.hpp"
 
 namespace isc3 {
 
+// Config keys [agents] gamma, lr, polyak_rho (hr_madrl_trainer.hpp: d3qn_options); the target
+// schedule is the trainer's ([agents] d3qn_target_every).
 struct D3qnOptions {
-  double gamma = 0.99;
-  double lr = 1e-3;
-  double polyak_rho = 0.005;
-  bool huber = true;          // false: squared TD error
-  double huber_delta = 1.0;   // in scaled-reward units
-  double max_grad_norm = 10.0;
+  double gamma = 0.99;         // discount per slot
+  double lr = 1e-3;            // Adam learning rate
+  double polyak_rho = 0.005;   // target update θ' ← ρθ + (1 − ρ)θ'
+  bool huber = true;           // TD loss: Huber (true) or squared TD error (false)
+  double huber_delta = 1.0;    // Huber δ, in scaled-reward units
+  double max_grad_norm = 10.0; // global gradient-norm clip (0: none)
 };
 
 class D3qn {
@@ -42,11 +45,19 @@ class D3qn {
   void update_target() { nn::polyak_update(target_.params(), online_.params(), options_.polyak_rho); }
 
   nn::Mlp<float>& online() { return online_; }
+  const nn::Mlp<float>& online() const { return online_; }
   nn::Mlp<float>& target() { return target_; }
   const D3qnOptions& options() const { return options_; }
 
-  void save_into(nn::TensorFileWriter& out, const std::string& prefix) const;  // nets + Adam state
-  void load_from(const nn::TensorFileReader& in, const std::string& prefix);
+  // Every saved part (networks, Adam moments) by name: the one list that save and load both walk.
+  template <class Self, class Visit>
+  static void visit_parts(Self& self, Visit&& visit) {
+    visit("online.", self.online_.params());
+    visit("target.", self.target_.params());
+    visit("adam.", self.adam_);
+  }
+  void save_into(nn::TensorFileWriter& out, const std::string& prefix) const { save_parts(*this, out, prefix); }
+  void load_from(const nn::TensorFileReader& in, const std::string& prefix) { load_parts(*this, in, prefix); }
 
  private:
   D3qnOptions options_;

@@ -1,23 +1,17 @@
 #include "agents/hr_madrl_trainer.hpp"
 
-#include <chrono>
-#include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
-#include <optional>
 #include <sstream>
+#include <thread>
 
-#include "agents/d3qn.hpp"
-#include "agents/policy_models.hpp"
-#include "agents/ppo.hpp"
-#include "agents/sac.hpp"
+#include "agents/resumable_run.hpp"
+#include "agents/rl_loop.hpp"
 #include "agents/semantic_models.hpp"
-#include "agents/td3.hpp"
 #include "core/error.hpp"
 #include "core/fsutil.hpp"
-#include "core/nn/tensor_file.hpp"
 #include "core/progress.hpp"
-#include "core/rng.hpp"
 
 namespace isc3 {
 
@@ -65,25 +59,146 @@ std::unique_ptr<TeleopEnv> make_rl_env(const Config& cfg) {
   return env;
 }
 
+// ---------------------------------------------------------------- shared by the loops
+
+uint64_t training_episode_seed(uint64_t seed, int64_t episode) {
+  return Rng::stream(seed, "rl-episode", uint64_t(episode)).next_u64();
+}
+
+ObsScale obs_scale_of(const Config& cfg) {
+  ObsScale s;
+  s.tau_slots = double(std::max<int64_t>(1, cfg.episode.warmup_slots));
+  s.dx_mm = cfg.reward.delta_u_mm;
+  return s;
+}
+
+EpisodeRecord record_of(const EpisodeSummary& s, int64_t episode, long slots) {
+  EpisodeRecord r;
+  r.episode = episode;
+  r.psnr_db = s.psnr_db;
+  r.return_r = s.return_update;
+  r.mean_v = s.slots ? -s.return_gain / double(s.slots) : 0;
+  r.dc = s.dc;
+  r.se_mm = s.error.mean;
+  r.slots = slots;
+  return r;
+}
+
+D3qnOptions d3qn_options(const Config& cfg, bool huber) {
+  const AgentsConfig& a = cfg.agents;
+  return {.gamma = a.gamma, .lr = a.lr, .polyak_rho = a.polyak_rho, .huber = huber};
+}
+
+Td3Options td3_options(const Config& cfg) {
+  const AgentsConfig& a = cfg.agents;
+  return {.gamma = a.gamma, .lr = a.lr, .polyak_rho = a.polyak_rho, .policy_noise_var = a.td3_policy_noise_var,
+          .noise_clip = a.td3_noise_clip, .policy_delay = int(a.td3_policy_delay)};
+}
+
+SacOptions sac_options(const Config& cfg) {
+  const AgentsConfig& a = cfg.agents;
+  return {.gamma = a.gamma, .lr = a.lr, .polyak_rho = a.polyak_rho};
+}
+
+PpoOptions ppo_options(const Config& cfg) {
+  const AgentsConfig& a = cfg.agents;
+  return {.gamma = a.gamma, .gae_lambda = a.ppo_gae_lambda, .clip = a.ppo_clip, .lr = a.ppo_lr,
+          .epochs = int(a.ppo_epochs), .minibatch = int(a.ppo_minibatch), .entropy_coef = a.ppo_entropy_coef,
+          .max_grad_norm = a.ppo_max_grad_norm, .init_log_std = a.ppo_init_log_std};
+}
+
+// ---------------------------------------------------------------- the model card
+
 namespace {
 
-// Rng state as 10 doubles holding 32-bit halves (exact).
-void put_rng(nn::TensorFileWriter& out, const std::string& name, const Rng& r) {
-  const Rng::State s = r.state();
-  double v[10];
-  for (int i = 0; i < 5; ++i) {
-    v[2 * i] = double(s[size_t(i)] >> 32);
-    v[2 * i + 1] = double(s[size_t(i)] & 0xffffffffull);
+// A path as the card shows it: relative to the working directory when inside it, else its file name
+// (a card carries no absolute path of the machine that trained the model).
+std::string card_path(const std::string& p) {
+  namespace fs = std::filesystem;
+  if (p.empty() || !fs::path(p).is_absolute()) return p;
+  std::error_code ec;
+  const fs::path rel = fs::relative(fs::path(p), fs::current_path(ec), ec);
+  if (!ec && !rel.empty() && *rel.begin() != "..") return rel.string();
+  return fs::path(p).filename().string();
+}
+
+// The config keys that differ from the defaults, as "section.key = value" (paths as card_path).
+std::vector<std::string> changed_keys(const Config& cfg) {
+  auto lines = [](const std::string& toml) {
+    std::vector<std::string> out;
+    std::istringstream in(toml);
+    std::string line, section;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      if (line[0] == '[') {
+        section = line.substr(1, line.find(']') - 1);
+        continue;
+      }
+      out.push_back(section.empty() ? line : section + "." + line);
+    }
+    return out;
+  };
+  const std::vector<std::string> defaults = lines(Config{}.to_toml(false));
+  std::vector<std::string> changed;
+  for (std::string l : lines(cfg.to_toml(false))) {
+    if (std::find(defaults.begin(), defaults.end(), l) != defaults.end()) continue;
+    const auto q = l.find("= \"/");
+    if (q != std::string::npos && l.back() == '"')
+      l = l.substr(0, q + 3) + card_path(l.substr(q + 3, l.size() - q - 4)) + "\"";
+    changed.push_back(l);
   }
-  out.add(name, v, 10, 1);
+  return changed;
 }
-void get_rng(const nn::TensorFileReader& in, const std::string& name, Rng& r) {
-  double v[10];
-  in.read(name, 10, 1, v);
-  Rng::State s;
-  for (int i = 0; i < 5; ++i) s[size_t(i)] = (uint64_t(v[2 * i]) << 32) | uint64_t(v[2 * i + 1]);
-  r.set_state(s);
+
+}  // namespace
+
+std::string rl_model_card(const Config& cfg, const TrainerOptions& opt, const std::vector<EpisodeRecord>& curve,
+                          const std::string& evaluation) {
+  const std::string name = scheme_name(opt.scheme);
+  std::ostringstream o;
+  double wall = 0;
+  for (const auto& r : curve) wall += r.wall_s;
+  char when[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(when, sizeof when, "%Y-%m-%dT%H:%MZ", std::gmtime(&now));
+  o << "# Model card: " << name << "\n\n";
+  o << "- Trained by: `isc3 train " << name << "` (paper Algorithm 3, agents/hr_madrl_trainer.hpp), seed " << cfg.seed
+    << ", " << curve.size() << " episodes, " << (curve.empty() ? 0 : curve.back().updates) << " gradient updates\n";
+  o << "- Trajectories: `" << card_path(cfg.env.trajectories) << "`; training PSNR uniform in [" << cfg.channel.train_psnr_lo_db
+    << ", " << cfg.channel.train_psnr_hi_db << "] dB\n";
+  o << "- SFE: " << (cfg.env.sfe_model.empty() ? "the env's fallback" : "`" + card_path(cfg.env.sfe_model) + "`")
+    << "; SFR: " << (cfg.env.sfr_model.empty() ? "the env's fallback" : "`" + card_path(cfg.env.sfr_model) + "`") << "\n";
+  o << "- Configuration: the defaults (`isc3 config --defaults`)";
+  const std::vector<std::string> changed = changed_keys(cfg);
+  if (changed.empty()) o << "\n";
+  else {
+    o << " with\n";
+    for (const auto& c : changed) o << "  - `" << c << "`\n";
+  }
+  o << "- Wall time: " << std::lround(wall) << " s of episodes and updates on " << std::thread::hardware_concurrency()
+    << " hardware threads, finished " << when << "\n";
+  o << "- Files:";
+  if (opt.scheme != Scheme::Case3) o << " " << name << "_update.isc3nn";
+  if (opt.scheme != Scheme::Case5) o << " " << name << "_gain.isc3nn";
+  o << "; the training curve curve.csv\n";
+  if (!curve.empty()) {
+    const size_t n = std::max<size_t>(1, curve.size() / 10);
+    double dc = 0, se = 0;
+    for (size_t i = curve.size() - n; i < curve.size(); ++i) dc += curve[i].dc / double(n), se += curve[i].se_mm / double(n);
+    char b[200];
+    std::snprintf(b, sizeof b, "- Last %zu training episodes: DC %.3f, S_e %.2f mm (exploring; eps %.3f)\n", n, dc, se,
+                  curve.back().eps);
+    o << b;
+  }
+  if (!evaluation.empty())
+    o << "\nEvaluation (`isc3 eval` harness, deterministic policies, held-out trajectories; DC includes the warm-up):\n\n```\n"
+      << evaluation << "```\n";
+  return o.str();
 }
+
+// ---------------------------------------------------------------- the run
+
+namespace {
 
 constexpr int kCurveCols = 13;
 void record_to(const EpisodeRecord& r, double* v) {
@@ -99,272 +214,88 @@ EpisodeRecord record_from(const double* v) {
   return r;
 }
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
 }  // namespace
 
 struct HrMadrlTrainer::Impl {
   Config cfg;
   TrainerOptions opt;
-  ObsScale scale;
-  std::unique_ptr<TeleopEnv> env;
-  ReplayBuffer replay;
-  Rng init_rng, explore_rng, sample_rng, update_rng;
-  std::optional<D3qn> d3qn;
-  std::optional<Td3> td3;
-  std::optional<Sac> sac;
-  std::optional<Ppo> ppo;
-  double eps = 1.0, noise_var = 0.2;
-  int64_t episode = 0, updates = 0;
+  std::unique_ptr<RlLoop> loop;
+  ResumableRun run_file;
+  int64_t episode = 0;
   std::vector<EpisodeRecord> curve;
-  Batch batch;
-  PpoRollout rollout;
   TrainResult result;
 
   Impl(const Config& c, TrainerOptions o)
       : cfg(c),
         opt(std::move(o)),
-        replay(c.agents.replay),
-        init_rng(Rng::stream(c.seed, "rl-init")),
-        explore_rng(Rng::stream(c.seed, "rl-explore")),
-        sample_rng(Rng::stream(c.seed, "rl-replay")),
-        update_rng(Rng::stream(c.seed, "rl-update")) {
+        run_file(opt.out_dir + "/checkpoint.isc3nn", "isc3 rl checkpoint " + scheme_name(opt.scheme),
+                 {{"seed", double(c.seed)}}) {
     if (opt.out_dir.empty()) throw Error("train " + scheme_name(opt.scheme) + ": no output directory");
     if (opt.episodes < 0) opt.episodes = c.agents.episodes;
-    scale.tau_slots = double(std::max<int64_t>(1, c.episode.warmup_slots));
-    scale.dx_mm = c.reward.delta_u_mm;
-    env = make_rl_env(c);
-    eps = c.agents.eps_start;
-    noise_var = c.agents.td3_expl_var;
-    const auto& a = c.agents;
-    const bool learned_update = opt.scheme != Scheme::Case3 && opt.scheme != Scheme::Case7;
-    if (learned_update)
-      d3qn.emplace(D3qnOptions{.gamma = a.gamma, .lr = a.lr, .polyak_rho = a.polyak_rho, .huber = opt.huber_td}, init_rng);
-    if (opt.scheme == Scheme::HrMadrl || opt.scheme == Scheme::Case3)
-      td3.emplace(Td3Options{.gamma = a.gamma, .lr = a.lr, .polyak_rho = a.polyak_rho,
-                             .policy_noise_var = a.td3_policy_noise_var, .noise_clip = a.td3_noise_clip,
-                             .policy_delay = int(a.td3_policy_delay)},
-                  init_rng);
-    if (opt.scheme == Scheme::Case6) sac.emplace(SacOptions{.gamma = a.gamma, .lr = a.lr, .polyak_rho = a.polyak_rho}, init_rng);
-    if (opt.scheme == Scheme::Case7) ppo.emplace(PpoOptions{.gamma = a.gamma}, init_rng);
+    loop = opt.scheme == Scheme::Case7 ? make_on_policy_loop(c, opt) : make_off_policy_loop(c, opt);
   }
 
-  std::string ckpt_path() const { return opt.out_dir + "/checkpoint.isc3nn"; }
-  std::string update_path() const { return opt.out_dir + "/" + scheme_name(opt.scheme) + "_update.isc3nn"; }
-  std::string gain_path() const { return opt.out_dir + "/" + scheme_name(opt.scheme) + "_gain.isc3nn"; }
-
-  // ---------------------------------------------------------------- acting
-
-  int choose_update(const Eigen::Vector3f& su, bool warmup, float* logp, float* value) {
-    if (warmup || opt.scheme == Scheme::Case3) return 1;
-    if (ppo) return ppo->act_update(su, explore_rng, logp, value);
-    // ε-greedy, exploring with a ~ B(p_a) (Algorithm 3, lines 5-7).
-    if (explore_rng.bernoulli(eps)) return explore_rng.bernoulli(cfg.agents.p_a) ? 1 : 0;
-    return d3qn->greedy(su);
+  std::string policy_path(const std::string& role) const {
+    return opt.out_dir + "/" + scheme_name(opt.scheme) + "_" + role + ".isc3nn";
   }
 
-  // Returns the k applied (in [-1, 1]); raw_k is what the policy sampled (PPO's log π is of it).
-  double choose_gain(const Eigen::Matrix<float, 5, 1>& sg, float* raw_k, float* logp, float* value) {
-    if (td3) {
-      const double k = double(td3->act(sg)) + std::sqrt(noise_var) * explore_rng.normal();
-      return std::clamp(k, -1.0, 1.0);
-    }
-    if (sac) return sac->act_sample(sg, explore_rng);
-    if (ppo) {
-      *raw_k = ppo->act_gain(sg, explore_rng, logp, value);
-      return std::clamp(double(*raw_k), -1.0, 1.0);
-    }
-    // Case 5: fixed gain K = fixed_gain.
-    return 2.0 * cfg.control.fixed_gain / cfg.control.k_max - 1.0;
-  }
-
-  // ---------------------------------------------------------------- one episode
-
-  EpisodeRecord run_episode() {
-    const auto t0 = Clock::now();
-    const uint64_t seed = Rng::stream(cfg.seed, "rl-episode", uint64_t(episode)).next_u64();
-    noise_var *= cfg.agents.td3_expl_decay;  // Algorithm 3, line 2: δ_a² ← η_a δ_a² at each episode start
-    EpisodeRecord rec;
-    rec.episode = episode;
-    rec.eps = ppo ? 0.0 : eps;
-    rec.noise_var = td3 ? noise_var : 0.0;
-
-    Eigen::Vector3f su = normalise_update_obs(env->reset(seed), scale);
-    std::optional<Transition> pending;
-    rollout.clear();
-    long slots = 0;
-    while (true) {
-      const bool warmup = env->tx_view().warmup;
-      float logp_a = 0, value_u = 0, raw_k = 0, logp_k = 0, value_g = 0;
-      const int a = choose_update(su, warmup, &logp_a, &value_u);
-      const Eigen::Matrix<float, 5, 1> sg = normalise_gain_obs(env->act_update(a), scale);
-      if (pending) {  // S' of the previous slot is complete now: ŝ_{i+1} and s_{i+1}
-        pending->sg_next = sg;
-        replay.add(*pending);
-        pending.reset();
-      }
-      const double k = choose_gain(sg, &raw_k, &logp_k, &value_g);
-      const SlotInfo info = env->act_gain(k);
-      ++slots;
-      if (info.fault) break;  // no valid S'; drop the slot
-      Transition t;
-      t.su = su;
-      t.sg = sg;
-      t.a = info.a;
-      t.k = float(k);
-      t.r_update = float(opt.reward_scale * info.reward_update);
-      t.r_gain = float(opt.reward_scale * info.reward_gain);
-      const bool end = info.terminated || info.truncated;
-      const bool terminal = info.terminated && opt.segment_end_is_terminal;
-      if (ppo && !warmup) {
-        rollout.su.push_back(su); rollout.a.push_back(info.a); rollout.logp_a.push_back(logp_a);
-        rollout.value_u.push_back(value_u); rollout.r_update.push_back(t.r_update);
-        rollout.sg.push_back(sg); rollout.k.push_back(raw_k); rollout.logp_k.push_back(logp_k);
-        rollout.value_g.push_back(value_g); rollout.r_gain.push_back(t.r_gain);
-        rollout.done.push_back(terminal ? 1.f : 0.f);
-      }
-      if (end) {
-        if (terminal && !ppo) {
-          t.done = true;
-          replay.add(t);
-        }
-        if (ppo && !terminal && rollout.size() > 0) {
-          // Time limit: bootstrap the last slot with the value of its own state (no S' observed).
-          rollout.last_value_u = rollout.value_u.back();
-          rollout.last_value_g = rollout.value_g.back();
-        }
-        break;
-      }
-      su = normalise_update_obs(env->update_obs(), scale);
-      t.su_next = su;
-      if (!ppo) pending = t;
-    }
-    const double collect_s = seconds_since(t0);
-    result.collect_s += collect_s;
-    result.collected_slots += slots;
-
-    // Updates after the episode (Algorithm 3, lines 18-25).
-    const auto t1 = Clock::now();
-    double loss_u = 0, loss_g = 0;
-    int n_u = 0;
-    if (ppo) {
-      const PpoStats st = ppo->update(rollout, update_rng);
-      loss_u = st.update_policy_loss;
-      loss_g = st.gain_policy_loss;
-      n_u = st.gradient_steps;
-    } else if (replay.size() >= cfg.agents.batch) {  // learning starts with one full batch in the buffer
-      const int B = int(cfg.agents.batch);
-      for (int j = 1; j <= int(cfg.agents.updates_per_episode); ++j) {
-        replay.sample(B, sample_rng, batch);
-        if (d3qn) {
-          loss_u += d3qn->update(batch);
-          if (Td3::delayed_update_due(j, int(cfg.agents.td3_policy_delay))) d3qn->update_target();
-        }
-        if (td3) loss_g += td3->update(batch, j, update_rng).critic_loss;
-        if (sac) loss_g += sac->update(batch, update_rng).critic_loss;
-        ++n_u;
-      }
-      if (n_u) {
-        loss_u /= n_u;
-        loss_g /= n_u;
-      }
-    }
-    updates += n_u;
-    result.gradient_updates += n_u;
-    result.update_s += seconds_since(t1);
-    if (!ppo) eps = std::max(eps - cfg.agents.eps_decay, cfg.agents.eps_min);  // line 26
-
-    const EpisodeSummary s = env->summary();
-    rec.psnr_db = s.psnr_db;
-    rec.return_r = s.return_update;
-    rec.mean_v = s.slots ? -s.return_gain / double(s.slots) : 0;
-    rec.dc = s.dc;
-    rec.se_mm = s.error.mean;
-    rec.loss_update = loss_u;
-    rec.loss_gain = loss_g;
-    rec.slots = slots;
-    rec.updates = updates;
-    rec.wall_s = seconds_since(t0);
-    return rec;
-  }
-
-  // ---------------------------------------------------------------- files
-
-  void save_policies() {
+  void save_policies() const {
     const std::string note = "trained by isc3 train " + scheme_name(opt.scheme) + ", seed " + std::to_string(cfg.seed) +
                              ", episodes " + std::to_string(episode);
-    if (d3qn) save_policy(update_path(), PolicyKind::D3qnUpdate, d3qn->online(), scale, note);
-    if (ppo) save_policy(update_path(), PolicyKind::PpoUpdate, ppo->update_logits(), scale, note);
-    if (td3) save_policy(gain_path(), PolicyKind::Td3Gain, td3->actor(), scale, note);
-    if (sac) save_policy(gain_path(), PolicyKind::SacGain, sac->actor(), scale, note);
-    if (ppo) save_policy(gain_path(), PolicyKind::PpoGain, ppo->gain_mean(), scale, note);
+    for (const PolicyOut& p : loop->policies()) save_policy(policy_path(p.role), p.kind, *p.net, obs_scale_of(cfg), note);
   }
 
+  // Policies and curve first, checkpoint last: the checkpoint never points past files that exist.
   void save_checkpoint() {
-    nn::TensorFileWriter out("isc3 rl checkpoint " + scheme_name(opt.scheme));
-    const double meta[6] = {double(episode), eps, noise_var, double(updates), double(cfg.seed), double(int(opt.scheme))};
-    out.add("meta", meta, 6, 1);
-    put_rng(out, "rng.init", init_rng);
-    put_rng(out, "rng.explore", explore_rng);
-    put_rng(out, "rng.replay", sample_rng);
-    put_rng(out, "rng.update", update_rng);
-    if (d3qn) d3qn->save_into(out, "d3qn.");
-    if (td3) td3->save_into(out, "td3.");
-    if (sac) sac->save_into(out, "sac.");
-    if (ppo) ppo->save_into(out, "ppo.");
-    replay.save_into(out, "replay.");
-    std::vector<double> c(curve.size() * kCurveCols);
-    for (size_t i = 0; i < curve.size(); ++i) record_to(curve[i], c.data() + i * kCurveCols);
-    if (!curve.empty()) out.add("curve", c.data(), kCurveCols, int(curve.size()));
-    // Policies and curve first, checkpoint last: the checkpoint never points past files that exist.
     save_policies();
     write_file_atomic(opt.out_dir + "/curve.csv", curve_csv(curve));
-    out.write(ckpt_path());
+    run_file.write([&](nn::TensorFileWriter& out) {
+      put_values(out, "episode", {double(episode)});
+      loop->save_into(out);
+      std::vector<double> c(curve.size() * kCurveCols);
+      for (size_t i = 0; i < curve.size(); ++i) record_to(curve[i], c.data() + i * kCurveCols);
+      if (!curve.empty()) out.add("curve", c.data(), kCurveCols, int(curve.size()));
+    });
   }
 
   bool load_checkpoint() {
-    if (!std::filesystem::exists(ckpt_path())) return false;
-    nn::TensorFileReader in(ckpt_path());
-    double meta[6];
-    in.read("meta", 6, 1, meta);
-    if (uint64_t(meta[4]) != cfg.seed || int(meta[5]) != int(opt.scheme))
-      throw Error(ckpt_path() + ": checkpoint of scheme " + scheme_name(Scheme(int(meta[5]))) + " seed " +
-                  std::to_string(uint64_t(meta[4])) + ", this run is " + scheme_name(opt.scheme) + " seed " +
-                  std::to_string(cfg.seed) + " (use another --out or delete the checkpoint)");
-    episode = int64_t(meta[0]);
-    eps = meta[1];
-    noise_var = meta[2];
-    updates = int64_t(meta[3]);
-    get_rng(in, "rng.init", init_rng);
-    get_rng(in, "rng.explore", explore_rng);
-    get_rng(in, "rng.replay", sample_rng);
-    get_rng(in, "rng.update", update_rng);
-    if (d3qn) d3qn->load_from(in, "d3qn.");
-    if (td3) td3->load_from(in, "td3.");
-    if (sac) sac->load_from(in, "sac.");
-    if (ppo) ppo->load_from(in, "ppo.");
-    replay.load_from(in, "replay.");
+    const auto in = run_file.open(opt.resume);
+    if (!in) return false;
+    episode = int64_t(get_values(*in, "episode", 1)[0]);
+    loop->load_from(*in);
     curve.clear();
     if (episode > 0) {
       std::vector<double> c(size_t(episode) * kCurveCols);
-      in.read("curve", kCurveCols, int(episode), c.data());
+      in->read("curve", kCurveCols, int(episode), c.data());
       for (int64_t i = 0; i < episode; ++i) curve.push_back(record_from(c.data() + i * kCurveCols));
     }
     return true;
   }
 
+  // The SI models the env runs with, under the names of a models directory (agents/schemes.hpp), so
+  // the output directory evaluates as a scheme (`isc3 eval --models OUT`).
+  void copy_si_models() const {
+    for (const auto& [from, to] : {std::pair{cfg.env.sfe_model, "sfe_mine.isc3nn"}, std::pair{cfg.env.sfr_model, "sfr_lstm.isc3nn"}})
+      if (!from.empty()) write_file_atomic(opt.out_dir + "/" + to, read_file(from));
+  }
+
   TrainResult run() {
     make_dirs(opt.out_dir);
-    if (opt.resume && load_checkpoint() && opt.progress)
+    copy_si_models();
+    if (load_checkpoint() && opt.progress)
       std::fprintf(stderr, "train %s: resumed from %s at episode %lld\n", scheme_name(opt.scheme).c_str(),
-                   ckpt_path().c_str(), (long long)episode);
+                   run_file.path().c_str(), (long long)episode);
     Progress progress("train " + scheme_name(opt.scheme), opt.episodes);
     int64_t done_here = 0;
     while (episode < opt.episodes) {
       if (opt.stop_after_episodes >= 0 && done_here >= opt.stop_after_episodes) break;
-      const EpisodeRecord rec = run_episode();
+      const EpisodeOutcome out = loop->run_episode(episode);
+      const EpisodeRecord& rec = out.record;
       curve.push_back(rec);
+      result.collect_s += out.collect_s;
+      result.update_s += out.update_s;
+      result.collected_slots += rec.slots;
+      result.gradient_updates += out.gradient_updates;
       ++episode;
       ++done_here;
       if (episode % std::max<int64_t>(1, opt.checkpoint_every) == 0 || episode == opt.episodes) save_checkpoint();
@@ -378,8 +309,9 @@ struct HrMadrlTrainer::Impl {
     progress.finish();
     result.curve = curve;
     result.finished = episode >= opt.episodes;
-    if (d3qn || ppo) result.update_policy_path = update_path();
-    if (td3 || sac || ppo) result.gain_policy_path = gain_path();
+    if (result.finished) write_file_atomic(card_path_of(opt), rl_model_card(cfg, opt, curve, ""));
+    for (const PolicyOut& p : loop->policies())
+      (p.role == "update" ? result.update_policy_path : result.gain_policy_path) = policy_path(p.role);
     return result;
   }
 };
@@ -389,34 +321,6 @@ HrMadrlTrainer::HrMadrlTrainer(const Config& cfg, TrainerOptions options)
 HrMadrlTrainer::~HrMadrlTrainer() = default;
 TrainResult HrMadrlTrainer::run() { return impl_->run(); }
 
-EvalResult evaluate_policies(const Config& cfg, const UpdatePolicy& update, const GainPolicy& gain, double psnr_db,
-                             int episodes, uint64_t seed) {
-  auto env = make_rl_env(cfg);
-  env->set_update_policy(update.clone());
-  env->set_gain_policy(gain.clone());
-  EvalResult r;
-  std::vector<double> se;
-  double p95 = 0;
-  for (int e = 0; e < episodes; ++e) {
-    env->reset(Rng::stream(seed, "rl-eval", uint64_t(e)).next_u64(), psnr_db);
-    while (true) {
-      const SlotInfo info = env->step_auto();
-      if (info.terminated || info.truncated) break;
-    }
-    const EpisodeSummary s = env->summary();
-    r.dc += s.dc / episodes;
-    r.dc_after_warmup += s.dc_after_warmup / episodes;
-    se.push_back(s.error.mean);
-    p95 += s.error.p95 / episodes;
-  }
-  r.episodes = episodes;
-  double mean = 0, var = 0;
-  for (double x : se) mean += x / double(se.size());
-  for (double x : se) var += (x - mean) * (x - mean) / std::max<double>(1, double(se.size()) - 1);
-  r.se_mm = mean;
-  r.se_p95_mm = p95;
-  r.se_ci95_mm = 1.96 * std::sqrt(var / std::max<double>(1, double(se.size())));
-  return r;
-}
+std::string card_path_of(const TrainerOptions& opt) { return opt.out_dir + "/" + scheme_name(opt.scheme) + ".md"; }
 
 }  // namespace isc3

@@ -1,30 +1,30 @@
 #pragma once
-// The HR-MADRL trainer: paper Algorithm 3 for the proposed method and, with the same loop, the
-// learned baselines of SPEC §7:
+// The HR-MADRL trainer: paper Algorithm 3 for the proposed method and, with the same loops, the
+// learned baselines (docs/rl.md):
 //   hr-madrl  T by D3QN, F by TD3                case3  T always sends, F by TD3
 //   case5     T by D3QN, F fixed gain (15 s^-1)  case6  T by D3QN, F by SAC
 //   case7     T and F by PPO (on-policy: one episode is one rollout)
-//
-// One episode: a new env episode (seed from the master seed and the episode index; PSNR uniform in
-// the training range; a training trajectory segment), warm-up of T slots with a_i = 1, then ε-greedy
-// for T with exploration a ~ B(p_a) and Gaussian exploration noise for F. The joint transition
-// (S, A, R, S', d_o) goes into one replay buffer; after the episode, N_u updates with the delayed
-// actor/target schedule of Algorithm 3; then ε ← max(ε − ε_d, ε_min).
+// Two loops, one per family: the off-policy loop (agents/off_policy_loop.cpp: D3QN, TD3, SAC with one
+// joint replay buffer) and the on-policy loop (agents/on_policy_loop.cpp: PPO). This file drives
+// either: the episode count, the curve, the policy files and the checkpoint.
 //
 // Termination versus truncation when bootstrapping: the env flags the end of the trajectory segment
 // as `terminated`. The operator would go on moving, so by default that is a time limit (the last
 // transition has no observed S' and is not stored; the others bootstrap). `segment_end_is_terminal`
 // makes it a true terminal (d_o = 1: the paper's "end of an epoch"). Physics faults drop the slot.
 //
-// Checkpoints (out_dir/checkpoint.isc3nn, atomic) hold every network, target, Adam moment, the
-// replay buffer, every RNG state, ε, the noise variance, the counters and the curve so far; a run
-// killed at any moment resumes from the last checkpoint and ends exactly as an uninterrupted run.
-#include <functional>
+// Checkpoints (out_dir/checkpoint.isc3nn, atomic, agents/resumable_run.hpp) hold every network,
+// target, Adam moment, the replay buffer, every RNG state, ε, the noise variance, the counters and
+// the curve so far; a run killed at any moment resumes from the last checkpoint and ends exactly as
+// an uninterrupted run.
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "agents/replay_buffer.hpp"
+#include "agents/d3qn.hpp"
+#include "agents/ppo.hpp"
+#include "agents/sac.hpp"
+#include "agents/td3.hpp"
 #include "core/config.hpp"
 #include "envs/teleop_env.hpp"
 
@@ -37,15 +37,21 @@ std::string scheme_name(Scheme s);
 struct TrainerOptions {
   Scheme scheme = Scheme::HrMadrl;
   std::string out_dir;               // checkpoint, curve CSV, policy files
-  int64_t episodes = -1;             // <0: [agents] episodes
-  int64_t checkpoint_every = 10;     // episodes between checkpoints (and at the end)
-  double reward_scale = 0.01;        // rewards enter the TD targets times this (Q stays O(10))
-  bool huber_td = true;              // D3QN TD loss: Huber (δ = 1) or squared
-  bool segment_end_is_terminal = false;
+  int64_t episodes = -1;             // episodes in all (a resumed run counts the earlier ones); <0: [agents] episodes
+  int64_t checkpoint_every = 10;     // episodes between checkpoints (and one at the end)
+  double reward_scale = 0.01;        // rewards (mm²) enter the TD targets and advantages times this (Q stays O(10))
+  bool huber_td = true;              // D3QN TD loss: Huber (δ = 1, scaled-reward units) or squared
+  bool segment_end_is_terminal = false;  // the segment's end: d_o = 1 (true) or a time limit (false)
   bool resume = true;                // continue from out_dir/checkpoint.isc3nn if it exists
   int64_t stop_after_episodes = -1;  // >= 0: return after this many episodes of this process (tests)
-  bool progress = true;
+  bool progress = true;              // progress line on stderr
 };
+
+// The agents' options from the [agents] config keys (docs/rl.md).
+D3qnOptions d3qn_options(const Config& cfg, bool huber);
+Td3Options td3_options(const Config& cfg);
+SacOptions sac_options(const Config& cfg);
+PpoOptions ppo_options(const Config& cfg);
 
 // One row of the training curve (one episode).
 struct EpisodeRecord {
@@ -84,17 +90,16 @@ class HrMadrlTrainer {
   std::unique_ptr<Impl> impl_;
 };
 
+// The model card of a run (Markdown, no absolute paths): how it was trained, the config keys that
+// differ from the defaults, the end of the curve, and `evaluation` (a summary table) if not empty.
+// The trainer writes it to card_path_of(options) when the run finishes; the CLI rewrites it with the
+// evaluation.
+std::string rl_model_card(const Config& cfg, const TrainerOptions& opt, const std::vector<EpisodeRecord>& curve,
+                          const std::string& evaluation);
+std::string card_path_of(const TrainerOptions& opt);  // out_dir/<scheme>.md
+
 // The env for training and evaluation: the config's trajectory source, and learned SFE/SFR models
 // when env.sfe_model / env.sfr_model name files (agents/semantic_models.hpp).
 std::unique_ptr<TeleopEnv> make_rl_env(const Config& cfg);
-
-// Deterministic evaluation of a pair of policies over `episodes` episodes at one PSNR.
-struct EvalResult {
-  double dc = 0, dc_after_warmup = 0, se_mm = 0, se_p95_mm = 0;
-  double se_ci95_mm = 0;  // half-width of the 95 % interval of the per-episode mean S_e
-  int episodes = 0;
-};
-EvalResult evaluate_policies(const Config& cfg, const UpdatePolicy& update, const GainPolicy& gain, double psnr_db,
-                             int episodes, uint64_t seed);
 
 }  // namespace isc3

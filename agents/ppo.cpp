@@ -101,11 +101,6 @@ int Ppo::act_update(const Eigen::Vector3f& s, Rng& rng, float* logp, float* valu
   return a;
 }
 
-int Ppo::greedy_update(const Eigen::Vector3f& s) {
-  const auto& l = pi_u_.infer(s);
-  return l[1] > l[0] ? 1 : 0;
-}
-
 float Ppo::act_gain(const Eigen::Matrix<float, 5, 1>& s, Rng& rng, float* logp, float* value) {
   const double mu = mu_g_.infer(s)[0];
   const double ls = log_std();
@@ -115,8 +110,6 @@ float Ppo::act_gain(const Eigen::Matrix<float, 5, 1>& s, Rng& rng, float* logp, 
   if (value) *value = value_g_.infer(s)[0];
   return float(k);
 }
-
-float Ppo::mean_gain(const Eigen::Matrix<float, 5, 1>& s) { return mu_g_.infer(s)[0]; }
 
 PpoStats Ppo::update(const PpoRollout& ro, Rng& rng) {
   PpoStats st;
@@ -231,32 +224,6 @@ PpoStats Ppo::update(const PpoRollout& ro, Rng& rng) {
   }
   st.gain_log_std = log_std();
   return st;
-}
-
-void Ppo::save_into(nn::TensorFileWriter& out, const std::string& p) const {
-  pi_u_.params().save_into(out, p + "update_logits.");
-  value_u_.params().save_into(out, p + "update_value.");
-  mu_g_.params().save_into(out, p + "gain_mean.");
-  value_g_.params().save_into(out, p + "gain_value.");
-  log_std_.save_into(out, p);
-  pi_u_adam_.save_into(out, p + "update_logits_adam.");
-  value_u_adam_.save_into(out, p + "update_value_adam.");
-  mu_g_adam_.save_into(out, p + "gain_mean_adam.");
-  value_g_adam_.save_into(out, p + "gain_value_adam.");
-  log_std_adam_.save_into(out, p + "gain_log_std_adam.");
-}
-
-void Ppo::load_from(const nn::TensorFileReader& in, const std::string& p) {
-  pi_u_.params().load_from(in, p + "update_logits.");
-  value_u_.params().load_from(in, p + "update_value.");
-  mu_g_.params().load_from(in, p + "gain_mean.");
-  value_g_.params().load_from(in, p + "gain_value.");
-  log_std_.load_from(in, p);
-  pi_u_adam_.load_from(in, p + "update_logits_adam.");
-  value_u_adam_.load_from(in, p + "update_value_adam.");
-  mu_g_adam_.load_from(in, p + "gain_mean_adam.");
-  value_g_adam_.load_from(in, p + "gain_value_adam.");
-  log_std_adam_.load_from(in, p + "gain_log_std_adam.");
 }
 
 }  // namespace isc3

@@ -11,21 +11,23 @@
 #include <vector>
 
 #include "agents/replay_buffer.hpp"
+#include "agents/saved_parts.hpp"
 #include "core/nn/adam.hpp"
 #include "core/nn/mlp.hpp"
 
 namespace isc3 {
 
+// Config keys [agents] gamma and ppo_* (hr_madrl_trainer.hpp: ppo_options).
 struct PpoOptions {
-  double gamma = 0.99;
-  double gae_lambda = 0.95;
-  double clip = 0.2;
-  double lr = 3e-4;
-  int epochs = 4;
-  int minibatch = 300;
-  double entropy_coef = 0.0;
-  double max_grad_norm = 0.5;
-  double init_log_std = -0.5;
+  double gamma = 0.99;         // discount per slot
+  double gae_lambda = 0.95;    // GAE λ (0: one-step TD advantages, 1: Monte Carlo)
+  double clip = 0.2;           // ε of the clipped ratio ρ ∈ [1 − ε, 1 + ε]
+  double lr = 3e-4;            // Adam learning rate of all four networks and log σ
+  int epochs = 4;              // passes over each episode's rollout
+  int minibatch = 300;         // slots per gradient step (the last minibatch of a pass may be smaller)
+  double entropy_coef = 0.0;   // c_H, weight of the entropy bonus in the policy loss
+  double max_grad_norm = 0.5;  // global gradient-norm clip per network (0: none)
+  double init_log_std = -0.5;  // initial log σ of the gain agent's Gaussian, σ in k units (k ∈ [−1, 1])
 };
 
 // One episode of both agents' experience (index t = slot).
@@ -60,19 +62,30 @@ class Ppo {
   static double clipped_surrogate(const Mat& ratio, const Mat& adv, double clip, Mat* dloss_dratio);
 
   int act_update(const Eigen::Vector3f& s, Rng& rng, float* logp, float* value);
-  int greedy_update(const Eigen::Vector3f& s);
   float act_gain(const Eigen::Matrix<float, 5, 1>& s, Rng& rng, float* logp, float* value);
-  float mean_gain(const Eigen::Matrix<float, 5, 1>& s);
-  float value_update(const Eigen::Vector3f& s) { return value_u_.infer(s)[0]; }
-  float value_gain(const Eigen::Matrix<float, 5, 1>& s) { return value_g_.infer(s)[0]; }
   double log_std() const { return log_std_.values()[0]; }
 
   PpoStats update(const PpoRollout& r, Rng& rng);
 
-  nn::Mlp<float>& update_logits() { return pi_u_; }
-  nn::Mlp<float>& gain_mean() { return mu_g_; }
-  void save_into(nn::TensorFileWriter& out, const std::string& prefix) const;
-  void load_from(const nn::TensorFileReader& in, const std::string& prefix);
+  const nn::Mlp<float>& update_logits() const { return pi_u_; }
+  const nn::Mlp<float>& gain_mean() const { return mu_g_; }
+  // Every saved part (networks, log σ, Adam moments) by name: the one list that save and load walk.
+  // log σ is stored under the prefix itself (its tensor carries its own name).
+  template <class Self, class Visit>
+  static void visit_parts(Self& self, Visit&& visit) {
+    visit("update_logits.", self.pi_u_.params());
+    visit("update_value.", self.value_u_.params());
+    visit("gain_mean.", self.mu_g_.params());
+    visit("gain_value.", self.value_g_.params());
+    visit("", self.log_std_);
+    visit("update_logits_adam.", self.pi_u_adam_);
+    visit("update_value_adam.", self.value_u_adam_);
+    visit("gain_mean_adam.", self.mu_g_adam_);
+    visit("gain_value_adam.", self.value_g_adam_);
+    visit("gain_log_std_adam.", self.log_std_adam_);
+  }
+  void save_into(nn::TensorFileWriter& out, const std::string& prefix) const { save_parts(*this, out, prefix); }
+  void load_from(const nn::TensorFileReader& in, const std::string& prefix) { load_parts(*this, in, prefix); }
 
  private:
   PpoOptions options_;

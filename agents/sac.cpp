@@ -61,8 +61,6 @@ SacSample Sac::squash(const Mat& out, const Mat& eps) const {
   return s;
 }
 
-float Sac::act_deterministic(const Eigen::Matrix<float, 5, 1>& s) { return std::tanh(actor_.infer(s)[0]); }
-
 float Sac::act_sample(const Eigen::Matrix<float, 5, 1>& s, Rng& rng) {
   const auto& out = actor_.infer(s);
   Mat o(2, 1);
@@ -152,32 +150,6 @@ SacStats Sac::update(const Batch& b, Rng& rng) {
   nn::polyak_update(q1_t_.params(), q1_.params(), options_.polyak_rho);
   nn::polyak_update(q2_t_.params(), q2_.params(), options_.polyak_rho);
   return st;
-}
-
-void Sac::save_into(nn::TensorFileWriter& out, const std::string& p) const {
-  actor_.params().save_into(out, p + "actor.");
-  q1_.params().save_into(out, p + "q1.");
-  q2_.params().save_into(out, p + "q2.");
-  q1_t_.params().save_into(out, p + "q1_target.");
-  q2_t_.params().save_into(out, p + "q2_target.");
-  log_alpha_.save_into(out, p);
-  actor_adam_.save_into(out, p + "actor_adam.");
-  q1_adam_.save_into(out, p + "q1_adam.");
-  q2_adam_.save_into(out, p + "q2_adam.");
-  alpha_adam_.save_into(out, p + "alpha_adam.");
-}
-
-void Sac::load_from(const nn::TensorFileReader& in, const std::string& p) {
-  actor_.params().load_from(in, p + "actor.");
-  q1_.params().load_from(in, p + "q1.");
-  q2_.params().load_from(in, p + "q2.");
-  q1_t_.params().load_from(in, p + "q1_target.");
-  q2_t_.params().load_from(in, p + "q2_target.");
-  log_alpha_.load_from(in, p);
-  actor_adam_.load_from(in, p + "actor_adam.");
-  q1_adam_.load_from(in, p + "q1_adam.");
-  q2_adam_.load_from(in, p + "q2_adam.");
-  alpha_adam_.load_from(in, p + "alpha_adam.");
 }
 
 }  // namespace isc3

@@ -11,19 +11,21 @@
 #include <string>
 
 #include "agents/replay_buffer.hpp"
+#include "agents/saved_parts.hpp"
 #include "core/nn/adam.hpp"
 #include "core/nn/mlp.hpp"
 
 namespace isc3 {
 
+// Config keys [agents] gamma, lr, polyak_rho (hr_madrl_trainer.hpp: sac_options); the rest fixed.
 struct SacOptions {
-  double gamma = 0.99;
-  double lr = 1e-3;
-  double polyak_rho = 0.005;
-  double target_entropy = -1.0;
-  double init_alpha = 0.2;
-  double log_std_min = -5.0, log_std_max = 2.0;
-  double max_grad_norm = 10.0;
+  double gamma = 0.99;           // discount per slot
+  double lr = 1e-3;              // Adam learning rate of actor, critics and log α
+  double polyak_rho = 0.005;     // target update θ' ← ρθ + (1 − ρ)θ' after every critic step
+  double target_entropy = -1.0;  // H̄ in nats (−dim k)
+  double init_alpha = 0.2;       // initial temperature α
+  double log_std_min = -5.0, log_std_max = 2.0;  // range of log σ of the pre-squash Gaussian
+  double max_grad_norm = 10.0;   // global gradient-norm clip per network (0: none)
 };
 
 struct SacStats {
@@ -40,7 +42,6 @@ class Sac {
   using Mat = Eigen::MatrixXf;
   Sac(const SacOptions& options, Rng& init_rng);
 
-  float act_deterministic(const Eigen::Matrix<float, 5, 1>& s);
   float act_sample(const Eigen::Matrix<float, 5, 1>& s, Rng& rng);
   // Squashed-Gaussian sample and log-probability from actor outputs (2 x B) and noise ε (1 x B).
   SacSample squash(const Mat& actor_out, const Mat& eps) const;
@@ -52,8 +53,24 @@ class Sac {
   double log_alpha() const { return log_alpha_.values()[0]; }
 
   nn::Mlp<float>& actor() { return actor_; }
-  void save_into(nn::TensorFileWriter& out, const std::string& prefix) const;
-  void load_from(const nn::TensorFileReader& in, const std::string& prefix);
+  const nn::Mlp<float>& actor() const { return actor_; }
+  // Every saved part (networks, targets, log α, Adam moments) by name: the one list that save and
+  // load walk. log α is stored under the prefix itself (its tensor carries its own name).
+  template <class Self, class Visit>
+  static void visit_parts(Self& self, Visit&& visit) {
+    visit("actor.", self.actor_.params());
+    visit("q1.", self.q1_.params());
+    visit("q2.", self.q2_.params());
+    visit("q1_target.", self.q1_t_.params());
+    visit("q2_target.", self.q2_t_.params());
+    visit("", self.log_alpha_);
+    visit("actor_adam.", self.actor_adam_);
+    visit("q1_adam.", self.q1_adam_);
+    visit("q2_adam.", self.q2_adam_);
+    visit("alpha_adam.", self.alpha_adam_);
+  }
+  void save_into(nn::TensorFileWriter& out, const std::string& prefix) const { save_parts(*this, out, prefix); }
+  void load_from(const nn::TensorFileReader& in, const std::string& prefix) { load_parts(*this, in, prefix); }
 
  private:
   SacOptions options_;

@@ -94,28 +94,4 @@ void Td3::update_targets() {
   nn::polyak_update(q2_t_.params(), q2_.params(), options_.polyak_rho);
 }
 
-void Td3::save_into(nn::TensorFileWriter& out, const std::string& p) const {
-  actor_.params().save_into(out, p + "actor.");
-  q1_.params().save_into(out, p + "q1.");
-  q2_.params().save_into(out, p + "q2.");
-  actor_t_.params().save_into(out, p + "actor_target.");
-  q1_t_.params().save_into(out, p + "q1_target.");
-  q2_t_.params().save_into(out, p + "q2_target.");
-  actor_adam_.save_into(out, p + "actor_adam.");
-  q1_adam_.save_into(out, p + "q1_adam.");
-  q2_adam_.save_into(out, p + "q2_adam.");
-}
-
-void Td3::load_from(const nn::TensorFileReader& in, const std::string& p) {
-  actor_.params().load_from(in, p + "actor.");
-  q1_.params().load_from(in, p + "q1.");
-  q2_.params().load_from(in, p + "q2.");
-  actor_t_.params().load_from(in, p + "actor_target.");
-  q1_t_.params().load_from(in, p + "q1_target.");
-  q2_t_.params().load_from(in, p + "q2_target.");
-  actor_adam_.load_from(in, p + "actor_adam.");
-  q1_adam_.load_from(in, p + "q1_adam.");
-  q2_adam_.load_from(in, p + "q2_adam.");
-}
-
 }  // namespace isc3

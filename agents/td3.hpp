@@ -10,19 +10,21 @@
 #include <string>
 
 #include "agents/replay_buffer.hpp"
+#include "agents/saved_parts.hpp"
 #include "core/nn/adam.hpp"
 #include "core/nn/mlp.hpp"
 
 namespace isc3 {
 
+// Config keys [agents] gamma, lr, polyak_rho, td3_* (hr_madrl_trainer.hpp: td3_options).
 struct Td3Options {
-  double gamma = 0.99;
-  double lr = 1e-3;
-  double polyak_rho = 0.005;
-  double policy_noise_var = 0.2;  // σ_π²
-  double noise_clip = 0.1;        // ĉ
-  int policy_delay = 3;           // τ_d
-  double max_grad_norm = 10.0;
+  double gamma = 0.99;            // discount per slot
+  double lr = 1e-3;               // Adam learning rate of actor and critics
+  double polyak_rho = 0.005;      // target update θ' ← ρθ + (1 − ρ)θ'
+  double policy_noise_var = 0.2;  // σ_π², variance of the target smoothing noise (k units²)
+  double noise_clip = 0.1;        // ĉ, the smoothing noise is clipped to [−ĉ, ĉ] (k units)
+  int policy_delay = 3;           // τ_d, critic updates per actor and target update
+  double max_grad_norm = 10.0;    // global gradient-norm clip per network (0: none)
 };
 
 struct Td3Stats {
@@ -49,6 +51,7 @@ class Td3 {
   void update_targets();
 
   nn::Mlp<float>& actor() { return actor_; }
+  const nn::Mlp<float>& actor() const { return actor_; }
   nn::Mlp<float>& critic1() { return q1_; }
   nn::Mlp<float>& critic2() { return q2_; }
   nn::Mlp<float>& target_actor() { return actor_t_; }
@@ -56,8 +59,21 @@ class Td3 {
   nn::Mlp<float>& target_critic2() { return q2_t_; }
   const Td3Options& options() const { return options_; }
 
-  void save_into(nn::TensorFileWriter& out, const std::string& prefix) const;
-  void load_from(const nn::TensorFileReader& in, const std::string& prefix);
+  // Every saved part (networks, targets, Adam moments) by name: the one list that save and load walk.
+  template <class Self, class Visit>
+  static void visit_parts(Self& self, Visit&& visit) {
+    visit("actor.", self.actor_.params());
+    visit("q1.", self.q1_.params());
+    visit("q2.", self.q2_.params());
+    visit("actor_target.", self.actor_t_.params());
+    visit("q1_target.", self.q1_t_.params());
+    visit("q2_target.", self.q2_t_.params());
+    visit("actor_adam.", self.actor_adam_);
+    visit("q1_adam.", self.q1_adam_);
+    visit("q2_adam.", self.q2_adam_);
+  }
+  void save_into(nn::TensorFileWriter& out, const std::string& prefix) const { save_parts(*this, out, prefix); }
+  void load_from(const nn::TensorFileReader& in, const std::string& prefix) { load_parts(*this, in, prefix); }
 
  private:
   double actor_step(const Batch& b);

@@ -103,6 +103,15 @@ void visit(Config& c, V& v) {
   v.field("agents", "td3_policy_delay", a.td3_policy_delay, 1, 1000, "tau_d: critic updates per actor/target update");
   v.field("agents", "td3_expl_var", a.td3_expl_var, 0.0, 10.0, "exploration noise variance delta_a^2");
   v.field("agents", "td3_expl_decay", a.td3_expl_decay, 0.0, 1.0, "eta_a: exploration variance decay per episode");
+  v.field("agents", "d3qn_target_every", a.d3qn_target_every, 1, 1000, "D3QN target update every this many updates after an episode");
+  v.field("agents", "ppo_gae_lambda", a.ppo_gae_lambda, 0.0, 1.0, "Case 7 (PPO): GAE lambda");
+  v.field("agents", "ppo_clip", a.ppo_clip, 0.0, 1.0, "PPO clipped-objective epsilon");
+  v.field("agents", "ppo_lr", a.ppo_lr, 1e-7, 1.0, "PPO Adam learning rate (every PPO network)");
+  v.field("agents", "ppo_epochs", a.ppo_epochs, 1, 1000, "PPO passes over each episode's rollout");
+  v.field("agents", "ppo_minibatch", a.ppo_minibatch, 1, 1000000, "PPO minibatch (slots)");
+  v.field("agents", "ppo_entropy_coef", a.ppo_entropy_coef, 0.0, 10.0, "PPO entropy bonus c_H");
+  v.field("agents", "ppo_max_grad_norm", a.ppo_max_grad_norm, 0.0, 1000.0, "PPO gradient-norm clip (0: none)");
+  v.field("agents", "ppo_init_log_std", a.ppo_init_log_std, -10.0, 2.0, "PPO initial log sigma of the gain agent (k units)");
   v.field("agents", "episodes", a.episodes, 1, 100000000, "training episodes");
 
   auto& o = c.op;

@@ -114,6 +114,15 @@ struct AgentsConfig {
   int64_t td3_policy_delay = 3;
   double td3_expl_var = 0.2;
   double td3_expl_decay = 0.999;
+  int64_t d3qn_target_every = 3;     // D3QN target update when j mod this = 0, j = 1..N_u
+  double ppo_gae_lambda = 0.95;      // Case 7 (PPO): GAE λ
+  double ppo_clip = 0.2;             // clipped-objective ε
+  double ppo_lr = 3e-4;              // Adam learning rate of every PPO network
+  int64_t ppo_epochs = 4;            // passes over each rollout
+  int64_t ppo_minibatch = 300;       // slots per minibatch step
+  double ppo_entropy_coef = 0.0;     // c_H
+  double ppo_max_grad_norm = 0.5;    // gradient-norm clip
+  double ppo_init_log_std = -0.5;    // initial log σ of the gain agent's Gaussian
   int64_t episodes = 1400;  // ε reaches ε_min = 0.05 at episode 1357 with the paper's ε_d = 7e-4
 };
 

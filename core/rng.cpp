@@ -100,4 +100,20 @@ void Rng::set_state(const State& st) {
   if (has_spare_) std::memcpy(&spare_, &st[4], sizeof spare_);
 }
 
+Rng::Halves Rng::halves() const {
+  const State s = state();
+  Halves h{};
+  for (size_t k = 0; k < s.size(); ++k) {
+    h[2 * k] = double(uint32_t(s[k] & 0xffffffffu));
+    h[2 * k + 1] = double(uint32_t(s[k] >> 32));
+  }
+  return h;
+}
+
+void Rng::set_halves(const Halves& h) {
+  State s{};
+  for (size_t k = 0; k < s.size(); ++k) s[k] = uint64_t(h[2 * k]) | (uint64_t(h[2 * k + 1]) << 32);
+  set_state(s);
+}
+
 }  // namespace isc3

@@ -29,6 +29,11 @@ class Rng {
 
   State state() const;
   void set_state(const State& s);
+  // The state as 10 doubles, each an exact 32-bit half of a state word (low half first): how
+  // checkpoints, which store doubles, hold a stream (agents/resumable_run.hpp).
+  using Halves = std::array<double, 10>;
+  Halves halves() const;
+  void set_halves(const Halves& h);
 
   // For std::shuffle and friends.
   using result_type = uint64_t;

@@ -1,10 +1,10 @@
-#!/bin/sh
+#!/usr/bin/env bash
 # Reproduces assets/models/sfe_mine.isc3nn and assets/models/sfr_lstm.isc3nn (docs/si.md): the dataset,
 # both trainings (resumable: rerun after an interruption and each continues from its checkpoint), the
 # loss curves as CSV and PNG, and the SFR's evaluation table.
 #   scripts/train_si_models.sh [BUILD_DIR] [OUT_DIR]
 # BUILD_DIR defaults to build (the CLI at BUILD_DIR/bin/isc3); OUT_DIR to assets/models.
-set -eu
+set -euo pipefail  # a failed training fails the script (also through | tee)
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$here/build}
 out=${2:-$here/assets/models}

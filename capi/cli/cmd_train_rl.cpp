@@ -1,16 +1,16 @@
 // `isc3 train hr-madrl|case3|case5|case6|case7`: paper Algorithm 3 (agents/hr_madrl_trainer.hpp), then
-// a deterministic evaluation of the trained policies against Case 1 on held-out trajectories.
+// the evaluation harness (agents/evaluation.hpp) on the trained scheme, from the run's output directory
+// as models directory, and Case 1 on held-out trajectories.
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <string>
 
+#include "agents/evaluation.hpp"
 #include "agents/hr_madrl_trainer.hpp"
-#include "agents/policy_models.hpp"
 #include "capi/cli/commands.hpp"
-#include "core/error.hpp"
+#include "core/dataset.hpp"
 #include "core/fsutil.hpp"
-#include "envs/policies.hpp"
 
 namespace isc3::cli {
 
@@ -35,36 +35,33 @@ int train_rl(const Global& g, const TrainRlArgs& a) {
               r.update_s > 0 ? double(r.gradient_updates) / r.update_s : 0.0);
   std::printf("wrote %s/curve.csv%s%s%s%s\n", o.out_dir.c_str(), r.update_policy_path.empty() ? "" : ", ",
               r.update_policy_path.c_str(), r.gain_policy_path.empty() ? "" : ", ", r.gain_policy_path.c_str());
-  if (a.eval_episodes <= 0) return 0;
+  if (a.eval_episodes <= 0 || !r.finished) return 0;
 
-  // Evaluation on held-out trajectories: the trained pair and Case 1 (send every sample, fixed gain).
-  Config ecfg = cfg;
-  if (!a.eval_trajectories.empty()) ecfg.env.trajectories = a.eval_trajectories;
-  std::unique_ptr<UpdatePolicy> up = r.update_policy_path.empty() ? std::unique_ptr<UpdatePolicy>(new AlwaysSend)
-                                                                  : load_update_policy(r.update_policy_path, ecfg);
-  std::unique_ptr<GainPolicy> gp = r.gain_policy_path.empty()
-                                       ? std::unique_ptr<GainPolicy>(new FixedGain(ecfg.control.fixed_gain, ecfg.control.k_max))
-                                       : load_gain_policy(r.gain_policy_path, ecfg);
-  const AlwaysSend case1_update;
-  const FixedGain case1_gain(ecfg.control.fixed_gain, ecfg.control.k_max);
-  std::string csv = "scheme,psnr_db,dc,dc_after_warmup,se_mm,se_ci95_mm,se_p95_mm,episodes\n";
-  std::printf("evaluation on %s, %d episodes per PSNR, seed %llu\n", ecfg.env.trajectories.c_str(), a.eval_episodes,
-              (unsigned long long)cfg.seed);
-  std::printf("%-10s %8s %8s %10s %12s\n", "scheme", "PSNR dB", "DC", "S_e mm", "95% CI mm");
-  for (double psnr : a.eval_psnr) {
-    for (int which = 0; which < 2; ++which) {
-      const EvalResult e = which == 0 ? evaluate_policies(ecfg, *up, *gp, psnr, a.eval_episodes, cfg.seed + 1000)
-                                      : evaluate_policies(ecfg, case1_update, case1_gain, psnr, a.eval_episodes, cfg.seed + 1000);
-      const std::string name = which == 0 ? scheme_name(o.scheme) : "case1";
-      std::printf("%-10s %8.1f %8.3f %10.2f %12.2f\n", name.c_str(), psnr, e.dc, e.se_mm, e.se_ci95_mm);
-      char line[256];
-      std::snprintf(line, sizeof line, "%s,%.2f,%.5f,%.5f,%.4f,%.4f,%.4f,%d\n", name.c_str(), psnr, e.dc, e.dc_after_warmup,
-                    e.se_mm, e.se_ci95_mm, e.se_p95_mm, e.episodes);
-      csv += line;
-    }
+  // N episodes per PSNR: one per held-out trajectory file (the first N), more seeds when there are fewer.
+  const std::string source = a.eval_trajectories.empty() ? cfg.env.trajectories : a.eval_trajectories;
+  std::vector<std::string> files = source == "synthetic" ? std::vector<std::string>{} : expand_csv_paths({source});
+  if (files.empty()) {
+    std::printf("evaluation skipped: no trajectory files to evaluate on (give --eval-trajectories DIR)\n");
+    return 0;
   }
-  write_file_atomic(o.out_dir + "/eval.csv", csv);
-  std::printf("wrote %s/eval.csv\n", o.out_dir.c_str());
+  EvalRequest req;
+  req.cfg = cfg;
+  req.schemes = {scheme_name(o.scheme), "case1"};
+  req.psnr_db = a.eval_psnr;
+  if (files.size() > size_t(a.eval_episodes)) files.resize(size_t(a.eval_episodes));
+  req.trajectory_paths = files;
+  req.seeds = int((a.eval_episodes + int(files.size()) - 1) / int(files.size()));
+  req.models_dir = o.out_dir;
+  req.skip_unavailable = false;
+  std::printf("evaluation on %s: %zu trajectories x %d seeds per PSNR, seed %llu\n", source.c_str(), files.size(), req.seeds,
+              (unsigned long long)cfg.seed);
+  const EvalResult res = run_evaluation(req);
+  const std::vector<SummaryRow> summary = summarize(res.rows);
+  std::fputs(summary_table(summary).c_str(), stdout);
+  write_results_csv(o.out_dir + "/eval.csv", res.rows);
+  write_summary_csv(o.out_dir + "/eval.summary.csv", summary);
+  write_file_atomic(card_path_of(o), rl_model_card(cfg, o, r.curve, summary_table(summary)));
+  std::printf("wrote %s/eval.csv, %s/eval.summary.csv, %s\n", o.out_dir.c_str(), o.out_dir.c_str(), card_path_of(o).c_str());
   return 0;
 }
 

@@ -1,0 +1,210 @@
+// The off-policy loop of paper Algorithm 3: T by D3QN (or always sending, Case 3), F by TD3, SAC
+// (Case 6) or the fixed gain (Case 5), one joint replay buffer for both agents.
+//
+//   1  for each episode:
+//   2    δ_a² ← η_a δ_a²; reset the env (seed from (seed, episode), PSNR in the training range)
+//   3-17   per slot: a_i = 1 in warm-up, else ε-greedy (exploring with a ~ B(p_a)); k_i = clip(μ(s_i)
+//          + N(0, δ_a²)); store (S, A, R, S', d_o) when S' is complete
+//   18-25  N_u updates: sample B; D3QN step; TD3 (or SAC) critic step; when j mod τ_d = 0 the actor
+//          and the targets (D3QN's target on its own schedule, d3qn_target_every)
+//   26   ε ← max(ε − ε_d, ε_min)
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <optional>
+
+#include "agents/d3qn.hpp"
+#include "agents/replay_buffer.hpp"
+#include "agents/resumable_run.hpp"
+#include "agents/rl_loop.hpp"
+#include "agents/sac.hpp"
+#include "agents/td3.hpp"
+#include "core/rng.hpp"
+
+namespace isc3 {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+class OffPolicyLoop final : public RlLoop {
+ public:
+  OffPolicyLoop(const Config& cfg, const TrainerOptions& opt)
+      : cfg_(cfg),
+        a_(cfg_.agents),
+        opt_(opt),
+        scale_(obs_scale_of(cfg)),
+        replay_(cfg.agents.replay),
+        init_rng_(Rng::stream(cfg.seed, "rl-init")),
+        explore_rng_(Rng::stream(cfg.seed, "rl-explore")),
+        sample_rng_(Rng::stream(cfg.seed, "rl-replay")),
+        update_rng_(Rng::stream(cfg.seed, "rl-update")),
+        env_(make_rl_env(cfg)),
+        eps_(a_.eps_start),
+        noise_var_(a_.td3_expl_var) {
+    if (opt.scheme != Scheme::Case3) d3qn_.emplace(d3qn_options(cfg, opt.huber_td), init_rng_);
+    if (opt.scheme == Scheme::HrMadrl || opt.scheme == Scheme::Case3) td3_.emplace(td3_options(cfg), init_rng_);
+    if (opt.scheme == Scheme::Case6) sac_.emplace(sac_options(cfg), init_rng_);
+  }
+
+  EpisodeOutcome run_episode(int64_t episode) override {
+    EpisodeOutcome out;
+    const auto t0 = Clock::now();
+    const double eps = eps_;
+    noise_var_ *= a_.td3_expl_decay;  // line 2: δ_a² ← η_a δ_a² at each episode start
+    const long slots = collect(training_episode_seed(cfg_.seed, episode));
+    out.collect_s = seconds_since(t0);
+
+    const auto t1 = Clock::now();
+    double loss_u = 0, loss_g = 0;
+    const int n_u = update(&loss_u, &loss_g);
+    updates_ += n_u;
+    out.update_s = seconds_since(t1);
+    out.gradient_updates = n_u;
+    eps_ = std::max(eps_ - a_.eps_decay, a_.eps_min);  // line 26
+
+    EpisodeRecord& rec = out.record;
+    rec = record_of(env_->summary(), episode, slots);
+    rec.eps = eps;
+    rec.noise_var = td3_ ? noise_var_ : 0.0;
+    rec.loss_update = loss_u;
+    rec.loss_gain = loss_g;
+    rec.updates = updates_;
+    rec.wall_s = seconds_since(t0);
+    return out;
+  }
+
+  std::vector<PolicyOut> policies() const override {
+    std::vector<PolicyOut> p;
+    if (d3qn_) p.push_back({"update", PolicyKind::D3qnUpdate, &d3qn_->online()});
+    if (td3_) p.push_back({"gain", PolicyKind::Td3Gain, &td3_->actor()});
+    if (sac_) p.push_back({"gain", PolicyKind::SacGain, &sac_->actor()});
+    return p;
+  }
+
+  void save_into(nn::TensorFileWriter& out) const override {
+    put_values(out, "off_policy.schedule", {eps_, noise_var_, double(updates_)});
+    put_rng(out, "rng.init", init_rng_);
+    put_rng(out, "rng.explore", explore_rng_);
+    put_rng(out, "rng.replay", sample_rng_);
+    put_rng(out, "rng.update", update_rng_);
+    if (d3qn_) d3qn_->save_into(out, "d3qn.");
+    if (td3_) td3_->save_into(out, "td3.");
+    if (sac_) sac_->save_into(out, "sac.");
+    replay_.save_into(out, "replay.");
+  }
+
+  void load_from(const nn::TensorFileReader& in) override {
+    const std::vector<double> s = get_values(in, "off_policy.schedule", 3);
+    eps_ = s[0];
+    noise_var_ = s[1];
+    updates_ = int64_t(s[2]);
+    get_rng(in, "rng.init", init_rng_);
+    get_rng(in, "rng.explore", explore_rng_);
+    get_rng(in, "rng.replay", sample_rng_);
+    get_rng(in, "rng.update", update_rng_);
+    if (d3qn_) d3qn_->load_from(in, "d3qn.");
+    if (td3_) td3_->load_from(in, "td3.");
+    if (sac_) sac_->load_from(in, "sac.");
+    replay_.load_from(in, "replay.");
+  }
+
+ private:
+  // Lines 5-7: a_i = 1 in warm-up (and always in Case 3); otherwise ε-greedy exploring a ~ B(p_a).
+  int choose_update(const Eigen::Vector3f& su, bool warmup) {
+    if (warmup || !d3qn_) return 1;
+    if (explore_rng_.bernoulli(eps_)) return explore_rng_.bernoulli(a_.p_a) ? 1 : 0;
+    return d3qn_->greedy(su);
+  }
+
+  // Lines 8-9: k_i in [-1, 1]; TD3 with Gaussian exploration noise, SAC sampled, Case 5 fixed.
+  double choose_gain(const Eigen::Matrix<float, 5, 1>& sg) {
+    if (td3_) return std::clamp(double(td3_->act(sg)) + std::sqrt(noise_var_) * explore_rng_.normal(), -1.0, 1.0);
+    if (sac_) return sac_->act_sample(sg, explore_rng_);
+    return 2.0 * cfg_.control.fixed_gain / cfg_.control.k_max - 1.0;
+  }
+
+  // One env episode into the replay buffer; returns the slots played. A transition is stored when
+  // its S' = (ŝ_{i+1}, s_{i+1}) is complete, i.e. after the next slot's update phase. The segment's
+  // end is a time limit (the last slot, without S', is dropped) unless segment_end_is_terminal
+  // (stored with d_o = 1); a physics fault drops the slot.
+  long collect(uint64_t seed) {
+    Eigen::Vector3f su = normalise_update_obs(env_->reset(seed), scale_);
+    std::optional<Transition> pending;
+    long slots = 0;
+    while (true) {
+      const int a = choose_update(su, env_->tx_view().warmup);
+      const Eigen::Matrix<float, 5, 1> sg = normalise_gain_obs(env_->act_update(a), scale_);
+      if (pending) {
+        pending->sg_next = sg;
+        replay_.add(*pending);
+        pending.reset();
+      }
+      const double k = choose_gain(sg);
+      const SlotInfo info = env_->act_gain(k);
+      ++slots;
+      if (info.fault) break;
+      Transition t;
+      t.su = su;
+      t.sg = sg;
+      t.a = info.a;
+      t.k = float(k);
+      t.r_update = float(opt_.reward_scale * info.reward_update);
+      t.r_gain = float(opt_.reward_scale * info.reward_gain);
+      if (info.terminated || info.truncated) {
+        if (info.terminated && opt_.segment_end_is_terminal) {
+          t.done = true;
+          replay_.add(t);
+        }
+        break;
+      }
+      su = normalise_update_obs(env_->update_obs(), scale_);
+      t.su_next = su;
+      pending = t;
+    }
+    return slots;
+  }
+
+  // Lines 18-25: N_u updates once the buffer holds one batch; returns their count and mean losses.
+  int update(double* loss_u, double* loss_g) {
+    if (replay_.size() < a_.batch) return 0;
+    const int n_u = int(a_.updates_per_episode);
+    for (int j = 1; j <= n_u; ++j) {
+      replay_.sample(int(a_.batch), sample_rng_, batch_);
+      if (d3qn_) {
+        *loss_u += d3qn_->update(batch_);
+        if (Td3::delayed_update_due(j, int(a_.d3qn_target_every))) d3qn_->update_target();
+      }
+      if (td3_) *loss_g += td3_->update(batch_, j, update_rng_).critic_loss;
+      if (sac_) *loss_g += sac_->update(batch_, update_rng_).critic_loss;
+    }
+    if (n_u > 0) {
+      *loss_u /= n_u;
+      *loss_g /= n_u;
+    }
+    return n_u;
+  }
+
+  const Config cfg_;
+  const AgentsConfig& a_;
+  const TrainerOptions opt_;
+  const ObsScale scale_;
+  ReplayBuffer replay_;
+  Rng init_rng_, explore_rng_, sample_rng_, update_rng_;
+  std::unique_ptr<TeleopEnv> env_;
+  std::optional<D3qn> d3qn_;
+  std::optional<Td3> td3_;
+  std::optional<Sac> sac_;
+  double eps_, noise_var_;   // ε and δ_a² of the next episode
+  int64_t updates_ = 0;      // gradient updates so far
+  Batch batch_;
+};
+
+}  // namespace
+
+std::unique_ptr<RlLoop> make_off_policy_loop(const Config& cfg, const TrainerOptions& opt) {
+  return std::make_unique<OffPolicyLoop>(cfg, opt);
+}
+
+}  // namespace isc3

@@ -9,12 +9,12 @@
 #include <memory>
 #include <mutex>
 #include <sstream>
-#include <thread>
 
 #include "agents/schemes.hpp"
 #include "core/error.hpp"
 #include "core/fsutil.hpp"
 #include "core/rng.hpp"
+#include "core/thread_pool.hpp"
 #include "envs/teleop_env.hpp"
 
 namespace isc3 {
@@ -128,64 +128,58 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
   for (size_t i = offset; i < all.size(); i += stride) mine.push_back(i);
   std::vector<EvalRow> rows(mine.size());
   std::vector<std::string> errors(mine.size());
-  std::atomic<size_t> next{0};
   std::atomic<int64_t> done{0};
   std::mutex progress_mutex;
   auto shared_source = std::make_shared<const TrajectorySource>(req.cfg, "synthetic");
 
-  auto worker = [&] {
-    for (;;) {
-      const size_t k = next.fetch_add(1);
-      if (k >= mine.size()) return;
-      const EvalTask& t = all[mine[k]];
-      const SchemeBuild& b = *builds[t.scheme];
-      EvalRow& row = rows[k];
-      try {
-        const uint64_t seed = req.cfg.seed + t.seed;
-        const uint64_t env_seed = episode_seed(seed, names[t.trajectory]);
-        const double psnr = req.psnr_db[t.psnr];
-        TeleopEnv env(b.cfg, shared_source);
-        b.install(env);
-        // The noise-free bound: a PSNR so high that the channel adds nothing (sensing noise stays).
-        env.reset(env_seed, b.noise_free ? 300.0 : psnr, segment_of(trajs[t.trajectory], slots, env_seed));
-        const bool trace = !req.trace_dir.empty() && t.seed == 0 && t.trajectory == 0 && std::abs(psnr - req.trace_psnr_db) < 1e-9;
-        std::vector<SlotInfo> trace_slots;
-        SlotInfo info;
-        do {
-          info = env.step_auto();
-          if (trace) trace_slots.push_back(info);
-        } while (!info.terminated && !info.truncated);
-        const EpisodeSummary s = env.summary();
-        row.scheme = b.name;
-        row.psnr_db = psnr;
-        row.seed = seed;
-        row.trajectory = names[t.trajectory];
-        row.slots = s.slots;
-        row.dc = s.dc;
-        row.dc_after_warmup = s.dc_after_warmup;
-        row.se_mm = s.error.mean;
-        row.p95_mm = s.error.p95;
-        row.max_mm = s.error.max;
-        row.fault = info.fault;
-        if (trace)
-          write_trace(req.trace_dir + "/" + safe_name(b.name) + "_" + psnr_text(psnr) + "dB.csv", trace_slots);
-      } catch (const std::exception& e) {
-        errors[k] = b.name + " at " + psnr_text(req.psnr_db[t.psnr]) + " dB on " + names[t.trajectory] + ": " + e.what();
-      }
-      const int64_t d = ++done;
-      if (progress) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        progress(d, int64_t(mine.size()));
-      }
+  // One task; errors are kept per task (the pool's items must not throw).
+  auto run_task = [&](size_t k) {
+    const EvalTask& t = all[mine[k]];
+    const SchemeBuild& b = *builds[t.scheme];
+    EvalRow& row = rows[k];
+    try {
+      const uint64_t seed = req.cfg.seed + t.seed;
+      const uint64_t env_seed = episode_seed(seed, names[t.trajectory]);
+      const double psnr = req.psnr_db[t.psnr];
+      TeleopEnv env(b.cfg, shared_source);
+      b.install(env);
+      // The noise-free bound: a PSNR so high that the channel adds nothing (sensing noise stays).
+      env.reset(env_seed, b.noise_free ? 300.0 : psnr, segment_of(trajs[t.trajectory], slots, env_seed));
+      const bool trace = !req.trace_dir.empty() && t.seed == 0 && t.trajectory == 0 && std::abs(psnr - req.trace_psnr_db) < 1e-9;
+      std::vector<SlotInfo> trace_slots;
+      SlotInfo info;
+      do {
+        info = env.step_auto();
+        if (trace) trace_slots.push_back(info);
+      } while (!info.terminated && !info.truncated);
+      const EpisodeSummary s = env.summary();
+      row.scheme = b.name;
+      row.psnr_db = psnr;
+      row.seed = seed;
+      row.trajectory = names[t.trajectory];
+      row.slots = s.slots;
+      row.dc = s.dc;
+      row.dc_after_warmup = s.dc_after_warmup;
+      row.se_mm = s.error.mean;
+      row.p95_mm = s.error.p95;
+      row.max_mm = s.error.max;
+      row.fault = info.fault;
+      if (trace)
+        write_trace(req.trace_dir + "/" + safe_name(b.name) + "_" + psnr_text(psnr) + "dB.csv", trace_slots);
+    } catch (const std::exception& e) {
+      errors[k] = b.name + " at " + psnr_text(req.psnr_db[t.psnr]) + " dB on " + names[t.trajectory] + ": " + e.what();
+    }
+    const int64_t d = ++done;
+    if (progress) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      progress(d, int64_t(mine.size()));
     }
   };
-  const int n_threads = std::clamp(req.threads, 1, 64);
-  if (n_threads == 1) {
-    worker();
-  } else {
-    std::vector<std::thread> pool;
-    for (int i = 0; i < n_threads; ++i) pool.emplace_back(worker);
-    for (auto& th : pool) th.join();
+  ThreadPool pool(std::clamp(req.threads, 1, 64));
+  constexpr size_t kChunk = 65536;  // the pool runs up to 131071 items per job
+  for (size_t first = 0; first < mine.size(); first += kChunk) {
+    auto item = [&](int i) { run_task(first + size_t(i)); };
+    pool.run(int(std::min(kChunk, mine.size() - first)), item);
   }
   for (const auto& e : errors)
     if (!e.empty()) throw Error("eval: " + e);

@@ -1,5 +1,7 @@
 #include "agents/hr_madrl_trainer.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>

@@ -24,7 +24,7 @@ struct PpoOptions {
   double clip = 0.2;           // ε of the clipped ratio ρ ∈ [1 − ε, 1 + ε]
   double lr = 3e-4;            // Adam learning rate of all four networks and log σ
   int epochs = 4;              // passes over each episode's rollout
-  int minibatch = 300;         // slots per gradient step (the last minibatch of a pass may be smaller)
+  int minibatch = 300;         // slots per gradient step; a pass takes floor(n / minibatch) of them
   double entropy_coef = 0.0;   // c_H, weight of the entropy bonus in the policy loss
   double max_grad_norm = 0.5;  // global gradient-norm clip per network (0: none)
   double init_log_std = -0.5;  // initial log σ of the gain agent's Gaussian, σ in k units (k ∈ [−1, 1])

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <numeric>
 
+#include "agents/resumable_run.hpp"
 #include "core/error.hpp"
 #include "core/nn/tensor_file.hpp"
 #include "core/progress.hpp"
@@ -155,7 +156,7 @@ void save_sfe_model(const std::string& path, const Mine& mine, const SfeModel& m
   nn::TensorFileWriter out(std::string(kSfeKind) + " " + mine.net().description() +
                            " scale_mm=" + std::to_string(meta.velocity_scale_mm));
   mine.net().params().save_into(out, "net.");
-  save_values(out, "meta", {double(meta.dim), meta.velocity_scale_mm, meta.log_norm, double(meta.max_lag_slots)});
+  put_values(out, "meta", {double(meta.dim), meta.velocity_scale_mm, meta.log_norm, double(meta.max_lag_slots)});
   out.write(path);
 }
 
@@ -163,7 +164,7 @@ std::unique_ptr<MineExtractor> load_mine_extractor(const std::string& path) {
   const nn::TensorFileReader in(path);
   if (in.description().rfind(kSfeKind, 0) != 0)
     throw Error(path + ": not an SFE (MINE) model file (it holds: " + in.description() + ")");
-  const std::vector<double> meta = load_values(in, "meta", 4);
+  const std::vector<double> meta = get_values(in, "meta", 4);
   if (meta[0] != 3) throw Error(path + ": SFE model for " + std::to_string(meta[0]) + "-d features, expected 3");
   if (!(meta[1] > 0) || !std::isfinite(meta[2])) throw Error(path + ": SFE model has a bad scale or normaliser");
   Rng unused(0);
@@ -196,36 +197,31 @@ SfeTrainResult train_sfe(const Config& cfg, const SfeTrainOptions& opt) {
   LossLog log{{"step", "dv_bound_nats", "ema_e"}, {}};
 
   // A checkpoint fits this run when the settings that shape the result are the same.
-  const std::vector<double> fingerprint{double(opt.seed), double(batch), c.lr, c.ema_gamma, c.velocity_scale_mm,
-                                        double(max_lag), double(total_steps)};
-  const std::string ckpt = checkpoint_path(opt.model_path);
+  const ResumableRun run(checkpoint_path(opt.model_path), "isc3 sfe checkpoint",
+                         {{"seed", double(opt.seed)}, {"sfe.batch", double(batch)}, {"sfe.lr", c.lr},
+                          {"sfe.ema_gamma", c.ema_gamma}, {"sfe.velocity_scale_mm", c.velocity_scale_mm},
+                          {"sfe.max_lag_slots", double(max_lag)}, {"steps", double(total_steps)}});
   int64_t step = 0;
   SfeTrainResult res;
-  if (opt.resume && std::filesystem::exists(ckpt)) {
-    const nn::TensorFileReader in(ckpt);
-    const auto fp = load_values(in, "fingerprint", int(fingerprint.size()));
-    if (fp != fingerprint)
-      throw Error(ckpt + ": checkpoint of a run with other settings (seed, batch, lr, gamma, scale, lag, steps); "
-                  "delete it or use the same settings");
-    mine.net().params().load_from(in, "net.");
-    mine.adam().load_from(in, "adam.");
-    const auto counters = load_values(in, "counters", 2);
+  if (const auto in = run.open(opt.resume)) {
+    mine.net().params().load_from(*in, "net.");
+    mine.adam().load_from(*in, "adam.");
+    const auto counters = get_values(*in, "counters", 2);
     step = int64_t(counters[0]);
     mine.set_ema(counters[1]);
-    load_rng(in, "data_rng", data_rng);
-    log.load_from(in);
+    get_rng(*in, "data_rng", data_rng);
+    log.load_from(*in);
     res.resumed_from = step;
-    if (!opt.quiet) std::fprintf(stderr, "train sfe: resumed from %s at step %lld\n", ckpt.c_str(), (long long)step);
+    if (!opt.quiet) std::fprintf(stderr, "train sfe: resumed from %s at step %lld\n", run.path().c_str(), (long long)step);
   }
   auto write_checkpoint = [&] {
-    nn::TensorFileWriter out("isc3 sfe checkpoint");
-    save_values(out, "fingerprint", fingerprint);
-    mine.net().params().save_into(out, "net.");
-    mine.adam().save_into(out, "adam.");
-    save_values(out, "counters", {double(step), mine.ema()});
-    save_rng(out, "data_rng", data_rng);
-    log.save_into(out);
-    out.write(ckpt);
+    run.write([&](nn::TensorFileWriter& out) {
+      mine.net().params().save_into(out, "net.");
+      mine.adam().save_into(out, "adam.");
+      put_values(out, "counters", {double(step), mine.ema()});
+      put_rng(out, "data_rng", data_rng);
+      log.save_into(out);
+    });
     log.write_csv(loss_csv_path(opt.model_path));
   };
 
@@ -272,8 +268,7 @@ SfeTrainResult train_sfe(const Config& cfg, const SfeTrainOptions& opt) {
   }
   save_sfe_model(opt.model_path, mine, {3, c.velocity_scale_mm, res.log_norm, max_lag});
   log.write_csv(loss_csv_path(opt.model_path));
-  std::error_code ec;
-  std::filesystem::remove(ckpt, ec);
+  run.remove();
   res.finished = true;
   res.steps_done = step;
   res.pairs_per_s = run_steps > 0 ? double(run_steps) * batch / loop_s : 0;

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "agents/resumable_run.hpp"
 #include "core/error.hpp"
 #include "core/nn/adam.hpp"
 #include "core/nn/loss.hpp"
@@ -58,7 +59,7 @@ void SfrModel::save(const std::string& path) const {
                            " input_scale_mm=" + std::to_string(shape_.input_scale_mm) +
                            " input=asinh(v/input_scale) output=v/output_scale");
   net_.params().save_into(out, "net.");
-  save_values(out, "meta", {double(shape_.history), double(shape_.horizon), double(shape_.layers), double(shape_.hidden), scale_,
+  put_values(out, "meta", {double(shape_.history), double(shape_.horizon), double(shape_.layers), double(shape_.hidden), scale_,
                             shape_.input_scale_mm});
   out.write(path);
 }
@@ -67,7 +68,7 @@ SfrModel SfrModel::load(const std::string& path) {
   const nn::TensorFileReader in(path);
   if (in.description().rfind(kSfrKind, 0) != 0)
     throw Error(path + ": not an SFR (LSTM) model file (it holds: " + in.description() + ")");
-  const auto m = load_values(in, "meta", 6);
+  const auto m = get_values(in, "meta", 6);
   for (int k = 0; k < 4; ++k)
     if (!(m[size_t(k)] >= 1 && m[size_t(k)] <= 100000))
       throw Error(path + ": SFR model has a bad shape value " + std::to_string(m[size_t(k)]) + " in 'meta'");
@@ -567,39 +568,38 @@ SfrTrainResult train_sfr(const Config& cfg, const SfrTrainOptions& opt) {
   auto val_mse = [&] { return double(weighted_mse(model.net().forward(val_x, 128), val_y, val_w, nullptr)); };
 
   LossLog log{{"step", "train_mse", "val_mse"}, {}};
-  const std::vector<double> fingerprint{double(opt.seed), double(batch), c.lr, c.velocity_scale_mm, double(shape.history),
-                                        double(shape.horizon), double(shape.layers), double(shape.hidden), shape.input_scale_mm,
-                                        double(long_window), lo, hi, double(total_steps), c.anchor_weight_mm,
-                                        c.closed_loop_fraction, double(std::hash<std::string>{}(opt.init_model) % 1000003)};
-  const std::string ckpt = checkpoint_path(opt.model_path);
+  const ResumableRun run(
+      checkpoint_path(opt.model_path), "isc3 sfr checkpoint",
+      {{"seed", double(opt.seed)}, {"sfr.batch", double(batch)}, {"sfr.lr", c.lr}, {"sfr.velocity_scale_mm", c.velocity_scale_mm},
+       {"sfr.history", double(shape.history)}, {"sfr.horizon", double(shape.horizon)}, {"sfr.layers", double(shape.layers)},
+       {"sfr.hidden", double(shape.hidden)}, {"sfr.input_scale_mm", shape.input_scale_mm},
+       {"sfr.long_window_slots", double(long_window)}, {"channel.train_psnr_lo_db", lo}, {"channel.train_psnr_hi_db", hi},
+       {"steps", double(total_steps)}, {"sfr.anchor_weight_mm", c.anchor_weight_mm},
+       {"sfr.closed_loop_fraction", c.closed_loop_fraction},
+       {"init model (name hash)", double(std::hash<std::string>{}(opt.init_model) % 1000003)}});
   int64_t step = 0;
   double acc_sum = 0, acc_n = 0;
   SfrTrainResult res;
-  if (opt.resume && std::filesystem::exists(ckpt)) {
-    const nn::TensorFileReader in(ckpt);
-    if (load_values(in, "fingerprint", int(fingerprint.size())) != fingerprint)
-      throw Error(ckpt + ": checkpoint of a run with other settings (seed, batch, lr, shape, PSNR range, steps); "
-                  "delete it or use the same settings");
-    model.net().params().load_from(in, "net.");
-    adam.load_from(in, "adam.");
-    const auto counters = load_values(in, "counters", 3);
+  if (const auto in = run.open(opt.resume)) {
+    model.net().params().load_from(*in, "net.");
+    adam.load_from(*in, "adam.");
+    const auto counters = get_values(*in, "counters", 3);
     step = int64_t(counters[0]);
     acc_sum = counters[1];
     acc_n = counters[2];
-    load_rng(in, "data_rng", data_rng);
-    log.load_from(in);
+    get_rng(*in, "data_rng", data_rng);
+    log.load_from(*in);
     res.resumed_from = step;
-    std::fprintf(stderr, "train sfr: resumed from %s at step %lld\n", ckpt.c_str(), (long long)step);
+    std::fprintf(stderr, "train sfr: resumed from %s at step %lld\n", run.path().c_str(), (long long)step);
   }
   auto write_checkpoint = [&] {
-    nn::TensorFileWriter out("isc3 sfr checkpoint");
-    save_values(out, "fingerprint", fingerprint);
-    model.net().params().save_into(out, "net.");
-    adam.save_into(out, "adam.");
-    save_values(out, "counters", {double(step), acc_sum, acc_n});
-    save_rng(out, "data_rng", data_rng);
-    log.save_into(out);
-    out.write(ckpt);
+    run.write([&](nn::TensorFileWriter& out) {
+      model.net().params().save_into(out, "net.");
+      adam.save_into(out, "adam.");
+      put_values(out, "counters", {double(step), acc_sum, acc_n});
+      put_rng(out, "data_rng", data_rng);
+      log.save_into(out);
+    });
     log.write_csv(loss_csv_path(opt.model_path));
   };
 
@@ -641,8 +641,7 @@ SfrTrainResult train_sfr(const Config& cfg, const SfrTrainOptions& opt) {
   progress.finish();
   model.save(opt.model_path);
   log.write_csv(loss_csv_path(opt.model_path));
-  std::error_code ec;
-  std::filesystem::remove(ckpt, ec);
+  run.remove();
   res.finished = true;
   res.steps_done = step;
   res.sequences_per_s = res.train_seconds > 0 ? double(run_sequences) / res.train_seconds : 0;

@@ -108,7 +108,7 @@ void visit(Config& c, V& v) {
   v.field("agents", "ppo_clip", a.ppo_clip, 0.0, 1.0, "PPO clipped-objective epsilon");
   v.field("agents", "ppo_lr", a.ppo_lr, 1e-7, 1.0, "PPO Adam learning rate (every PPO network)");
   v.field("agents", "ppo_epochs", a.ppo_epochs, 1, 1000, "PPO passes over each episode's rollout");
-  v.field("agents", "ppo_minibatch", a.ppo_minibatch, 1, 1000000, "PPO minibatch (slots)");
+  v.field("agents", "ppo_minibatch", a.ppo_minibatch, 1, 1000000, "PPO minibatch (slots); a pass over a rollout of n slots takes floor(n / this)");
   v.field("agents", "ppo_entropy_coef", a.ppo_entropy_coef, 0.0, 10.0, "PPO entropy bonus c_H");
   v.field("agents", "ppo_max_grad_norm", a.ppo_max_grad_norm, 0.0, 1000.0, "PPO gradient-norm clip (0: none)");
   v.field("agents", "ppo_init_log_std", a.ppo_init_log_std, -10.0, 2.0, "PPO initial log sigma of the gain agent (k units)");

@@ -85,3 +85,22 @@ TEST(Rng, StateRestoresExactly) {
   for (int i = 0; i < 10; ++i) b.push_back(q.normal());
   EXPECT_EQ(a, b);
 }
+
+// The checkpoint form: 10 doubles, each an exact 32-bit half, with and without a cached normal.
+TEST(Rng, HalvesRestoreExactly) {
+  for (bool spare : {false, true}) {
+    Rng r(12);
+    r.next_u64();
+    if (spare) r.normal();
+    const Rng::Halves h = r.halves();
+    for (double v : h) {
+      EXPECT_EQ(v, std::floor(v));
+      EXPECT_GE(v, 0.0);
+      EXPECT_LT(v, 4294967296.0);
+    }
+    Rng q(0);
+    q.set_halves(h);
+    EXPECT_EQ(q.state(), r.state());
+    for (int i = 0; i < 5; ++i) EXPECT_EQ(q.normal(), r.normal());
+  }
+}

@@ -8,6 +8,7 @@
 #include "agents/d3qn.hpp"
 #include "agents/hr_madrl_trainer.hpp"
 #include "agents/policy_models.hpp"
+#include "agents/resumable_run.hpp"
 #include "agents/td3.hpp"
 #include "core/error.hpp"
 #include "core/nn/tensor_file.hpp"
@@ -210,4 +211,88 @@ TEST(Trainer, RefusesACheckpointOfAnotherRun) {
     EXPECT_NE(std::string(e.what()).find("seed 42"), std::string::npos) << e.what();
   }
   fs::remove_all(base);
+}
+
+// The D3QN target schedule is its own key: it changes T's updates and leaves F's (TD3) alone within
+// the first episode's updates; TD3's policy delay does the reverse. Hard target copies (ρ = 1) and
+// the squared TD loss, so that a target update shows in the online network after the next Adam steps
+// (with ρ = 0.005 the difference after 4 updates is below float resolution, and the Huber gradient
+// of the first episode's large TD errors is their sign, whatever the target).
+TEST(Trainer, D3qnTargetScheduleHasItsOwnKey) {
+  const fs::path base = fs::temp_directory_path() / "isc3_test_rl_target_key";
+  fs::remove_all(base);
+  auto train = [&](const std::string& name, int64_t d3qn_every, int64_t td3_delay) {
+    Config cfg = small_config();
+    cfg.agents.episodes = 1;
+    cfg.agents.polyak_rho = 1.0;
+    cfg.agents.d3qn_target_every = d3qn_every;
+    cfg.agents.td3_policy_delay = td3_delay;
+    TrainerOptions o;
+    o.out_dir = (base / name).string();
+    o.progress = false;
+    o.huber_td = false;
+    const TrainResult r = HrMadrlTrainer(cfg, o).run();
+    EXPECT_EQ(r.gradient_updates, 4);
+    return std::make_pair(slurp(r.update_policy_path), slurp(r.gain_policy_path));
+  };
+  const auto ref = train("ref", 3, 3);
+  const auto d3qn_1 = train("d3qn1", 1, 3);
+  const auto td3_1 = train("td3_1", 3, 1);
+  // Compared as booleans: a failure prints no policy file.
+  EXPECT_TRUE(ref.first != d3qn_1.first);
+  EXPECT_TRUE(ref.second == d3qn_1.second);
+  EXPECT_TRUE(ref.first == td3_1.first);
+  EXPECT_TRUE(ref.second != td3_1.second);
+  fs::remove_all(base);
+}
+
+// PPO's settings come from [agents] ppo_*: 120 rollout slots (140 minus 20 of warm-up) in minibatches
+// of 40 over 2 epochs are 6 gradient steps per episode.
+TEST(Trainer, PpoSettingsComeFromTheConfig) {
+  Config cfg = small_config();
+  cfg.agents.episodes = 2;
+  cfg.agents.ppo_minibatch = 40;
+  cfg.agents.ppo_epochs = 2;
+  const fs::path base = fs::temp_directory_path() / "isc3_test_rl_ppo_keys";
+  fs::remove_all(base);
+  TrainerOptions o;
+  o.scheme = Scheme::Case7;
+  o.out_dir = base.string();
+  o.progress = false;
+  const TrainResult r = HrMadrlTrainer(cfg, o).run();
+  EXPECT_EQ(r.gradient_updates, 2 * 6);
+  EXPECT_EQ(r.curve.back().updates, 12);
+  fs::remove_all(base);
+}
+
+TEST(ResumableRun, RefusesAnotherKindOrOtherSettings) {
+  const fs::path dir = fs::temp_directory_path() / "isc3_test_resumable_run";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string path = (dir / "run.ckpt").string();
+  Rng rng(5);
+  rng.normal();  // a cached spare rides along
+  const ResumableRun run(path, "test run", {{"seed", 5}, {"lr", 1e-3}});
+  EXPECT_EQ(run.open(true), nullptr) << "no checkpoint yet";
+  run.write([&](nn::TensorFileWriter& out) {
+    put_values(out, "counters", {7, 0.25});
+    put_rng(out, "rng", rng);
+  });
+  EXPECT_EQ(run.open(false), nullptr) << "resume off";
+  const auto in = run.open(true);
+  ASSERT_NE(in, nullptr);
+  EXPECT_EQ(get_values(*in, "counters", 2), (std::vector<double>{7, 0.25}));
+  Rng back(0);
+  get_rng(*in, "rng", back);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(back.normal(), rng.normal());
+  try {
+    ResumableRun(path, "test run", {{"seed", 5}, {"lr", 2e-3}}).open(true);
+    FAIL() << "a checkpoint of other settings was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("lr 0.001 (this run: 0.002)"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ResumableRun(path, "other run", {{"seed", 5}, {"lr", 1e-3}}).open(true), Error);
+  run.remove();
+  EXPECT_FALSE(fs::exists(path));
+  fs::remove_all(dir);
 }

@@ -1,13 +1,14 @@
 // The off-policy loop of paper Algorithm 3: T by D3QN (or always sending, Case 3), F by TD3, SAC
 // (Case 6) or the fixed gain (Case 5), one joint replay buffer for both agents.
 //
-//   1  for each episode:
-//   2    δ_a² ← η_a δ_a²; reset the env (seed from (seed, episode), PSNR in the training range)
-//   3-17   per slot: a_i = 1 in warm-up, else ε-greedy (exploring with a ~ B(p_a)); k_i = clip(μ(s_i)
-//          + N(0, δ_a²)); store (S, A, R, S', d_o) when S' is complete
-//   18-25  N_u updates: sample B; D3QN step; TD3 (or SAC) critic step; when j mod τ_d = 0 the actor
-//          and the targets (D3QN's target on its own schedule, d3qn_target_every)
-//   26   ε ← max(ε − ε_d, ε_min)
+//   1      for each episode:
+//   2        δ_a² ← η_a δ_a²; reset the env (seed from (seed, episode), PSNR in the training range)
+//   3-17     per slot: a_i = 1 in warm-up, else ε-greedy (exploring with a ~ B(p_a)); k_i = clip(μ(s_i)
+//            + N(0, δ_a²)); store (S, A, R, S', d_o) when S' is complete
+//   18-25    N_u updates: sample B; D3QN step; TD3 (or SAC) critic step; when j mod τ_d = 0 TD3's
+//            actor and targets; D3QN's target when j mod d3qn_target_every = 0 (line 23 moves it
+//            with TD3's: the default d3qn_target_every = τ_d = 3)
+//   26       ε ← max(ε − ε_d, ε_min)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -111,14 +112,15 @@ class OffPolicyLoop final : public RlLoop {
   }
 
  private:
-  // Lines 5-7: a_i = 1 in warm-up (and always in Case 3); otherwise ε-greedy exploring a ~ B(p_a).
+  // Lines 4-13: a_i = 1 in warm-up (and always in Case 3); otherwise ε-greedy exploring a ~ B(p_a).
   int choose_update(const Eigen::Vector3f& su, bool warmup) {
     if (warmup || !d3qn_) return 1;
     if (explore_rng_.bernoulli(eps_)) return explore_rng_.bernoulli(a_.p_a) ? 1 : 0;
     return d3qn_->greedy(su);
   }
 
-  // Lines 8-9: k_i in [-1, 1]; TD3 with Gaussian exploration noise, SAC sampled, Case 5 fixed.
+  // F's action k_i in [-1, 1] (part of A in line 15): TD3 with Gaussian exploration noise of variance
+  // δ_a², SAC sampled, Case 5 the fixed gain.
   double choose_gain(const Eigen::Matrix<float, 5, 1>& sg) {
     if (td3_) return std::clamp(double(td3_->act(sg)) + std::sqrt(noise_var_) * explore_rng_.normal(), -1.0, 1.0);
     if (sac_) return sac_->act_sample(sg, explore_rng_);

@@ -296,3 +296,25 @@ TEST(ResumableRun, RefusesAnotherKindOrOtherSettings) {
   EXPECT_FALSE(fs::exists(path));
   fs::remove_all(dir);
 }
+
+// A model card names the changed config keys and carries no absolute path of the machine.
+TEST(Trainer, ModelCardHasNoAbsolutePaths) {
+  Config cfg = small_config();
+  cfg.env.sfe_model = "/nonexistent/models/sfe_mine.isc3nn";
+  cfg.env.trajectories = (fs::current_path() / "data" / "train").string();
+  TrainerOptions o;
+  o.scheme = Scheme::Case5;
+  EpisodeRecord last;
+  last.updates = 40;
+  const std::string card = rl_model_card(cfg, o, {last}, "scheme PSNR\ncase5 20\n");
+  EXPECT_EQ(card.find("/nonexistent"), std::string::npos) << card;
+  EXPECT_EQ(card.find(fs::current_path().string()), std::string::npos) << card;
+  EXPECT_NE(card.find("`sfe_mine.isc3nn`"), std::string::npos) << card;
+  EXPECT_NE(card.find("`data/train`"), std::string::npos) << card;
+  EXPECT_NE(card.find("`agents.batch = 64`"), std::string::npos) << card;
+  EXPECT_NE(card.find("`seed = 42`"), std::string::npos) << card;
+  EXPECT_NE(card.find("case5_update.isc3nn"), std::string::npos) << card;
+  EXPECT_EQ(card.find("case5_gain.isc3nn"), std::string::npos) << "Case 5 has no learned gain";
+  EXPECT_NE(card.find("1 episodes, 40 gradient updates"), std::string::npos) << card;
+  EXPECT_NE(card.find("case5 20\n```"), std::string::npos) << card;
+}

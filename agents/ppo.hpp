@@ -64,6 +64,14 @@ class Ppo {
 
   int act_update(const Eigen::Vector3f& s, Rng& rng, float* logp, float* value);
   float act_gain(const Eigen::Matrix<float, 5, 1>& s, Rng& rng, float* logp, float* value);
+  // The deterministic policies (argmax of the logits, the Gaussian's mean) and the value heads.
+  int greedy_update(const Eigen::Vector3f& s) {
+    const auto& l = pi_u_.infer(s);
+    return l[1] > l[0] ? 1 : 0;
+  }
+  float mean_gain(const Eigen::Matrix<float, 5, 1>& s) { return mu_g_.infer(s)[0]; }
+  float value_update(const Eigen::Vector3f& s) { return value_u_.infer(s)[0]; }
+  float value_gain(const Eigen::Matrix<float, 5, 1>& s) { return value_g_.infer(s)[0]; }
   double log_std() const { return log_std_.values()[0]; }
 
   PpoStats update(const PpoRollout& r, Rng& rng);

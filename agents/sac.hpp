@@ -8,6 +8,7 @@
 //   actor    mean (α log π(k̃|s) − min_m Q_m(s, k̃)),  k̃ reparameterised
 //   α        L(log α) = −mean(log α (log π + H̄)) with H̄ = −dim(k) = −1; gradient −mean(log π + H̄)
 //   targets  Polyak every critic update (ρ = 0.005); evaluation plays k = tanh(μ).
+#include <cmath>
 #include <string>
 
 #include "agents/replay_buffer.hpp"
@@ -44,6 +45,7 @@ class Sac {
   Sac(const SacOptions& options, Rng& init_rng);
 
   float act_sample(const Eigen::Matrix<float, 5, 1>& s, Rng& rng);
+  float act_deterministic(const Eigen::Matrix<float, 5, 1>& s) { return std::tanh(actor_.infer(s)[0]); }  // tanh(mean)
   // Squashed-Gaussian sample and log-probability from actor outputs (2 x B) and noise ε (1 x B).
   SacSample squash(const Mat& actor_out, const Mat& eps) const;
   Eigen::RowVectorXf td_target(const Batch& b, Rng& rng);

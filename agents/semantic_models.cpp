@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "agents/resumable_run.hpp"
 #include "agents/sfe_mine.hpp"
 #include "agents/sfr_lstm.hpp"
 #include "core/dataset.hpp"
@@ -94,45 +95,18 @@ void LossLog::save_into(nn::TensorFileWriter& out) const {
   for (const auto& r : rows) flat.insert(flat.end(), r.begin(), r.end());
   // Column-major (cols x rows): one row of the log per column of the tensor.
   if (!rows.empty()) out.add("log.rows", flat.data(), cols, int(rows.size()));
-  save_values(out, "log.count", {double(rows.size())});
+  put_values(out, "log.count", {double(rows.size())});
 }
 
 void LossLog::load_from(const nn::TensorFileReader& in) {
   const int cols = int(columns.size());
-  const int n = int(load_values(in, "log.count", 1)[0]);
+  const int n = int(get_values(in, "log.count", 1)[0]);
   rows.assign(size_t(n), std::vector<double>(size_t(cols)));
   if (n == 0) return;
   std::vector<double> flat(size_t(n) * size_t(cols));
   in.read("log.rows", cols, n, flat.data());
   for (int r = 0; r < n; ++r)
     for (int c = 0; c < cols; ++c) rows[size_t(r)][size_t(c)] = flat[size_t(r) * size_t(cols) + size_t(c)];
-}
-
-void save_rng(nn::TensorFileWriter& out, const std::string& name, const Rng& rng) {
-  const Rng::State s = rng.state();
-  std::vector<double> halves;
-  for (uint64_t w : s) {
-    halves.push_back(double(uint32_t(w & 0xffffffffu)));
-    halves.push_back(double(uint32_t(w >> 32)));
-  }
-  save_values(out, name, halves);
-}
-
-void load_rng(const nn::TensorFileReader& in, const std::string& name, Rng& rng) {
-  const auto halves = load_values(in, name, 10);
-  Rng::State s{};
-  for (size_t k = 0; k < s.size(); ++k) s[k] = uint64_t(halves[2 * k]) | (uint64_t(halves[2 * k + 1]) << 32);
-  rng.set_state(s);
-}
-
-void save_values(nn::TensorFileWriter& out, const std::string& name, const std::vector<double>& values) {
-  out.add(name, values.data(), int(values.size()), 1);
-}
-
-std::vector<double> load_values(const nn::TensorFileReader& in, const std::string& name, int count) {
-  std::vector<double> v(static_cast<size_t>(count));
-  in.read(name, count, 1, v.data());
-  return v;
 }
 
 std::string loss_csv_path(const std::string& model_path) {

@@ -58,13 +58,6 @@ struct LossLog {
   void load_from(const nn::TensorFileReader& in);
 };
 
-// Rng state in a tensor file: 5 words stored exactly as 10 halves of 32 bits.
-void save_rng(nn::TensorFileWriter& out, const std::string& name, const Rng& rng);
-void load_rng(const nn::TensorFileReader& in, const std::string& name, Rng& rng);
-// A small vector of doubles (settings, counters) under a name.
-void save_values(nn::TensorFileWriter& out, const std::string& name, const std::vector<double>& values);
-std::vector<double> load_values(const nn::TensorFileReader& in, const std::string& name, int count);
-
 // The path that holds the checkpoint of a training run writing `model_path`.
 inline std::string checkpoint_path(const std::string& model_path) { return model_path + ".ckpt"; }
 // "<model path without .isc3nn>.loss.csv"

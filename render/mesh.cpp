@@ -1,11 +1,15 @@
 // Mesh loading through assimp and the unit primitives. See mesh.hpp.
 #include "render/mesh.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <tuple>
 #include <unordered_map>
 
+#include <Eigen/Geometry>
 #include <assimp/Importer.hpp>
 #include <assimp/config.h>
 #include <assimp/material.h>
@@ -170,6 +174,134 @@ TriangleMesh simplify_by_clustering(const TriangleMesh& mesh, float cell_m) {
     out.indices.insert(out.indices.end(), {a, b, c});
   }
   return out;
+}
+
+bool has_face_normals(const TriangleMesh& mesh) {
+  if (mesh.normals.empty()) return false;
+  const float cos_1deg = 0.99985f;
+  size_t checked = 0, off = 0;
+  auto vec = [](const std::vector<float>& a, uint32_t v) { return Eigen::Vector3f(a[3 * v], a[3 * v + 1], a[3 * v + 2]); };
+  for (size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+    const uint32_t* c = &mesh.indices[t];
+    const Eigen::Vector3f p0 = vec(mesh.positions, c[0]);
+    const Eigen::Vector3f face = (vec(mesh.positions, c[1]) - p0).cross(vec(mesh.positions, c[2]) - p0);
+    if (!(face.norm() > 0)) continue;  // degenerate: no face normal to compare with
+    const Eigen::Vector3f unit = face.normalized();
+    ++checked;
+    for (int k = 0; k < 3; ++k)
+      if (std::abs(unit.dot(vec(mesh.normals, c[k]))) < cos_1deg) {
+        ++off;
+        break;
+      }
+  }
+  return checked > 0 && off * 100 <= checked;
+}
+
+TriangleMesh share_faceted_vertices(const TriangleMesh& mesh) {
+  struct Key {
+    float p[3], c[4];
+    bool operator==(const Key& o) const { return std::memcmp(this, &o, sizeof(Key)) == 0; }
+  };
+  struct KeyHash {
+    size_t operator()(const Key& k) const {
+      uint32_t w[7];
+      std::memcpy(w, &k, sizeof w);
+      uint64_t h = 1469598103934665603ull;
+      for (uint32_t x : w) h = (h ^ x) * 1099511628211ull;
+      return size_t(h);
+    }
+  };
+  const bool coloured = !mesh.colors.empty();
+  std::unordered_map<Key, uint32_t, KeyHash> index_of;
+  TriangleMesh out;
+  out.indices.reserve(mesh.indices.size());
+  for (const uint32_t v : mesh.indices) {
+    Key key{};
+    for (int k = 0; k < 3; ++k) key.p[k] = mesh.positions[3 * v + k] + 0.0f;  // + 0: -0 and 0 are one position
+    for (int k = 0; k < 4 && coloured; ++k) key.c[k] = mesh.colors[4 * v + k];
+    auto [it, fresh] = index_of.emplace(key, uint32_t(out.num_vertices()));
+    if (fresh) {
+      out.positions.insert(out.positions.end(), key.p, key.p + 3);
+      if (coloured) out.colors.insert(out.colors.end(), key.c, key.c + 4);
+    }
+    out.indices.push_back(it->second);
+  }
+  return out;
+}
+
+bool TriangleCluster::faces_away_from(const Eigen::Vector3f& eye) const {
+  const Eigen::Vector3f v = centre - eye;
+  const float d = v.norm();
+  if (!(d > radius)) return false;
+  const float to_axis = std::acos(std::clamp(axis.dot(v) / d, -1.0f, 1.0f));
+  // The smallest cos(angle(n, p - eye)) over the cone and the sphere is cos(to_axis + cone_angle) - radius / d.
+  return to_axis + cone_angle + 1e-4f < std::acos(radius / d);
+}
+
+std::vector<TriangleCluster> cluster_by_normal(TriangleMesh& mesh, int bins) {
+  if (bins < 1) throw Error("cluster_by_normal: bins must be at least 1");
+  const size_t n = mesh.num_triangles();
+  auto corner = [&](size_t t, int k) {
+    const uint32_t v = mesh.indices[3 * t + size_t(k)];
+    return Eigen::Vector3f(mesh.positions[3 * v], mesh.positions[3 * v + 1], mesh.positions[3 * v + 2]);
+  };
+  std::vector<std::array<float, 4>> colours;
+  std::vector<uint64_t> key(n);  // colour, then cell
+  std::vector<Eigen::Vector3f> normal(n);
+  for (size_t t = 0; t < n; ++t) {
+    std::array<float, 4> c{0, 0, 0, 0};
+    if (!mesh.colors.empty()) std::copy_n(mesh.colors.begin() + 4 * mesh.indices[3 * t], 4, c.begin());
+    const size_t colour = size_t(std::find(colours.begin(), colours.end(), c) - colours.begin());
+    if (colour == colours.size()) colours.push_back(c);
+    const Eigen::Vector3f face = (corner(t, 1) - corner(t, 0)).cross(corner(t, 2) - corner(t, 0));
+    normal[t] = face.norm() > 0 ? face.normalized() : Eigen::Vector3f::Zero();
+    int cell = 0;
+    if (normal[t] != Eigen::Vector3f::Zero()) {
+      int axis = 0;
+      for (int k = 1; k < 3; ++k)
+        if (std::abs(normal[t][k]) > std::abs(normal[t][axis])) axis = k;
+      const float major = std::abs(normal[t][axis]);
+      auto bin = [&](int k) { return std::min(bins - 1, int((normal[t][k] / major + 1) * 0.5f * float(bins))); };
+      cell = ((axis * 2 + (normal[t][axis] < 0)) * bins + bin((axis + 1) % 3)) * bins + bin((axis + 2) % 3);
+    }
+    key[t] = (uint64_t(colour) << 32) | uint64_t(cell);
+  }
+  std::vector<uint32_t> order(n);
+  for (size_t t = 0; t < n; ++t) order[t] = uint32_t(t);
+  std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
+  std::vector<TriangleCluster> clusters;
+  std::vector<uint32_t> indices;
+  indices.reserve(mesh.indices.size());
+  for (size_t i = 0; i < n;) {
+    size_t j = i;
+    Eigen::Vector3f sum = Eigen::Vector3f::Zero(), lo = Eigen::Vector3f::Constant(INFINITY), hi = -lo;
+    for (; j < n && key[order[j]] == key[order[i]]; ++j) {
+      sum += normal[order[j]];
+      for (int k = 0; k < 3; ++k) {
+        lo = lo.cwiseMin(corner(order[j], k));
+        hi = hi.cwiseMax(corner(order[j], k));
+        indices.push_back(mesh.indices[3 * size_t(order[j]) + size_t(k)]);
+      }
+    }
+    TriangleCluster c;
+    c.first_triangle = uint32_t(i);
+    c.triangle_count = uint32_t(j - i);
+    c.centre = 0.5f * (lo + hi);
+    float angle = 0;
+    if (sum.norm() > 0) {
+      c.axis = sum.normalized();
+      for (size_t k = i; k < j; ++k)
+        if (normal[order[k]] != Eigen::Vector3f::Zero()) angle = std::max(angle, std::acos(std::clamp(c.axis.dot(normal[order[k]]), -1.0f, 1.0f)));
+    }
+    // Degenerate triangles draw nothing, but a cluster of only those (or of opposite faces) is never culled.
+    c.cone_angle = sum.norm() > 0 ? angle : 3.2f;
+    for (size_t k = i; k < j; ++k)
+      for (int q = 0; q < 3; ++q) c.radius = std::max(c.radius, (corner(order[k], q) - c.centre).norm());
+    clusters.push_back(c);
+    i = j;
+  }
+  mesh.indices = std::move(indices);
+  return clusters;
 }
 
 TriangleMesh make_unit_box() {

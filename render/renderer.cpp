@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <atomic>
+#include <initializer_list>
 #include <map>
 #include <mutex>
 
@@ -37,47 +38,68 @@ std::atomic<bool> g_process_exiting{false};
 std::once_flag g_exit_handler_once;
 void mark_process_exiting() { g_process_exiting = true; }
 
+// Lit meshes: one colour per draw (meshes are split by material), two vertex layouts. A smooth mesh
+// carries normals; a faceted one (the official meshes: face normals in the file) only positions shared
+// between its faces, and each pixel takes its face normal from the screen-space derivatives of the
+// position, exact on a plane; this sixth of the vertices and one interpolated vector instead of three
+// is what llvmpipe's vertex work and triangle setup pay for.
 const char* kMeshVertex = R"(#version 330 core
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
-layout(location = 2) in vec4 a_colour;
 uniform mat4 u_model;
 uniform mat4 u_view_projection;
 uniform mat3 u_normal_matrix;
-uniform vec4 u_colour;
-uniform int u_use_file_colour;
 out vec3 v_position;
 out vec3 v_normal;
-out vec3 v_colour;
 void main() {
   vec4 world = u_model * vec4(a_position, 1.0);
   v_position = world.xyz;
   v_normal = u_normal_matrix * a_normal;
-  v_colour = (u_use_file_colour != 0 && a_colour.a >= 0.0) ? a_colour.rgb : u_colour.rgb;
   gl_Position = u_view_projection * world;
 }
 )";
 
-const char* kMeshFragment = R"(#version 330 core
-in vec3 v_position;
-in vec3 v_normal;
-in vec3 v_colour;
+const char* kFacetedVertex = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+uniform mat4 u_model;
+uniform mat4 u_view_projection;
+out vec3 v_position;
+void main() {
+  vec4 world = u_model * vec4(a_position, 1.0);
+  v_position = world.xyz;
+  gl_Position = u_view_projection * world;
+}
+)";
+
+// Two-sided (mesh files do not all wind consistently): the normal is turned towards the eye.
+const char* kLighting = R"(#version 330 core
+uniform vec3 u_colour;
 uniform vec3 u_eye;
 uniform vec3 u_key_light;
 uniform vec3 u_fill_light;
 out vec4 o_colour;
-void main() {
-  vec3 n = normalize(v_normal);
-  vec3 to_eye = normalize(u_eye - v_position);
-  if (dot(n, to_eye) < 0.0) n = -n;  // two-sided: mesh files do not all wind consistently
+vec4 lit(vec3 n, vec3 position) {
+  vec3 to_eye = normalize(u_eye - position);
+  if (dot(n, to_eye) < 0.0) n = -n;
   float key = max(dot(n, u_key_light), 0.0);
   float fill = max(dot(n, u_fill_light), 0.0);
   float h = max(dot(n, normalize(u_key_light + to_eye)), 0.0);
   float h2 = h * h, h4 = h2 * h2, h8 = h4 * h4, h16 = h8 * h8;
   float specular = h16 * h16;  // h^32 by squaring: pow() costs llvmpipe an exp and a log per pixel
-  vec3 c = v_colour * (0.30 + 0.55 * key + 0.30 * fill) + vec3(0.22 * specular);
-  o_colour = vec4(min(c, vec3(1.0)), 1.0);
+  vec3 c = u_colour * (0.30 + 0.55 * key + 0.30 * fill) + vec3(0.22 * specular);
+  return vec4(min(c, vec3(1.0)), 1.0);
 }
+)";
+
+const char* kMeshFragment = R"(
+in vec3 v_position;
+in vec3 v_normal;
+void main() { o_colour = lit(normalize(v_normal), v_position); }
+)";
+
+const char* kFacetedFragment = R"(
+in vec3 v_position;
+void main() { o_colour = lit(normalize(cross(dFdx(v_position), dFdy(v_position))), v_position); }
 )";
 
 const char* kLineVertex = R"(#version 330 core
@@ -164,9 +186,11 @@ void main() {
 }
 )";
 
-GLuint compile_shader(GLenum kind, const char* source, const char* name) {
+// The sources are concatenated (the first holds the #version line).
+GLuint compile_shader(GLenum kind, std::initializer_list<const char*> sources, const char* name) {
   const GLuint shader = glCreateShader(kind);
-  glShaderSource(shader, 1, &source, nullptr);
+  const std::vector<const char*> parts(sources);
+  glShaderSource(shader, GLsizei(parts.size()), parts.data(), nullptr);
   glCompileShader(shader);
   GLint ok = 0;
   glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
@@ -179,11 +203,12 @@ GLuint compile_shader(GLenum kind, const char* source, const char* name) {
   return shader;
 }
 
-GLuint link_program(const char* vertex, const char* geometry, const char* fragment, const char* name) {
+GLuint link_program(const char* vertex, const char* geometry, std::initializer_list<const char*> fragment,
+                    const char* name) {
   const GLuint program = glCreateProgram();
-  std::vector<GLuint> shaders = {compile_shader(GL_VERTEX_SHADER, vertex, name),
+  std::vector<GLuint> shaders = {compile_shader(GL_VERTEX_SHADER, {vertex}, name),
                                  compile_shader(GL_FRAGMENT_SHADER, fragment, name)};
-  if (geometry) shaders.push_back(compile_shader(GL_GEOMETRY_SHADER, geometry, name));
+  if (geometry) shaders.push_back(compile_shader(GL_GEOMETRY_SHADER, {geometry}, name));
   for (GLuint s : shaders) glAttachShader(program, s);
   glLinkProgram(program);
   for (GLuint s : shaders) glDeleteShader(s);
@@ -225,17 +250,46 @@ Mat4f perspective(double fov_y_deg, double aspect, double near_m, double far_m) 
   return m.cast<float>();
 }
 
+// A mesh in GL buffers, drawn as one index range per colour.
+// A mesh in GL buffers: its triangles in clusters of one colour and one normal direction (mesh.hpp),
+// consecutive in the index buffer; parts are the runs of clusters of one colour.
 struct GpuMesh {
+  struct Part {
+    size_t first_cluster = 0, cluster_count = 0;
+    Eigen::Vector3f rgb{0, 0, 0};
+    bool file_colour = false;  // rgb comes from the file; else the visual's rgba is used
+  };
   GLuint vao = 0, vbo = 0, ebo = 0;
-  GLsizei index_count = 0;
-  bool has_file_colours = false;
+  bool faceted = false;  // positions only; lit with face normals
+  std::vector<TriangleCluster> clusters;
+  std::vector<Part> parts;
+  size_t triangles = 0;
 };
+
+// Normal directions per mesh: 6 x 4 x 4 cells of about 25 degrees; culling drops about a third of the
+// official meshes' triangles before llvmpipe sees them.
+constexpr int kNormalBins = 4;
 
 struct DrawItem {
   const GpuMesh* mesh;
   int link;
   Mat4f local;  // visual origin times scale, in the link frame
   Eigen::Vector4f rgba;
+};
+
+// A lit-mesh program and its uniform locations.
+struct MeshProgram {
+  GLuint id = 0;
+  GLint model = -1, normal_matrix = -1, view_projection = -1, colour = -1, eye = -1, key_light = -1, fill_light = -1;
+  void locate() {
+    model = glGetUniformLocation(id, "u_model");
+    normal_matrix = glGetUniformLocation(id, "u_normal_matrix");
+    view_projection = glGetUniformLocation(id, "u_view_projection");
+    colour = glGetUniformLocation(id, "u_colour");
+    eye = glGetUniformLocation(id, "u_eye");
+    key_light = glGetUniformLocation(id, "u_key_light");
+    fill_light = glGetUniformLocation(id, "u_fill_light");
+  }
 };
 
 struct LineVertex {
@@ -260,7 +314,8 @@ struct Renderer::Impl {
   int width = 0, height = 0;
   OSMesaContext context = nullptr;
   std::vector<uint8_t> buffer;  // RGBA, bottom-up: the OSMesa colour buffer
-  GLuint mesh_program = 0, line_program = 0, point_program = 0, flat_program = 0;
+  MeshProgram smooth_program, faceted_program;
+  GLuint line_program = 0, point_program = 0, flat_program = 0;
   GLuint msaa_fbo = 0, msaa_colour = 0, msaa_depth = 0;
   GLuint dynamic_vao = 0, dynamic_vbo = 0;
   std::map<std::string, GpuMesh> file_meshes;
@@ -268,6 +323,8 @@ struct Renderer::Impl {
   std::vector<DrawItem> robot_items;
   size_t robot_links = 0;
   size_t robot_triangle_count = 0;
+  std::vector<GLsizei> range_counts;       // draw_mesh's index ranges (kept to reuse their memory)
+  std::vector<const void*> range_offsets;
   std::string renderer_name;
 
   void make_current() {
@@ -276,15 +333,28 @@ struct Renderer::Impl {
       throw Error("render: OSMesaMakeCurrent failed");
   }
 
-  GpuMesh upload(const TriangleMesh& mesh) {
+  GpuMesh upload(TriangleMesh mesh) {
     GpuMesh g;
+    g.faceted = mesh.normals.empty();
+    const int floats = g.faceted ? 3 : 6;
     std::vector<float> interleaved;
-    interleaved.reserve(mesh.num_vertices() * 10);
+    interleaved.reserve(mesh.num_vertices() * size_t(floats));
     for (size_t v = 0; v < mesh.num_vertices(); ++v) {
       for (int k = 0; k < 3; ++k) interleaved.push_back(mesh.positions[3 * v + k]);
-      for (int k = 0; k < 3; ++k) interleaved.push_back(mesh.normals[3 * v + k]);
-      for (int k = 0; k < 4; ++k) interleaved.push_back(mesh.colors.empty() ? -1.0f : mesh.colors[4 * v + k]);
+      for (int k = 0; k < 3 && !g.faceted; ++k) interleaved.push_back(mesh.normals[3 * v + k]);
     }
+    g.clusters = cluster_by_normal(mesh, kNormalBins);
+    for (size_t c = 0; c < g.clusters.size(); ++c) {
+      const uint32_t corner = mesh.indices[3 * size_t(g.clusters[c].first_triangle)];
+      std::array<float, 4> rgba{0, 0, 0, -1};
+      if (!mesh.colors.empty()) std::copy_n(mesh.colors.begin() + 4 * corner, 4, rgba.begin());
+      const Eigen::Vector3f rgb(rgba[0], rgba[1], rgba[2]);
+      if (g.parts.empty() || g.parts.back().rgb != rgb || g.parts.back().file_colour != (rgba[3] >= 0))
+        g.parts.push_back({c, 0, rgb, rgba[3] >= 0});
+      ++g.parts.back().cluster_count;
+    }
+    const std::vector<uint32_t>& indices = mesh.indices;
+    g.triangles = indices.size() / 3;
     glGenVertexArrays(1, &g.vao);
     glBindVertexArray(g.vao);
     glGenBuffers(1, &g.vbo);
@@ -292,17 +362,15 @@ struct Renderer::Impl {
     glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(interleaved.size() * sizeof(float)), interleaved.data(), GL_STATIC_DRAW);
     glGenBuffers(1, &g.ebo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(mesh.indices.size() * sizeof(uint32_t)), mesh.indices.data(), GL_STATIC_DRAW);
-    const GLsizei stride = 10 * sizeof(float);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(indices.size() * sizeof(uint32_t)), indices.data(), GL_STATIC_DRAW);
+    const GLsizei stride = GLsizei(floats * sizeof(float));
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(0));
-    glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(3 * sizeof(float)));
-    glEnableVertexAttribArray(2);
-    glVertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(6 * sizeof(float)));
+    if (!g.faceted) {
+      glEnableVertexAttribArray(1);
+      glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(3 * sizeof(float)));
+    }
     glBindVertexArray(0);
-    g.index_count = GLsizei(mesh.indices.size());
-    g.has_file_colours = !mesh.colors.empty();
     return g;
   }
 
@@ -313,14 +381,36 @@ struct Renderer::Impl {
     g = GpuMesh{};
   }
 
-  void draw_mesh(const GpuMesh& mesh, const Mat4f& model, const Eigen::Vector4f& rgba, bool file_colours) {
-    const Eigen::Matrix3f normal_matrix = model.topLeftCorner<3, 3>().inverse().transpose();
-    glUniformMatrix4fv(glGetUniformLocation(mesh_program, "u_model"), 1, GL_FALSE, model.data());
-    glUniformMatrix3fv(glGetUniformLocation(mesh_program, "u_normal_matrix"), 1, GL_FALSE, normal_matrix.data());
-    glUniform4f(glGetUniformLocation(mesh_program, "u_colour"), rgba[0], rgba[1], rgba[2], rgba[3]);
-    glUniform1i(glGetUniformLocation(mesh_program, "u_use_file_colour"), file_colours ? 1 : 0);
+  // With the mesh's program in use. eye: the camera in the mesh's frame; cull: skip the clusters that
+  // face away from it (back-face culling is on).
+  void draw_mesh(const GpuMesh& mesh, const Mat4f& model, const Eigen::Vector4f& rgba, const Eigen::Vector3f& eye, bool cull) {
+    const MeshProgram& program = mesh.faceted ? faceted_program : smooth_program;
+    glUniformMatrix4fv(program.model, 1, GL_FALSE, model.data());
+    if (!mesh.faceted) {
+      const Eigen::Matrix3f normal_matrix = model.topLeftCorner<3, 3>().inverse().transpose();
+      glUniformMatrix3fv(program.normal_matrix, 1, GL_FALSE, normal_matrix.data());
+    }
     glBindVertexArray(mesh.vao);
-    glDrawElements(GL_TRIANGLES, mesh.index_count, GL_UNSIGNED_INT, nullptr);
+    for (const GpuMesh::Part& part : mesh.parts) {
+      range_counts.clear();
+      range_offsets.clear();
+      size_t next = SIZE_MAX;  // the triangle after the last range
+      for (size_t c = part.first_cluster; c < part.first_cluster + part.cluster_count; ++c) {
+        const TriangleCluster& cluster = mesh.clusters[c];
+        if (cull && cluster.faces_away_from(eye)) continue;
+        if (cluster.first_triangle == next) {
+          range_counts.back() += GLsizei(3 * cluster.triangle_count);
+        } else {
+          range_counts.push_back(GLsizei(3 * cluster.triangle_count));
+          range_offsets.push_back(reinterpret_cast<const void*>(size_t(cluster.first_triangle) * 3 * sizeof(uint32_t)));
+        }
+        next = cluster.first_triangle + cluster.triangle_count;
+      }
+      if (range_counts.empty()) continue;
+      const Eigen::Vector3f c = options.use_mesh_colours && part.file_colour ? part.rgb : rgba.head<3>();
+      glUniform3f(program.colour, c.x(), c.y(), c.z());
+      glMultiDrawElements(GL_TRIANGLES, range_counts.data(), GL_UNSIGNED_INT, range_offsets.data(), GLsizei(range_counts.size()));
+    }
   }
 
   void upload_dynamic(const std::vector<LineVertex>& vertices) {
@@ -372,16 +462,6 @@ struct Renderer::Impl {
   }
 };
 
-Camera Camera::orbit(const Eigen::Vector3d& target_m, double distance_m, double azimuth_deg, double elevation_deg,
-                     double fov_y_deg) {
-  Camera c;
-  const double az = azimuth_deg * M_PI / 180, el = elevation_deg * M_PI / 180;
-  c.target_m = target_m;
-  c.eye_m = target_m + distance_m * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
-  c.fov_y_deg = fov_y_deg;
-  return c;
-}
-
 Renderer::Renderer(int width, int height, const RenderOptions& options)
     : impl_(std::make_unique<Impl>()), width_(width), height_(height) {
   if (width < 1 || height < 1 || width > 8192 || height > 8192)
@@ -404,10 +484,13 @@ Renderer::Renderer(int width, int height, const RenderOptions& options)
   const char* name = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
   m.renderer_name = name ? name : "?";
 
-  m.mesh_program = link_program(kMeshVertex, nullptr, kMeshFragment, "mesh");
-  m.line_program = link_program(kLineVertex, kLineGeometry, kColourFragment, "line");
-  m.point_program = link_program(kPointVertex, nullptr, kPointFragment, "point");
-  m.flat_program = link_program(kFlatVertex, nullptr, kColourFragment, "flat");
+  m.smooth_program.id = link_program(kMeshVertex, nullptr, {kLighting, kMeshFragment}, "mesh");
+  m.smooth_program.locate();
+  m.faceted_program.id = link_program(kFacetedVertex, nullptr, {kLighting, kFacetedFragment}, "faceted mesh");
+  m.faceted_program.locate();
+  m.line_program = link_program(kLineVertex, kLineGeometry, {kColourFragment}, "line");
+  m.point_program = link_program(kPointVertex, nullptr, {kPointFragment}, "point");
+  m.flat_program = link_program(kFlatVertex, nullptr, {kColourFragment}, "flat");
 
   glGenVertexArrays(1, &m.dynamic_vao);
   glBindVertexArray(m.dynamic_vao);
@@ -461,7 +544,8 @@ Renderer::~Renderer() {
     glDeleteRenderbuffers(1, &m.msaa_colour);
     glDeleteRenderbuffers(1, &m.msaa_depth);
   }
-  glDeleteProgram(m.mesh_program);
+  glDeleteProgram(m.smooth_program.id);
+  glDeleteProgram(m.faceted_program.id);
   glDeleteProgram(m.line_program);
   glDeleteProgram(m.point_program);
   glDeleteProgram(m.flat_program);
@@ -492,6 +576,8 @@ void Renderer::set_robot(const RobotModel& robot) {
               loaded = load_mesh_file(g.mesh_path);
               if (cell_m > 0)  // the cell in the file's units (meshes may be scaled)
                 loaded = simplify_by_clustering(loaded, float(cell_m / g.mesh_scale.cwiseAbs().maxCoeff()));
+              else if (has_face_normals(loaded))
+                loaded = share_faceted_vertices(loaded);
             } catch (const Error& e) {
               throw Error("render: link '" + robot.links[l].name + "': " + e.what());
             }
@@ -509,7 +595,7 @@ void Renderer::set_robot(const RobotModel& robot) {
         throw Error("render: link '" + robot.links[l].name + "' has a visual with a zero or negative size");
       const Eigen::Affine3d local = g.origin * Eigen::Scaling(scale);
       items.push_back({mesh, int(l), local.matrix().cast<float>(), g.rgba.cast<float>()});
-      triangles += size_t(mesh->index_count / 3);
+      triangles += mesh->triangles;
     }
   }
   m.robot_items = std::move(items);
@@ -561,22 +647,27 @@ void Renderer::draw(const FrameState& state) {
     m.draw_triangles(floor, view_projection);
   }
 
-  // Lit geometry: the robot.
-  glUseProgram(m.mesh_program);
-  glUniformMatrix4fv(glGetUniformLocation(m.mesh_program, "u_view_projection"), 1, GL_FALSE, view_projection.data());
-  const Eigen::Vector3f eye = cam.eye_m.cast<float>();
-  const Eigen::Vector3f key = Eigen::Vector3f(0.35f, -0.45f, 1.0f).normalized();
-  const Eigen::Vector3f fill = (cam.eye_m - cam.target_m).normalized().cast<float>();
-  glUniform3f(glGetUniformLocation(m.mesh_program, "u_eye"), eye.x(), eye.y(), eye.z());
-  glUniform3f(glGetUniformLocation(m.mesh_program, "u_key_light"), key.x(), key.y(), key.z());
-  glUniform3f(glGetUniformLocation(m.mesh_program, "u_fill_light"), fill.x(), fill.y(), fill.z());
+  // Lit geometry: the robot, faceted meshes first, then smooth ones (one program switch).
   if (!state.link_poses.empty()) {
+    const Eigen::Vector3f eye = cam.eye_m.cast<float>();
+    const Eigen::Vector3f key = Eigen::Vector3f(0.35f, -0.45f, 1.0f).normalized();
+    const Eigen::Vector3f fill = (cam.eye_m - cam.target_m).normalized().cast<float>();
     if (o.cull_back_faces) glEnable(GL_CULL_FACE);  // halves triangle setup, which llvmpipe does on this thread
-    for (const DrawItem& item : m.robot_items) {
-      const Mat4f model = state.link_poses[size_t(item.link)].matrix().cast<float>() * item.local;
-      // A mirroring transform (negative scale) turns the winding inside out.
-      glFrontFace(model.topLeftCorner<3, 3>().determinant() < 0 ? GL_CW : GL_CCW);
-      m.draw_mesh(*item.mesh, model, item.rgba, o.use_mesh_colours && item.mesh->has_file_colours);
+    for (const bool faceted : {true, false}) {
+      const MeshProgram& program = faceted ? m.faceted_program : m.smooth_program;
+      glUseProgram(program.id);
+      glUniformMatrix4fv(program.view_projection, 1, GL_FALSE, view_projection.data());
+      glUniform3f(program.eye, eye.x(), eye.y(), eye.z());
+      glUniform3f(program.key_light, key.x(), key.y(), key.z());
+      glUniform3f(program.fill_light, fill.x(), fill.y(), fill.z());
+      for (const DrawItem& item : m.robot_items) {
+        if (item.mesh->faceted != faceted) continue;
+        const Mat4f model = state.link_poses[size_t(item.link)].matrix().cast<float>() * item.local;
+        // A mirroring transform (negative scale) turns the winding inside out.
+        glFrontFace(model.topLeftCorner<3, 3>().determinant() < 0 ? GL_CW : GL_CCW);
+        const Eigen::Vector3f eye_local = (model.inverse() * eye.homogeneous()).head<3>();
+        m.draw_mesh(*item.mesh, model, item.rgba, eye_local, o.cull_back_faces);
+      }
     }
     glFrontFace(GL_CCW);
     glDisable(GL_CULL_FACE);

@@ -23,9 +23,6 @@ struct Camera {
   double near_m = 0.05, far_m = 20.0;
   // A view of the whole Panda and the workspace box from the front-right, slightly above.
   static Camera default_view() { return Camera{}; }
-  // Orbit around target_m: azimuth from +x towards +y, elevation above the x-y plane.
-  static Camera orbit(const Eigen::Vector3d& target_m, double distance_m, double azimuth_deg, double elevation_deg,
-                      double fov_y_deg = 38.0);
 };
 
 // One polyline with per-point flags: the segment that ends at point i is drawn in the "predicted" style

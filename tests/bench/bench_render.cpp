@@ -1,27 +1,37 @@
 // Frames per second of the OSMesa renderer at 640x480 on a realistic video frame: the Panda moving
 // through a pose sequence, 2 s of pen and hand trails, transmitted markers, the text overlay.
-// Cases: the project's meshes (assets/panda) and the official Franka meshes (if present), with and
-// without 4x MSAA, rendering alone and rendering plus H.264 encoding through ffmpeg.
-// Reference: issue 9 measured 5 000 triangles at 158-230 fps on this machine; the target is >= 60 fps
-// with the official meshes, encoding included.
+// Cases: the project's meshes (assets/panda) and the official Franka meshes (if found) at full detail
+// (134 924 triangles, mesh_cell_m = 0) and simplified (the mesh_cell_m < 0 option), without and with 4x
+// MSAA, rendering alone and rendering plus H.264 encoding through ffmpeg.
+// The cases run interleaved: every round times one block of frames of each case in turn, so that load
+// swings on the shared machine hit all cases alike; the table gives the median and the best block.
+// Target: >= 60 fps with the official meshes at full detail, encoding included. Reference: issue 9
+// measured 5 000 triangles at 158-230 fps on this machine.
 //
-//   build/bin/bench_render [--snapshot DIR] [--official DIR] [benchmark flags]
-#include <benchmark/benchmark.h>
+//   build/bin/bench_render [--rounds N] [--frames N] [--only TEXT] [--official DIR] [--snapshot DIR]
+//
+// --only runs the cases whose name contains TEXT; --snapshot writes the first frame of each render-only
+// case as a PNG (and times nothing).
+// The official meshes: --official DIR, else tests/support/franka_meshes.hpp's search path.
 #include <sys/resource.h>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
-#include <ctime>
-
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <iostream>
-#include <map>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "core/robot/robot_model.hpp"
 #include "render/renderer.hpp"
 #include "render/video_writer.hpp"
+#include "tests/support/franka_meshes.hpp"
 
 namespace fs = std::filesystem;
 using namespace isc3;
@@ -29,8 +39,7 @@ using namespace isc3;
 namespace {
 
 constexpr int kWidth = 640, kHeight = 480;
-std::string g_official_dir = "/work/shared/assets/franka-meshes";
-std::string g_urdf = std::string(ISC3_SOURCE_DIR) + "/assets/panda/panda.urdf";
+const std::string kUrdf = std::string(ISC3_SOURCE_DIR) + "/assets/panda/panda.urdf";
 
 // A smooth joint-space motion around the Panda's ready pose (hand above the workspace, pointing down).
 Eigen::VectorXd pose_at(int frame) {
@@ -58,26 +67,6 @@ FrameState frame_state(const RobotModel& robot, int frame) {
   return s;
 }
 
-struct Scene {
-  RobotModel robot;
-  std::unique_ptr<Renderer> renderer;
-};
-
-// Built once per (meshes, msaa) pair: loading meshes is not what is measured.
-Scene& scene(bool official, int msaa) {
-  static std::map<std::pair<bool, int>, std::unique_ptr<Scene>> scenes;
-  auto& slot = scenes[{official, msaa}];
-  if (!slot) {
-    slot = std::make_unique<Scene>();
-    slot->robot = RobotModel::load_urdf(g_urdf, official ? g_official_dir : "");
-    RenderOptions o;
-    o.msaa_samples = msaa;
-    slot->renderer = std::make_unique<Renderer>(kWidth, kHeight, o);
-    slot->renderer->set_robot(slot->robot);
-  }
-  return *slot;
-}
-
 double wall_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 // CPU time of this process (all llvmpipe threads) and of finished children (ffmpeg), seconds.
 double process_cpu_s() {
@@ -91,102 +80,127 @@ double children_cpu_s() {
   return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
-// fps from wall time; cpu_ms: CPU per frame summed over threads (what an idle 2-core machine divides by
-// up to 2), the figure that stays comparable when other jobs share the cores.
-void report(benchmark::State& state, double frames, double wall, double cpu, double child_cpu, size_t triangles) {
-  state.counters["fps"] = frames / wall;
-  state.counters["cpu_ms"] = 1e3 * cpu / frames;
-  if (child_cpu > 0) state.counters["ffmpeg_cpu_ms"] = 1e3 * child_cpu / frames;
-  state.counters["robot_triangles"] = double(triangles);
-}
+struct Case {
+  std::string name;
+  bool official;
+  double mesh_cell_m;  // RenderOptions::mesh_cell_m: 0 full detail, < 0 simplified for the default view
+  int msaa;
+  bool encode;
+  RobotModel robot;
+  std::unique_ptr<Renderer> renderer;  // built once: loading meshes is not what is measured
+  std::vector<double> ms_per_frame, cpu_ms, ffmpeg_ms;  // one entry per round
+};
 
-bool official_present() { return fs::exists(fs::path(g_official_dir) / "visual" / "link0.dae"); }
-
-void BM_Render(benchmark::State& state, bool official, int msaa) {
-  if (official && !official_present()) {
-    state.SkipWithError("official meshes absent");
-    return;
-  }
-  Scene& sc = scene(official, msaa);
+// One block: `frames` frames rendered (and read back as the C ABI's rgb_array does), or rendered and
+// encoded as one clip, ffmpeg's start-up and final flush included.
+void time_block(Case& c, int frames, int first_frame) {
   std::vector<uint8_t> rgb(size_t(kWidth) * kHeight * 3);
-  int frame = 0;
-  const double wall0 = wall_s(), cpu0 = process_cpu_s();
-  for (auto _ : state) {
-    sc.renderer->draw(frame_state(sc.robot, frame++));
-    sc.renderer->read_rgb(rgb.data());  // the C ABI's rgb_array path
-    benchmark::DoNotOptimize(rgb.data());
-  }
-  report(state, double(state.iterations()), wall_s() - wall0, process_cpu_s() - cpu0, 0, sc.renderer->robot_triangles());
-}
-
-// Render and encode a whole clip: includes ffmpeg start-up and the final flush, divided over the frames.
-void BM_RenderEncode(benchmark::State& state, bool official, int msaa) {
-  if (official && !official_present()) {
-    state.SkipWithError("official meshes absent");
-    return;
-  }
-  Scene& sc = scene(official, msaa);
-  const int frames = int(state.range(0));
   const std::string path = (fs::temp_directory_path() / "isc3_bench_render.mp4").string();
   const double wall0 = wall_s(), cpu0 = process_cpu_s(), child0 = children_cpu_s();
-  for (auto _ : state) {
+  if (c.encode) {
     VideoWriter video(path, kWidth, kHeight, 30);
     for (int f = 0; f < frames; ++f) {
-      sc.renderer->draw(frame_state(sc.robot, f));
-      video.add_frame_rgba(sc.renderer->rgba_bottom_up());
+      c.renderer->draw(frame_state(c.robot, first_frame + f));
+      video.add_frame_rgba(c.renderer->rgba_bottom_up());
     }
     video.finish();
-  }
-  report(state, double(state.iterations()) * frames, wall_s() - wall0, process_cpu_s() - cpu0,
-         children_cpu_s() - child0, sc.renderer->robot_triangles());
-  fs::remove(path);
-}
-
-void save_snapshots(const std::string& dir) {
-  fs::create_directories(dir);
-  for (bool official : {false, true}) {
-    if (official && !official_present()) continue;
-    for (int msaa : {0, 4}) {
-      Scene& sc = scene(official, msaa);
-      sc.renderer->draw(frame_state(sc.robot, 0));
-      const std::string path = dir + (official ? "/panda_official" : "/panda_project") + "_msaa" + std::to_string(msaa) + ".png";
-      sc.renderer->save_png(path);
-      std::cout << "wrote " << path << " (" << sc.renderer->robot_triangles() << " robot triangles)\n";
+  } else {
+    for (int f = 0; f < frames; ++f) {
+      c.renderer->draw(frame_state(c.robot, first_frame + f));
+      c.renderer->read_rgb(rgb.data());
     }
   }
+  c.ms_per_frame.push_back(1e3 * (wall_s() - wall0) / frames);
+  c.cpu_ms.push_back(1e3 * (process_cpu_s() - cpu0) / frames);
+  c.ffmpeg_ms.push_back(1e3 * (children_cpu_s() - child0) / frames);
+  if (c.encode) fs::remove(path);
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 }  // namespace
 
-BENCHMARK_CAPTURE(BM_Render, project_meshes_msaa4, false, 4)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Render, project_meshes_no_msaa, false, 0)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Render, official_meshes_msaa4, true, 4)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Render, official_meshes_no_msaa, true, 0)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
-BENCHMARK_CAPTURE(BM_RenderEncode, project_meshes_msaa4, false, 4)->Arg(240)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
-BENCHMARK_CAPTURE(BM_RenderEncode, official_meshes_msaa4, true, 4)->Arg(240)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
-BENCHMARK_CAPTURE(BM_RenderEncode, official_meshes_no_msaa, true, 0)->Arg(240)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
-
 int main(int argc, char** argv) {
-  std::vector<char*> rest;
-  std::string snapshot_dir;
-  for (int i = 0; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--snapshot") == 0 && i + 1 < argc) snapshot_dir = argv[++i];
-    else if (std::strcmp(argv[i], "--official") == 0 && i + 1 < argc) g_official_dir = argv[++i];
-    else rest.push_back(argv[i]);
+  int rounds = 5, frames = 120;
+  std::string only, snapshot_dir, official_dir;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool has_value = i + 1 < argc;
+    if (a == "--rounds" && has_value) rounds = std::atoi(argv[++i]);
+    else if (a == "--frames" && has_value) frames = std::atoi(argv[++i]);
+    else if (a == "--only" && has_value) only = argv[++i];
+    else if (a == "--official" && has_value) official_dir = argv[++i];
+    else if (a == "--snapshot" && has_value) snapshot_dir = argv[++i];
+    else {
+      std::cerr << "bench_render: unknown argument '" << a
+                << "'; usage: bench_render [--rounds N] [--frames N] [--only TEXT] [--official DIR] [--snapshot DIR]\n";
+      return 2;
+    }
   }
-  int rest_argc = int(rest.size());
-  benchmark::Initialize(&rest_argc, rest.data());
+  if (rounds < 1 || frames < 1) {
+    std::cerr << "bench_render: --rounds and --frames must be at least 1\n";
+    return 2;
+  }
   try {
+    if (official_dir.empty()) official_dir = test_support::franka_meshes_dir(ISC3_SOURCE_DIR);
+    else if (!test_support::holds_franka_meshes(official_dir)) throw std::runtime_error("no visual/link0.dae under --official " + official_dir);
+    std::vector<Case> cases;
+    auto add = [&](std::string name, bool official, double cell, int msaa, bool encode) {
+      if (name.find(only) == std::string::npos) return;
+      if (official && official_dir.empty()) return;
+      cases.push_back({std::move(name), official, cell, msaa, encode, {}, nullptr, {}, {}, {}});
+    };
+    add("project meshes", false, -1, 0, false);
+    add("project meshes, encode", false, -1, 0, true);
+    add("official full detail", true, 0, 0, false);
+    add("official full detail, encode", true, 0, 0, true);
+    add("official simplified", true, -1, 0, false);
+    add("official simplified, encode", true, -1, 0, true);
+    add("official full detail, 4x MSAA", true, 0, 4, false);
+    add("official full detail, 4x MSAA, encode", true, 0, 4, true);
+    if (cases.empty()) throw std::runtime_error("no case matches --only '" + only + "'");
+    for (Case& c : cases) {
+      c.robot = RobotModel::load_urdf(kUrdf, c.official ? official_dir : "");
+      RenderOptions o;
+      o.msaa_samples = c.msaa;
+      o.mesh_cell_m = c.mesh_cell_m;
+      c.renderer = std::make_unique<Renderer>(kWidth, kHeight, o);
+      c.renderer->set_robot(c.robot);
+      c.renderer->draw(frame_state(c.robot, 0));  // compiles the shaders llvmpipe builds on first use
+      if (!snapshot_dir.empty() && !c.encode) {
+        fs::create_directories(snapshot_dir);
+        std::string file = c.name;
+        for (char& ch : file) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+        c.renderer->save_png(snapshot_dir + "/" + file + ".png");
+      }
+    }
     if (!snapshot_dir.empty()) {
-      save_snapshots(snapshot_dir);
+      std::cout << "wrote the PNGs of the render-only cases to " << snapshot_dir << "\n";
       return 0;
     }
-    std::cout << "reference (issue 9): 5 000 triangles at 158-230 fps; target >= 60 fps with the official meshes, encoding included\n";
-    benchmark::RunSpecifiedBenchmarks();
+    const char* threads = std::getenv("LP_NUM_THREADS");
+    std::printf("bench_render: %dx%d, %s, LP_NUM_THREADS=%s, %d rounds x %d frames per case, interleaved\n", kWidth, kHeight,
+                cases.front().renderer->gl_renderer().c_str(), threads ? threads : "?", rounds, frames);
+    std::printf("official meshes: %s\n", official_dir.empty() ? (std::string("not found (") + test_support::franka_meshes_search_path() + ")").c_str()
+                                                               : official_dir.c_str());
+    for (int r = 0; r < rounds; ++r)
+      for (Case& c : cases) time_block(c, frames, r * frames);
+    std::printf("\n%-40s %9s %11s %9s %9s %11s %14s\n", "case", "triangles", "ms/frame", "fps", "best fps", "cpu ms", "ffmpeg cpu ms");
+    std::printf("%-40s %9s %11s %9s %9s %11s %14s\n", "", "", "(median)", "(median)", "", "(median)", "(median)");
+    for (const Case& c : cases) {
+      const double ms = median(c.ms_per_frame), best = *std::min_element(c.ms_per_frame.begin(), c.ms_per_frame.end());
+      std::printf("%-40s %9zu %11.2f %9.1f %9.1f %11.2f %14.2f\n", c.name.c_str(), c.renderer->robot_triangles(), ms, 1e3 / ms,
+                  1e3 / best, median(c.cpu_ms), c.encode ? median(c.ffmpeg_ms) : 0.0);
+    }
+    std::printf("\nfps: frames over wall time of a block, the median and the best of %d blocks; cpu ms: this process's\n"
+                "CPU per frame over all threads (llvmpipe's rasteriser threads included), ffmpeg's in its column.\n", rounds);
   } catch (const std::exception& e) {
     std::cerr << "bench_render: " << e.what() << "\n";
     return 1;
   }
-  benchmark::Shutdown();
   return 0;
 }

@@ -11,6 +11,7 @@
 #include "render/mesh.hpp"
 #include "render/renderer.hpp"
 #include "render/trajectory_video.hpp"
+#include "tests/support/franka_meshes.hpp"
 
 namespace fs = std::filesystem;
 using namespace isc3;
@@ -18,7 +19,7 @@ using namespace isc3;
 namespace {
 
 const std::string kUrdf = std::string(ISC3_SOURCE_DIR) + "/assets/panda/panda.urdf";
-const char* kOfficialMeshes = "/work/shared/assets/franka-meshes";
+const std::string kOfficialMeshes = test_support::franka_meshes_dir(ISC3_SOURCE_DIR);  // empty: absent
 
 Eigen::VectorXd ready_pose() {
   Eigen::VectorXd q(7);
@@ -128,8 +129,8 @@ TEST(PandaRender, ProjectMeshesAreWhereTheKinematicsSay) {
 }
 
 TEST(PandaRender, OfficialMeshesAreWhereTheKinematicsSay) {
-  if (!fs::exists(kUrdf) || !fs::exists(fs::path(kOfficialMeshes) / "visual/link0.dae"))
-    GTEST_SKIP() << "official meshes absent at " << kOfficialMeshes;
+  if (!fs::exists(kUrdf) || kOfficialMeshes.empty())
+    GTEST_SKIP() << "official meshes not found: " << test_support::franka_meshes_search_path();
   expect_links_where_kinematics_say(kOfficialMeshes, "panda_red_official.png");
 }
 

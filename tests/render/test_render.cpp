@@ -14,6 +14,7 @@
 #include "render/renderer.hpp"
 #include "render/stroke_font.hpp"
 #include "render/video_writer.hpp"
+#include "tests/support/franka_meshes.hpp"
 
 namespace fs = std::filesystem;
 using namespace isc3;
@@ -21,7 +22,7 @@ using namespace isc3;
 namespace {
 
 constexpr int kWidth = 320, kHeight = 240;
-const char* kOfficialMeshes = "/work/shared/assets/franka-meshes";
+const std::string kOfficialMeshes = test_support::franka_meshes_dir(ISC3_SOURCE_DIR);  // empty: absent
 
 // A two-link test robot: a grey base box and a red bar that turns about z at 0.1 m height.
 RobotModel make_bar_robot() {
@@ -350,6 +351,139 @@ TEST(Render, UnitPrimitivesAreClosedAndCentred) {
   EXPECT_NEAR(make_unit_cylinder().bounds_hi().z(), 0.5f, 1e-6f);
 }
 
+// A box of size (0.2, 0.12, 0.3) as an OBJ with one normal per face (as the official meshes store them).
+std::string write_faceted_box_obj() {
+  const std::string path = out_dir() + "/faceted_box.obj";
+  std::ofstream f(path);
+  for (int k = 0; k < 8; ++k) f << "v " << (k & 1 ? 0.1 : -0.1) << " " << (k & 2 ? 0.06 : -0.06) << " " << (k & 4 ? 0.15 : -0.15) << "\n";
+  f << "vn -1 0 0\nvn 1 0 0\nvn 0 -1 0\nvn 0 1 0\nvn 0 0 -1\nvn 0 0 1\n";
+  // Faces counter-clockwise seen from outside (corners 1-based: index k + 1 for corner bits k).
+  const int quads[6][4] = {{1, 5, 7, 3}, {2, 4, 8, 6}, {1, 2, 6, 5}, {3, 7, 8, 4}, {1, 3, 4, 2}, {5, 6, 8, 7}};
+  for (int q = 0; q < 6; ++q)
+    f << "f " << quads[q][0] << "//" << q + 1 << " " << quads[q][1] << "//" << q + 1 << " " << quads[q][2] << "//" << q + 1 << "\n"
+      << "f " << quads[q][0] << "//" << q + 1 << " " << quads[q][2] << "//" << q + 1 << " " << quads[q][3] << "//" << q + 1 << "\n";
+  return path;
+}
+
+TEST(Render, FacetedMeshesShareVerticesAndKeepTheirTriangles) {
+  const TriangleMesh box = load_mesh_file(write_faceted_box_obj());
+  EXPECT_EQ(box.num_triangles(), 12u);
+  EXPECT_EQ(box.num_vertices(), 24u);  // one per face corner: the normals differ
+  EXPECT_TRUE(has_face_normals(box));
+  EXPECT_FALSE(has_face_normals(make_unit_sphere()));  // smooth normals
+  const TriangleMesh shared = share_faceted_vertices(box);
+  EXPECT_EQ(shared.num_vertices(), 8u);
+  EXPECT_TRUE(shared.normals.empty());
+  ASSERT_EQ(shared.indices.size(), box.indices.size());
+  for (size_t i = 0; i < box.indices.size(); ++i)
+    for (int k = 0; k < 3; ++k)
+      EXPECT_EQ(shared.positions[3 * shared.indices[i] + k], box.positions[3 * box.indices[i] + k]) << "corner " << i;
+  if (kOfficialMeshes.empty()) return;
+  const TriangleMesh link = load_mesh_file(kOfficialMeshes + "/visual/link1.dae");
+  EXPECT_TRUE(has_face_normals(link));
+  const TriangleMesh link_shared = share_faceted_vertices(link);
+  EXPECT_EQ(link_shared.num_triangles(), link.num_triangles());
+  EXPECT_LT(link_shared.num_vertices(), link.num_vertices() / 4);  // 37 309 -> about 6 300
+}
+
+// Every triangle of a cluster that faces away from an eye shows the eye its back (what back-face culling
+// would drop), for eyes all around the mesh; and the test drops a real share of the triangles.
+void expect_exact_cluster_culling(TriangleMesh mesh, double distance_m, double min_culled_share) {
+  const std::vector<uint32_t> before = mesh.indices;
+  const std::vector<TriangleCluster> clusters = cluster_by_normal(mesh, 4);
+  // The same triangles, reordered: clusters tile the index buffer.
+  uint32_t next = 0;
+  for (const TriangleCluster& c : clusters) {
+    ASSERT_EQ(c.first_triangle, next);
+    next += c.triangle_count;
+  }
+  ASSERT_EQ(size_t(next), mesh.num_triangles());
+  auto sorted_triangles = [](const std::vector<uint32_t>& idx) {
+    std::vector<std::array<uint32_t, 3>> t;
+    for (size_t i = 0; i + 2 < idx.size(); i += 3) t.push_back({idx[i], idx[i + 1], idx[i + 2]});
+    std::sort(t.begin(), t.end());
+    return t;
+  };
+  ASSERT_EQ(sorted_triangles(mesh.indices), sorted_triangles(before));
+  auto corner = [&](size_t t, int k) {
+    const uint32_t v = mesh.indices[3 * t + size_t(k)];
+    return Eigen::Vector3f(mesh.positions[3 * v], mesh.positions[3 * v + 1], mesh.positions[3 * v + 2]);
+  };
+  const Eigen::Vector3f centre = 0.5f * (mesh.bounds_lo() + mesh.bounds_hi());
+  size_t culled = 0, back_facing = 0, seen = 0;
+  for (int e = 0; e < 64; ++e) {  // a spiral of directions over the sphere
+    const double z = -1 + (2 * e + 1) / 64.0, phi = 2.39996 * e;
+    const Eigen::Vector3f eye = centre + float(distance_m) * Eigen::Vector3f(float(std::sqrt(1 - z * z) * std::cos(phi)),
+                                                                         float(std::sqrt(1 - z * z) * std::sin(phi)), float(z));
+    for (const TriangleCluster& c : clusters) {
+      const bool away = c.faces_away_from(eye);
+      for (size_t t = c.first_triangle; t < c.first_triangle + c.triangle_count; ++t) {
+        const Eigen::Vector3f face = (corner(t, 1) - corner(t, 0)).cross(corner(t, 2) - corner(t, 0));
+        const bool back = face.dot(corner(t, 0) - eye) > 0;
+        back_facing += back;
+        ++seen;
+        if (away) {
+          ++culled;
+          ASSERT_TRUE(back || face.norm() == 0) << "triangle " << t << " faces eye " << eye.transpose();
+        }
+      }
+    }
+  }
+  EXPECT_GT(double(culled), min_culled_share * double(seen)) << culled << " culled, " << back_facing << " back-facing of " << seen;
+}
+
+TEST(Render, NormalClustersCullOnlyBackFaces) {
+  expect_exact_cluster_culling(make_unit_sphere(48, 32), 4.0, 0.3);
+  expect_exact_cluster_culling(make_unit_box(), 2.0, 0.3);
+  if (kOfficialMeshes.empty()) return;
+  for (const char* name : {"link0", "link5", "hand"})  // at the default view's distance and close up
+    for (double d : {1.8, 0.4}) expect_exact_cluster_culling(load_mesh_file(kOfficialMeshes + "/visual/" + name + ".dae"), d, 0.2);
+}
+
+// A faceted mesh (lit with per-pixel face normals from the position's derivatives) looks like the same
+// box drawn with its normals (the unit-box primitive): within 2 levels per channel.
+TEST(Render, FacetedMeshLooksLikeTheSameBoxWithNormals) {
+  auto robot_with = [](Geometry g) {
+    RobotModel robot;
+    LinkModel link;
+    link.name = "box";
+    g.origin = Eigen::Translation3d(0.02, -0.03, 0.2) * Eigen::AngleAxisd(0.5, Eigen::Vector3d(1, 2, 3).normalized());
+    g.rgba = {0.8, 0.3, 0.2, 1};
+    link.visuals.push_back(g);
+    robot.links = {link};
+    return robot;
+  };
+  Geometry mesh;
+  mesh.type = Geometry::Type::Mesh;
+  mesh.mesh_path = write_faceted_box_obj();
+  Geometry box;
+  box.type = Geometry::Type::Box;
+  box.box_size = {0.2, 0.12, 0.3};
+  RenderOptions o;
+  o.mesh_cell_m = 0;
+  o.draw_grid = o.draw_workspace = false;
+  FrameState s;
+  s.link_poses = {Eigen::Isometry3d::Identity()};
+  s.camera.eye_m = {0.9, -0.6, 0.7};
+  s.camera.target_m = {0, 0, 0.2};
+  std::vector<uint8_t> images[2];
+  for (int k = 0; k < 2; ++k) {
+    Renderer r(kWidth, kHeight, o);
+    r.set_robot(robot_with(k == 0 ? mesh : box));
+    r.draw(s);
+    images[k] = rgb_of(r);
+  }
+  int far_apart = 0, box_pixels = 0;
+  for (size_t i = 0; i < images[0].size(); i += 3) {
+    int d = 0;
+    for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(int(images[0][i + c]) - int(images[1][i + c])));
+    far_apart += d > 2;
+    box_pixels += images[1][i] > 2 * images[1][i + 2];  // reddish
+  }
+  EXPECT_GT(box_pixels, 2000);
+  EXPECT_LE(far_apart, 5) << "of " << box_pixels << " box pixels";  // 0 measured
+}
+
 TEST(Render, ProjectMeshesLoadWithoutFileColours) {
   const fs::path dir = fs::path(ISC3_SOURCE_DIR) / "assets/panda/meshes/visual";
   if (!fs::exists(dir / "link1.obj")) GTEST_SKIP() << "project meshes not present";
@@ -359,8 +493,8 @@ TEST(Render, ProjectMeshesLoadWithoutFileColours) {
 }
 
 TEST(Render, OfficialColladaMeshesApplyNodeTransformsAndMaterials) {
+  if (kOfficialMeshes.empty()) GTEST_SKIP() << "official meshes not found: " << test_support::franka_meshes_search_path();
   const fs::path dir = fs::path(kOfficialMeshes) / "visual";
-  if (!fs::exists(dir / "link0.dae")) GTEST_SKIP() << "official meshes absent at " << kOfficialMeshes;
   // link0 (the base) stands on z = 0 and is about 0.14 m tall in the robot's Z-up frame.
   const TriangleMesh base = load_mesh_file((dir / "link0.dae").string());
   EXPECT_GT(base.num_triangles(), 1000u);

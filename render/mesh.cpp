@@ -10,6 +10,7 @@
 #include <unordered_map>
 
 #include <Eigen/Geometry>
+
 #include <assimp/Importer.hpp>
 #include <assimp/config.h>
 #include <assimp/material.h>

@@ -2,8 +2,10 @@
 //
 // One OSMesa context per Renderer draws into its own RGBA buffer (bottom-up rows). With MSAA the scene
 // goes to a multisampled framebuffer object that is resolved into the OSMesa buffer. Shaders: lit
-// meshes (two directional lights, two-sided, Blinn specular), lines widened to screen-space quads by a
-// geometry shader (core profiles have no wide lines), round points for markers; text is stroke lines.
+// meshes (two directional lights, two-sided, Blinn specular; smooth with normals, or faceted), lines
+// widened to screen-space quads by a geometry shader (core profiles have no wide lines), round points
+// for markers; text is stroke lines. Robot meshes are drawn by clusters of one colour and one normal
+// direction, and clusters that show the camera only their backs are skipped.
 #define GL_GLEXT_PROTOTYPES 1
 #include <GL/gl.h>
 #include <GL/glext.h>
@@ -574,10 +576,10 @@ void Renderer::set_robot(const RobotModel& robot) {
             TriangleMesh loaded;
             try {
               loaded = load_mesh_file(g.mesh_path);
+              const bool faceted = has_face_normals(loaded);
               if (cell_m > 0)  // the cell in the file's units (meshes may be scaled)
                 loaded = simplify_by_clustering(loaded, float(cell_m / g.mesh_scale.cwiseAbs().maxCoeff()));
-              else if (has_face_normals(loaded))
-                loaded = share_faceted_vertices(loaded);
+              if (faceted) loaded = share_faceted_vertices(loaded);  // simplified too: faceted as the file
             } catch (const Error& e) {
               throw Error("render: link '" + robot.links[l].name + "': " + e.what());
             }

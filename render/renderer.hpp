@@ -51,9 +51,9 @@ struct RenderOptions {
   bool draw_floor = true, draw_grid = true, draw_workspace = true;
   double grid_half_extent_m = 1.0, grid_step_m = 0.1;
   bool use_mesh_colours = true;                           // file materials over the URDF rgba
-  // Mesh simplification by vertex clustering (cell size, m): 0 draws meshes as loaded; < 0 (auto) uses
-  // 1.4 pixels at the default view's distance (3.9 mm at 480 rows, 2.6 mm at 720), at most 5 mm.
-  double mesh_cell_m = -1;
+  // Mesh simplification by vertex clustering (cell size, m): 0 (the default) draws meshes as loaded;
+  // < 0 uses 1.4 pixels at the default view's distance (3.9 mm at 480 rows, 2.6 mm at 720), at most 5 mm.
+  double mesh_cell_m = 0;
   bool cull_back_faces = true;                            // robot meshes are closed and wound outward
   std::array<float, 3> background{0.93f, 0.94f, 0.96f};
   std::array<float, 4> pen_rgba{0.10f, 0.35f, 0.90f, 1.0f};

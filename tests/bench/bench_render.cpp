@@ -10,7 +10,7 @@
 //
 //   build/bin/bench_render [--rounds N] [--frames N] [--only TEXT] [--official DIR] [--snapshot DIR]
 //
-// --only runs the cases whose name contains TEXT; --snapshot writes the first frame of each render-only
+// --only runs the cases whose name contains TEXT (or one of TEXT|TEXT...); --snapshot writes the first frame of each render-only
 // case as a PNG (and times nothing).
 // The official meshes: --official DIR, else tests/support/franka_meshes.hpp's search path.
 #include <sys/resource.h>
@@ -150,7 +150,13 @@ int main(int argc, char** argv) {
     else if (!test_support::holds_franka_meshes(official_dir)) throw std::runtime_error("no visual/link0.dae under --official " + official_dir);
     std::vector<Case> cases;
     auto add = [&](std::string name, bool official, double cell, int msaa, bool encode) {
-      if (name.find(only) == std::string::npos) return;
+      bool wanted = only.empty();
+      for (size_t from = 0; !wanted && from <= only.size();) {  // alternatives separated by '|'
+        const size_t bar = std::min(only.find('|', from), only.size());
+        wanted = name.find(only.substr(from, bar - from)) != std::string::npos;
+        from = bar + 1;
+      }
+      if (!wanted) return;
       if (official && official_dir.empty()) return;
       cases.push_back({std::move(name), official, cell, msaa, encode, {}, nullptr, {}, {}, {}});
     };
@@ -160,8 +166,8 @@ int main(int argc, char** argv) {
     add("official full detail, encode", true, 0, 0, true);
     add("official simplified", true, -1, 0, false);
     add("official simplified, encode", true, -1, 0, true);
-    add("official full detail, 4x MSAA", true, 0, 4, false);
-    add("official full detail, 4x MSAA, encode", true, 0, 4, true);
+    add("official 4x MSAA, full detail", true, 0, 4, false);
+    add("official 4x MSAA, full detail, encode", true, 0, 4, true);
     if (cases.empty()) throw std::runtime_error("no case matches --only '" + only + "'");
     for (Case& c : cases) {
       c.robot = RobotModel::load_urdf(kUrdf, c.official ? official_dir : "");

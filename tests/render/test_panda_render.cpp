@@ -88,8 +88,9 @@ void expect_links_where_kinematics_say(const std::string& mesh_dir, const std::s
       ++meshes;
       EXPECT_GE(hits, 0.97 * checked) << robot.links[l].name << ": " << hits << " of " << checked;
       // Far from joint 1's axis, the turned pose puts a link elsewhere.
-      if (robot.links[l].name == "panda_hand" || robot.links[l].name == "panda_link7")
+      if (robot.links[l].name == "panda_hand" || robot.links[l].name == "panda_link7") {
         EXPECT_LT(wrong_hits, 0.3 * checked) << robot.links[l].name << " (turned pose): " << wrong_hits << " of " << checked;
+      }
     }
   }
   EXPECT_GE(meshes, 9);

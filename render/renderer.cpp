@@ -43,8 +43,8 @@ void mark_process_exiting() { g_process_exiting = true; }
 // Lit meshes: one colour per draw (meshes are split by material), two vertex layouts. A smooth mesh
 // carries normals; a faceted one (the official meshes: face normals in the file) only positions shared
 // between its faces, and each pixel takes its face normal from the screen-space derivatives of the
-// position, exact on a plane; this sixth of the vertices and one interpolated vector instead of three
-// is what llvmpipe's vertex work and triangle setup pay for.
+// position, exact on a plane. llvmpipe's vertex work and triangle setup then handle a sixth of the
+// vertices and one interpolated vector instead of three.
 const char* kMeshVertex = R"(#version 330 core
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
@@ -252,7 +252,6 @@ Mat4f perspective(double fov_y_deg, double aspect, double near_m, double far_m) 
   return m.cast<float>();
 }
 
-// A mesh in GL buffers, drawn as one index range per colour.
 // A mesh in GL buffers: its triangles in clusters of one colour and one normal direction (mesh.hpp),
 // consecutive in the index buffer; parts are the runs of clusters of one colour.
 struct GpuMesh {
@@ -355,8 +354,7 @@ struct Renderer::Impl {
         g.parts.push_back({c, 0, rgb, rgba[3] >= 0});
       ++g.parts.back().cluster_count;
     }
-    const std::vector<uint32_t>& indices = mesh.indices;
-    g.triangles = indices.size() / 3;
+    g.triangles = mesh.num_triangles();
     glGenVertexArrays(1, &g.vao);
     glBindVertexArray(g.vao);
     glGenBuffers(1, &g.vbo);
@@ -364,7 +362,7 @@ struct Renderer::Impl {
     glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(interleaved.size() * sizeof(float)), interleaved.data(), GL_STATIC_DRAW);
     glGenBuffers(1, &g.ebo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(indices.size() * sizeof(uint32_t)), indices.data(), GL_STATIC_DRAW);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(mesh.indices.size() * sizeof(uint32_t)), mesh.indices.data(), GL_STATIC_DRAW);
     const GLsizei stride = GLsizei(floats * sizeof(float));
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(0));

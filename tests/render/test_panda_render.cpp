@@ -11,6 +11,7 @@
 #include "render/mesh.hpp"
 #include "render/renderer.hpp"
 #include "render/trajectory_video.hpp"
+#include "tests/support/franka_meshes.hpp"
 
 namespace fs = std::filesystem;
 using namespace isc3;
@@ -18,7 +19,7 @@ using namespace isc3;
 namespace {
 
 const std::string kUrdf = std::string(ISC3_SOURCE_DIR) + "/assets/panda/panda.urdf";
-const char* kOfficialMeshes = "/work/shared/assets/franka-meshes";
+const std::string kOfficialMeshes = test_support::franka_meshes_dir(ISC3_SOURCE_DIR);  // empty: absent
 
 Eigen::VectorXd ready_pose() {
   Eigen::VectorXd q(7);
@@ -87,8 +88,9 @@ void expect_links_where_kinematics_say(const std::string& mesh_dir, const std::s
       ++meshes;
       EXPECT_GE(hits, 0.97 * checked) << robot.links[l].name << ": " << hits << " of " << checked;
       // Far from joint 1's axis, the turned pose puts a link elsewhere.
-      if (robot.links[l].name == "panda_hand" || robot.links[l].name == "panda_link7")
+      if (robot.links[l].name == "panda_hand" || robot.links[l].name == "panda_link7") {
         EXPECT_LT(wrong_hits, 0.3 * checked) << robot.links[l].name << " (turned pose): " << wrong_hits << " of " << checked;
+      }
     }
   }
   EXPECT_GE(meshes, 9);
@@ -128,8 +130,8 @@ TEST(PandaRender, ProjectMeshesAreWhereTheKinematicsSay) {
 }
 
 TEST(PandaRender, OfficialMeshesAreWhereTheKinematicsSay) {
-  if (!fs::exists(kUrdf) || !fs::exists(fs::path(kOfficialMeshes) / "visual/link0.dae"))
-    GTEST_SKIP() << "official meshes absent at " << kOfficialMeshes;
+  if (!fs::exists(kUrdf) || kOfficialMeshes.empty())
+    GTEST_SKIP() << "official meshes not found: " << test_support::franka_meshes_search_path();
   expect_links_where_kinematics_say(kOfficialMeshes, "panda_red_official.png");
 }
 

@@ -1,13 +1,20 @@
 // Teleoperation env throughput: slots per second of one env, of the vector env on 1 and 2 threads
 // (two-phase and fused step), of plain threads stepping their own envs without any synchronisation
 // (the ceiling of in-process scaling), and of the C ABI. After the table it prints the 2-thread /
-// 1-thread ratio of each vector case, per repetition.
+// 1-thread ratio of each vector case, per repetition, and the slot against the physics floor:
+// the full learned slot (hr-madrl: SFE, D3QN, streaming SFR, TD3), the plain slot, the drive alone and
+// the bare ODE steps, interleaved, with the learned modules alone (BM_SlotVsFloor).
 // Run: build/bin/bench_env --benchmark_min_time=2 [--benchmark_repetitions=3]
+//      build/bin/bench_env --benchmark_filter=SlotVsFloor      (the floor comparison alone)
 #include <benchmark/benchmark.h>
 
+#include <time.h>
+
+#include <algorithm>
 #include <atomic>
 #include <barrier>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -15,6 +22,14 @@
 #include <thread>
 #include <vector>
 
+#include "agents/env_builder.hpp"
+#include "agents/policy_models.hpp"
+#include "agents/sfe_mine.hpp"
+#include "agents/sfr_lstm.hpp"
+#include "core/robot/robot_model.hpp"
+#include "envs/kinematics.hpp"
+#include "envs/ode_arm.hpp"
+#include "envs/panda_drive.hpp"
 #include "envs/teleop_env.hpp"
 #include "envs/vector_env.hpp"
 #include "isc3/isc3.h"
@@ -226,6 +241,169 @@ void BM_CApiSlot(benchmark::State& st) {
 }
 BENCHMARK(BM_CApiSlot)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
+// ---- The slot against the physics floor ----
+// Rounds of interleaved blocks, each timed with the thread CPU clock (wall time swings with the load of
+// a shared machine; interleaving makes slow phases hit every case alike):
+//   learned  an hr-madrl env (SFE, D3QN update policy, streaming SFR, TD3 gain policy; step_auto)
+//   plain    the same env with the built-ins (always send, fixed gain, distance SFE, hold at the Rx)
+//   drive    the drive alone: PandaDrive::step_slot on a 100 mm/s circle (10 substeps)
+//   bare     10 dWorldSteps of the same model with constant gravity torques from the drive's pose
+//   stack    the four learned modules alone, per slot: SFE statistic, D3QN act, SFR push, TD3 act
+// (and each module alone). Resets happen between blocks, outside the timing.
+double thread_cpu_s() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+const std::string kSourceDir = ISC3_SOURCE_DIR;
+
+struct FloorTimes {
+  std::map<std::string, std::vector<double>> us;  // case -> µs per slot, one value per round
+  std::vector<std::string> order;
+  void add(const std::string& k, double v) {
+    if (!us.count(k)) order.push_back(k);
+    us[k].push_back(v);
+  }
+};
+FloorTimes& floor_times() {
+  static FloorTimes t;
+  return t;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n == 0 ? NAN : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+void BM_SlotVsFloor(benchmark::State& st) {
+  constexpr int kSlots = 50;  // slots per block
+  Config c = bench_config();
+  const std::string models = kSourceDir + "/assets/models";
+  const EnvBuilder learned_b = EnvBuilder::for_scheme("hr-madrl", c, models);
+  Config pc = c;
+  pc.env.update_policy = "always";
+  pc.env.gain_policy = "fixed";
+  const EnvBuilder plain_b = EnvBuilder::from_config(pc);
+  auto learned = learned_b.make();
+  auto plain = plain_b.make();
+  uint64_t seed_l = 1, seed_p = 1;
+  learned->reset(seed_l);
+  plain->reset(seed_p);
+
+  static const RobotModel panda = RobotModel::load_urdf(kSourceDir + "/assets/panda/panda.urdf");
+  PandaDrive drive(c, panda);
+  drive.reset_hand_mm(Eigen::Vector3d(50, 0, 200));
+  const ArmKinematics kin(panda, "panda_hand_tcp");
+  OdeArmOptions o;
+  OdeArm arm(panda, kin, o);
+  const Eigen::VectorXd q = drive.solve_hand_mm(Eigen::Vector3d(50, 0, 200));
+  const Eigen::VectorXd tau = kin.gravity_torque(q, o.gravity_m_s2), rest = Eigen::VectorXd::Zero(7);
+  const int substeps = int(c.time.substeps);
+  const double h = 1.0 / (c.time.slot_hz * double(substeps));
+  long drive_slot = 0;
+
+  // The modules alone, on the committed files, fed a 100 mm/s circle with 1 mm of noise.
+  auto sfe = load_mine_extractor(models + "/sfe_mine.isc3nn");
+  auto upd = load_update_policy(models + "/hr-madrl_update.isc3nn", c);
+  auto gain = load_gain_policy(models + "/hr-madrl_gain.isc3nn", c);
+  SfrStreamingReconstructor sfr(std::make_shared<const SfrModel>(SfrModel::load(models + "/sfr_lstm.isc3nn")));
+  Rng noise(5);
+  std::vector<Eigen::Vector3d> v(1200);
+  for (size_t i = 0; i < v.size(); ++i) {
+    const double t = double(i) / c.time.slot_hz;
+    v[i] = Eigen::Vector3d(-100 * std::sin(2 * t), 100 * std::cos(2 * t), 0) / c.time.slot_hz +
+           Eigen::Vector3d(noise.normal(), noise.normal(), noise.normal());
+  }
+  long mi = 0;
+  TxView tx;
+  double sink = 0;
+  auto stack_slot = [&](int which) {  // which: -1 all four, else one module
+    const Eigen::Vector3d& vi = v[size_t(mi % 1200)];
+    const Eigen::Vector3d& vs = v[size_t((mi / 7 * 7) % 1200)];
+    ++mi;
+    double m = 0;
+    if (which < 0 || which == 0) m = sfe->statistic(vi, vs);
+    if (which < 0 || which == 1) sink += upd->act(UpdateObs(m, double(mi % 30), 40.0), tx);
+    if (which < 0 || which == 2) {
+      sfr.push(vi);
+      sink += sfr.predict()[0];
+    }
+    if (which < 0 || which == 3) {
+      GainObs g;
+      g << vi, double(mi % 2), 40.0;
+      sink += gain->act(g);
+    }
+    sink += m;
+  };
+
+  auto block = [&](auto&& body) {
+    const double t0 = thread_cpu_s();
+    for (int s = 0; s < kSlots; ++s) body();
+    return (thread_cpu_s() - t0) * 1e6 / kSlots;
+  };
+  auto env_slot = [](TeleopEnv& e, uint64_t& seed) {
+    if (e.needs_reset()) e.reset(++seed);
+    benchmark::DoNotOptimize(e.step_auto());
+  };
+  FloorTimes& ft = floor_times();
+  for (auto _ : st) {
+    ft.add("learned", block([&] { env_slot(*learned, seed_l); }));
+    ft.add("plain", block([&] { env_slot(*plain, seed_p); }));
+    ft.add("drive", block([&] {
+      const double t = double(++drive_slot) * drive.slot_s();
+      const Eigen::Vector3d target(50 * std::cos(2 * t), 50 * std::sin(2 * t), 200);
+      drive.step_slot(15e-3 * (target - drive.hand_position_mm()));
+    }));
+    ft.add("bare", block([&] {
+      arm.set_state(q, rest);
+      for (int k = 0; k < substeps; ++k) arm.step(tau, h);
+    }));
+    ft.add("stack", block([&] { stack_slot(-1); }));
+    ft.add("sfe", block([&] { stack_slot(0); }));
+    ft.add("update", block([&] { stack_slot(1); }));
+    ft.add("sfr", block([&] { stack_slot(2); }));
+    ft.add("gain", block([&] { stack_slot(3); }));
+    if (drive_slot >= 12000) {
+      drive.reset_hand_mm(Eigen::Vector3d(50, 0, 200));
+      drive_slot = 0;
+    }
+  }
+  benchmark::DoNotOptimize(sink);
+  st.counters["learned/bare"] = median(ft.us["learned"]) / median(ft.us["bare"]);
+}
+BENCHMARK(BM_SlotVsFloor)->Iterations(400)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void print_floor_table() {
+  FloorTimes& ft = floor_times();
+  if (ft.us.empty()) return;
+  const double bare = median(ft.us["bare"]);
+  std::printf("\nSlot against the physics floor (thread CPU µs per slot; %zu rounds of 50-slot blocks, interleaved)\n",
+              ft.us["bare"].size());
+  std::printf("  %-10s %9s %9s %12s\n", "case", "min", "median", "median/bare");
+  for (const auto& k : ft.order) {
+    const auto& x = ft.us[k];
+    std::printf("  %-10s %9.2f %9.2f %11.3fx\n", k.c_str(), *std::min_element(x.begin(), x.end()), median(x),
+                median(x) / bare);
+  }
+  // Per-round ratios (both blocks of a ratio ran back to back), median over rounds.
+  auto ratio = [&](const std::string& a, const std::string& b) {
+    std::vector<double> r;
+    for (size_t i = 0; i < ft.us[a].size(); ++i) r.push_back(ft.us[a][i] / ft.us[b][i]);
+    return median(r);
+  };
+  auto diff = [&](const std::string& a, const std::string& b) {
+    std::vector<double> r;
+    for (size_t i = 0; i < ft.us[a].size(); ++i) r.push_back(ft.us[a][i] - ft.us[b][i]);
+    return median(r);
+  };
+  std::printf("  per-round medians: learned/bare %.3fx, plain/bare %.3fx, drive/bare %.3fx, learned/plain %.3fx\n",
+              ratio("learned", "bare"), ratio("plain", "bare"), ratio("drive", "bare"), ratio("learned", "plain"));
+  std::printf("  learned - plain %.2f µs per slot (the learned stack inside the env; target <= 15); modules alone %.2f µs\n",
+              diff("learned", "plain"), median(ft.us["stack"]));
+}
+
 // The console table, then "scaling" lines: for each case run with threads 1 and 2 (same n), the
 // ratio of env-slots/s, repetition by repetition (each pair ran back to back).
 class ScalingReporter : public benchmark::ConsoleReporter {
@@ -249,6 +427,7 @@ class ScalingReporter : public benchmark::ConsoleReporter {
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
+    print_floor_table();
     std::printf("\nScaling (env-slots/s on 2 threads / on 1 thread, per repetition):\n");
     for (const auto& [key, by_threads] : rates_) {
       const auto one = by_threads.find("1"), two = by_threads.find("2");

@@ -3,6 +3,8 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <array>
+#include <utility>
 #include <atomic>
 #include <cstdlib>
 #include <cstring>
@@ -181,6 +183,53 @@ __attribute__((target("avx2,fma"))) void gemv_colmajor(int m, int k, const float
   }
 }
 
+// The same product with AVX-512, for batch-1 inference: up to 16 registers of 16 rows (256 rows) are
+// accumulated at once while the columns of A stream by in memory order (one pass over the weights, the
+// access pattern the hardware prefetcher follows best); the last register's rows are masked. Each y_i is
+// the same chain of fused multiply-adds over p = 0..k−1 as in gemv_colmajor (and the packed kernels),
+// so the two give bit-identical results.
+template <int NB>
+__attribute__((target("avx512f"))) void gemv_block_avx512(int m, int k, const float* a, long lda, const float* x,
+                                                          long x_stride, float* y, bool accumulate) {
+  const __mmask16 tail = m - 16 * (NB - 1) >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << (m - 16 * (NB - 1))) - 1u);
+  __m512 s[NB];
+#pragma GCC unroll 16
+  for (int b = 0; b < NB; ++b) s[b] = _mm512_setzero_ps();
+  for (int p = 0; p < k; ++p) {
+    const float* col = a + long(p) * lda;
+    const __m512 xp = _mm512_set1_ps(x[long(p) * x_stride]);
+#pragma GCC unroll 16
+    for (int b = 0; b + 1 < NB; ++b) s[b] = _mm512_fmadd_ps(_mm512_loadu_ps(col + 16 * b), xp, s[b]);
+    s[NB - 1] = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(tail, col + 16 * (NB - 1)), xp, s[NB - 1]);
+  }
+#pragma GCC unroll 16
+  for (int b = 0; b + 1 < NB; ++b) {
+    if (accumulate) s[b] = _mm512_add_ps(s[b], _mm512_loadu_ps(y + 16 * b));
+    _mm512_storeu_ps(y + 16 * b, s[b]);
+  }
+  if (accumulate) s[NB - 1] = _mm512_add_ps(s[NB - 1], _mm512_maskz_loadu_ps(tail, y + 16 * (NB - 1)));
+  _mm512_mask_storeu_ps(y + 16 * (NB - 1), tail, s[NB - 1]);
+}
+
+using GemvBlock = void (*)(int, int, const float*, long, const float*, long, float*, bool);
+template <int... NB>
+constexpr std::array<GemvBlock, sizeof...(NB)> gemv_blocks(std::integer_sequence<int, NB...>) {
+  return {gemv_block_avx512<NB + 1>...};
+}
+
+// Rows past the last multiple of 8 go through gemv_colmajor's scalar loop, whose rounding (the compiler's
+// code for it) the vector rows do not reproduce: so every row keeps the value gemv_colmajor gives it.
+void gemv_colmajor_avx512(int m, int k, const float* a, long lda, const float* x, long x_stride, float* y,
+                          bool accumulate) {
+  static constexpr auto blocks = gemv_blocks(std::make_integer_sequence<int, 16>{});
+  const int m8 = m & ~7;
+  for (int i = 0; i < m8; i += 256) {
+    const int mi = std::min(256, m8 - i);
+    blocks[size_t((mi + 15) / 16 - 1)](mi, k, a + i, lda, x, x_stride, y + i, accumulate);
+  }
+  if (m8 < m) gemv_colmajor(m - m8, k, a + m8, lda, x, x_stride, y + m8, accumulate);
+}
+
 // Packed product after Goto & van de Geijn: B blocks (KC x NC) in panels of NR columns, A blocks (MC x KC)
 // in panels of MR rows, an MR x NR register tile per kernel call.
 template <int MR, int NR, void (*Kernel)(int, const float*, const float*, float*, long, int, int, bool)>
@@ -257,9 +306,21 @@ bool has_avx2_fma() {
   return cpu && simd_enabled().load(std::memory_order_relaxed);
 }
 
+namespace {
+std::atomic<bool>& avx512_enabled() {
+  static std::atomic<bool> enabled{[] {
+    const char* e = std::getenv("ISC3_NN_AVX512");
+    return !(e && std::strcmp(e, "0") == 0);
+  }()};
+  return enabled;
+}
+}  // namespace
+
+void set_avx512_kernels_enabled(bool enabled) { avx512_enabled().store(enabled); }
+
 bool has_avx512f() {
   static const bool cpu = __builtin_cpu_supports("avx512f");
-  return cpu && simd_enabled().load(std::memory_order_relaxed);
+  return cpu && simd_enabled().load(std::memory_order_relaxed) && avx512_enabled().load(std::memory_order_relaxed);
 }
 
 void gemm_f32_avx2(int m, int n, int k, const float* a, long a_rs, long a_cs, const float* b, long b_rs, long b_cs,
@@ -271,7 +332,10 @@ void gemm_f32_avx2(int m, int n, int k, const float* a, long a_rs, long a_cs, co
     return;
   }
   if (n == 1 && a_rs == 1) {
-    gemv_colmajor(m, k, a, a_cs, b, b_rs, c, accumulate);
+    if (has_avx512f())
+      gemv_colmajor_avx512(m, k, a, a_cs, b, b_rs, c, accumulate);
+    else
+      gemv_colmajor(m, k, a, a_cs, b, b_rs, c, accumulate);
     return;
   }
   if (n == 1 && a_cs == 1 && b_rs == 1) {

@@ -16,6 +16,9 @@ bool has_avx512f();
 // Switches the SIMD kernels off (Eigen's products instead), e.g. to test the fallback of CPUs without AVX2.
 // The environment variable ISC3_NN_SIMD=0 does the same from the start.
 void set_simd_kernels_enabled(bool enabled);
+// Switches the AVX-512 kernels off (AVX2 instead); ISC3_NN_AVX512=0 does the same from the start. The
+// batch-1 products give bit-identical results either way.
+void set_avx512_kernels_enabled(bool enabled);
 
 // The stride is spelled out (it is Eigen::Ref's default for a matrix, so the types are unchanged): with
 // the default, dependent stride argument clang 14 mangles these templates one way in the callers and

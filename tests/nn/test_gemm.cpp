@@ -3,6 +3,8 @@
 // network in double.
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include "core/nn/gemm.hpp"
 #include "core/nn/nn.hpp"
 #include "core/rng.hpp"
@@ -83,6 +85,34 @@ TEST(NnGemm, EigenFallbackMatchesToo) {
   check_products_against_double();
   check_float_network_against_double();
   detail::set_simd_kernels_enabled(true);
+}
+
+
+// Batch-1 products (the control loop's) give the same bits with the AVX-512 and the AVX2 kernels:
+// the per-slot networks' outputs do not depend on the CPU's vector width. Sizes of the policies,
+// MINE and the SFR's gates, an odd tail, more rows than one pass holds, accumulation, strided x.
+TEST(NnGemm, BatchOneKernelsAgreeBitForBit) {
+  if (!detail::has_avx512f()) GTEST_SKIP() << "no AVX-512 on this CPU";
+  Rng rng(11);
+  const int sizes[][2] = {{64, 3}, {64, 6}, {128, 64}, {128, 128}, {64, 128}, {3, 64}, {1, 64}, {2, 64},
+                          {256, 3}, {256, 64}, {20, 7}, {13, 5}, {300, 50}, {600, 33}};
+  for (const auto& sz : sizes)
+    for (bool accumulate : {false, true})
+      for (int stride : {1, 3}) {
+        const int m = sz[0], k = sz[1];
+        MatX<float> a(m, k), xs(stride, k), y0(m, 1);
+        for (Eigen::Index i = 0; i < a.size(); ++i) a.data()[i] = float(rng.uniform(-1, 1));
+        for (Eigen::Index i = 0; i < xs.size(); ++i) xs.data()[i] = float(rng.uniform(-1, 1));
+        for (Eigen::Index i = 0; i < y0.size(); ++i) y0.data()[i] = float(rng.uniform(-1, 1));
+        MatX<float> y512 = y0, y2 = y0;
+        detail::gemm_f32_avx2(m, 1, k, a.data(), 1, m, xs.data(), stride, 1, y512.data(), m, accumulate);
+        detail::set_avx512_kernels_enabled(false);
+        detail::gemm_f32_avx2(m, 1, k, a.data(), 1, m, xs.data(), stride, 1, y2.data(), m, accumulate);
+        detail::set_avx512_kernels_enabled(true);
+        EXPECT_EQ(0, std::memcmp(y512.data(), y2.data(), sizeof(float) * size_t(m)))
+            << m << "x" << k << " accumulate " << accumulate << " stride " << stride
+            << ": max difference " << (y512 - y2).cwiseAbs().maxCoeff();
+      }
 }
 
 }  // namespace

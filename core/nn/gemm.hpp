@@ -20,6 +20,12 @@ void set_simd_kernels_enabled(bool enabled);
 // batch-1 products give bit-identical results either way.
 void set_avx512_kernels_enabled(bool enabled);
 
+// The element-wise part of a batch-1 LSTM step (core/nn/lstm.hpp) with AVX-512, hidden a multiple of 16:
+// gates (4H, gate order i, f, g, o) holds W_ih x + W_hh h; adds b_ih, then b_hh, applies the gates'
+// nonlinearities in place, c ← f ⊙ c + i ⊙ g, h ← o ⊙ tanh(c). Bit-identical to the Eigen expressions of
+// LstmStack::step (cell_avx512.cpp says how). Call only when has_avx512f().
+void lstm_cell_avx512(int hidden, float* gates, const float* b_ih, const float* b_hh, float* c, float* h);
+
 // The stride is spelled out (it is Eigen::Ref's default for a matrix, so the types are unchanged): with
 // the default, dependent stride argument clang 14 mangles these templates one way in the callers and
 // another in the explicit instantiations of gemm.cpp, and clang builds failed to link.

@@ -1,6 +1,7 @@
 #include "core/nn/lstm.hpp"
 
 #include <cmath>
+#include <type_traits>
 
 #include "core/error.hpp"
 #include "core/nn/gemm.hpp"
@@ -314,6 +315,13 @@ void LstmStack<S>::step(const Parameters<S>& p, const Eigen::Ref<const Vec>& x, 
     else
       detail::gemm<S>(false, p.value(L.w_ih), false, state.h.col(Eigen::Index(l) - 1), false, gates_);
     detail::gemm<S>(true, p.value(L.w_hh), false, state.h.col(Eigen::Index(l)), false, gates_);
+    if constexpr (std::is_same_v<S, float>) {
+      if (H % 16 == 0 && detail::has_avx512f()) {
+        detail::lstm_cell_avx512(H, gates_.data(), p.value(L.b_ih).data(), p.value(L.b_hh).data(),
+                                 state.c.col(Eigen::Index(l)).data(), state.h.col(Eigen::Index(l)).data());
+        continue;
+      }
+    }
     gates_ += p.value(L.b_ih).col(0);
     gates_ += p.value(L.b_hh).col(0);
     gates_.head(2 * H) = gates_.head(2 * H).array().logistic().matrix();

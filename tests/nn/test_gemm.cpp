@@ -115,5 +115,30 @@ TEST(NnGemm, BatchOneKernelsAgreeBitForBit) {
       }
 }
 
+// The batch-1 LSTM step with the AVX-512 cell (gates, c and h in 16 lanes) gives Eigen's bits. The weights
+// are scaled up (x8, x40) so that gate inputs reach Eigen's other branches (logistic below −9, where it
+// takes its exponential, and above its cut-off; tanh beyond its clamp), and every 7th input is tiny.
+TEST(NnGemm, LstmStepAvx512CellAgreesBitForBit) {
+  if (!detail::has_avx512f()) GTEST_SKIP() << "no AVX-512 on this CPU";
+  for (float scale : {1.0f, 8.0f, 40.0f}) {
+    Rng rng(5);
+    Lstm<float> lstm(3, 64, 3, rng);
+    lstm.params().values() *= scale;
+    LstmState<float> fast = lstm.zero_state(), eigen = lstm.zero_state();
+    for (int t = 0; t < 200; ++t) {
+      VecX<float> x(3);
+      for (int i = 0; i < 3; ++i) x[i] = float(rng.uniform(-2, 2)) * (t % 7 == 0 ? 1e-5f : 1.0f);
+      lstm.step(x, fast);
+      detail::set_avx512_kernels_enabled(false);
+      lstm.step(x, eigen);
+      detail::set_avx512_kernels_enabled(true);
+      ASSERT_EQ(0, std::memcmp(fast.h.data(), eigen.h.data(), sizeof(float) * size_t(fast.h.size())))
+          << "scale " << scale << " step " << t << ": h differs by " << (fast.h - eigen.h).cwiseAbs().maxCoeff();
+      ASSERT_EQ(0, std::memcmp(fast.c.data(), eigen.c.data(), sizeof(float) * size_t(fast.c.size())))
+          << "scale " << scale << " step " << t;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace isc3::nn

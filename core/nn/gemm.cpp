@@ -189,8 +189,10 @@ __attribute__((target("avx2,fma"))) void gemv_colmajor(int m, int k, const float
 // the same chain of fused multiply-adds over p = 0..k−1 as in gemv_colmajor (and the packed kernels),
 // so the two give bit-identical results.
 template <int NB>
+// bias (if not null): y ← (A x) + bias, then max(y, 0) if relu (the layer's own order of operations).
 __attribute__((target("avx512f"))) void gemv_block_avx512(int m, int k, const float* a, long lda, const float* x,
-                                                          long x_stride, float* y, bool accumulate) {
+                                                          long x_stride, float* y, bool accumulate,
+                                                          const float* bias, bool relu) {
   const __mmask16 tail = m - 16 * (NB - 1) >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << (m - 16 * (NB - 1))) - 1u);
   __m512 s[NB];
 #pragma GCC unroll 16
@@ -202,16 +204,27 @@ __attribute__((target("avx512f"))) void gemv_block_avx512(int m, int k, const fl
     for (int b = 0; b + 1 < NB; ++b) s[b] = _mm512_fmadd_ps(_mm512_loadu_ps(col + 16 * b), xp, s[b]);
     s[NB - 1] = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(tail, col + 16 * (NB - 1)), xp, s[NB - 1]);
   }
+  if (accumulate) {
 #pragma GCC unroll 16
-  for (int b = 0; b + 1 < NB; ++b) {
-    if (accumulate) s[b] = _mm512_add_ps(s[b], _mm512_loadu_ps(y + 16 * b));
-    _mm512_storeu_ps(y + 16 * b, s[b]);
+    for (int b = 0; b + 1 < NB; ++b) s[b] = _mm512_add_ps(s[b], _mm512_loadu_ps(y + 16 * b));
+    s[NB - 1] = _mm512_add_ps(s[NB - 1], _mm512_maskz_loadu_ps(tail, y + 16 * (NB - 1)));
   }
-  if (accumulate) s[NB - 1] = _mm512_add_ps(s[NB - 1], _mm512_maskz_loadu_ps(tail, y + 16 * (NB - 1)));
+  if (bias) {
+#pragma GCC unroll 16
+    for (int b = 0; b + 1 < NB; ++b) s[b] = _mm512_add_ps(s[b], _mm512_loadu_ps(bias + 16 * b));
+    s[NB - 1] = _mm512_add_ps(s[NB - 1], _mm512_maskz_loadu_ps(tail, bias + 16 * (NB - 1)));
+    if (relu) {
+      // max(y, +0) is y > 0 ? y : +0 for every y, NaN and −0 included, like the layers' ReLU.
+#pragma GCC unroll 16
+      for (int b = 0; b < NB; ++b) s[b] = _mm512_maskz_max_ps(__mmask16(0xFFFF), s[b], _mm512_setzero_ps());
+    }
+  }
+#pragma GCC unroll 16
+  for (int b = 0; b + 1 < NB; ++b) _mm512_storeu_ps(y + 16 * b, s[b]);
   _mm512_mask_storeu_ps(y + 16 * (NB - 1), tail, s[NB - 1]);
 }
 
-using GemvBlock = void (*)(int, int, const float*, long, const float*, long, float*, bool);
+using GemvBlock = void (*)(int, int, const float*, long, const float*, long, float*, bool, const float*, bool);
 template <int... NB>
 constexpr std::array<GemvBlock, sizeof...(NB)> gemv_blocks(std::integer_sequence<int, NB...>) {
   return {gemv_block_avx512<NB + 1>...};
@@ -225,10 +238,24 @@ void gemv_colmajor_avx512(int m, int k, const float* a, long lda, const float* x
   const int m8 = m & ~7;
   for (int i = 0; i < m8; i += 256) {
     const int mi = std::min(256, m8 - i);
-    blocks[size_t((mi + 15) / 16 - 1)](mi, k, a + i, lda, x, x_stride, y + i, accumulate);
+    blocks[size_t((mi + 15) / 16 - 1)](mi, k, a + i, lda, x, x_stride, y + i, accumulate, nullptr, false);
   }
   if (m8 < m) gemv_colmajor(m - m8, k, a + m8, lda, x, x_stride, y + m8, accumulate);
 }
+
+}  // namespace
+
+bool dense_batch1(int m, int k, const float* w, const float* x, const float* bias, float* y, bool relu) {
+  static constexpr auto blocks = gemv_blocks(std::make_integer_sequence<int, 16>{});
+  if (m % 8 != 0 || !has_avx512f()) return false;
+  for (int i = 0; i < m; i += 256) {
+    const int mi = std::min(256, m - i);
+    blocks[size_t((mi + 15) / 16 - 1)](mi, k, w + i, m, x, 1, y + i, false, bias + i, relu);
+  }
+  return true;
+}
+
+namespace {
 
 // Packed product after Goto & van de Geijn: B blocks (KC x NC) in panels of NR columns, A blocks (MC x KC)
 // in panels of MR rows, an MR x NR register tile per kernel call.

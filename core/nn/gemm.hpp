@@ -20,6 +20,11 @@ void set_simd_kernels_enabled(bool enabled);
 // batch-1 products give bit-identical results either way.
 void set_avx512_kernels_enabled(bool enabled);
 
+// A batch-1 dense layer in one pass: y = W x + b (W m x k, column-major, contiguous), then ReLU if relu;
+// the bits of gemm() followed by the bias and the activation. Returns false (and does nothing) unless the
+// AVX-512 kernel applies (m a multiple of 8).
+bool dense_batch1(int m, int k, const float* w, const float* x, const float* bias, float* y, bool relu);
+
 // The element-wise part of a batch-1 LSTM step (core/nn/lstm.hpp) with AVX-512, hidden a multiple of 16:
 // gates (4H, gate order i, f, g, o) holds W_ih x + W_hh h; adds b_ih, then b_hh, applies the gates'
 // nonlinearities in place, c ← f ⊙ c + i ⊙ g, h ← o ⊙ tanh(c). Bit-identical to the Eigen expressions of

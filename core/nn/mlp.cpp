@@ -1,5 +1,7 @@
 #include "core/nn/mlp.hpp"
 
+#include <type_traits>
+
 #include "core/error.hpp"
 #include "core/nn/gemm.hpp"
 #include "core/nn/tensor_file.hpp"
@@ -84,12 +86,20 @@ const typename Mlp<S>::Vec& Mlp<S>::infer(const Eigen::Ref<const Vec>& x, Buffer
   for (size_t l = 0; l < L; ++l) {
     const auto& layer = layers_[l];
     Vec& y = buffers[l + 1];
+    const Activation act = l + 1 == L ? output_ : hidden_;
+    if constexpr (std::is_same_v<S, float>) {
+      const float* in = l == 0 ? x.data() : buffers[l].data();
+      if ((act == Activation::Relu || act == Activation::Identity) &&
+          detail::dense_batch1(layer.out(), layer.in(), params_.value(layer.weight_index()).data(), in,
+                               params_.value(layer.bias_index()).data(), y.data(), act == Activation::Relu))
+        continue;
+    }
     if (l == 0)
       detail::gemm<S>(false, params_.value(layer.weight_index()), false, x, false, y);
     else
       detail::gemm<S>(false, params_.value(layer.weight_index()), false, buffers[l], false, y);
     y += params_.value(layer.bias_index()).col(0);
-    activate<S>(l + 1 == L ? output_ : hidden_, y);
+    activate<S>(act, y);
   }
   return buffers.back();
 }

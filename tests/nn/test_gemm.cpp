@@ -140,5 +140,27 @@ TEST(NnGemm, LstmStepAvx512CellAgreesBitForBit) {
   }
 }
 
+// The per-slot networks (policies, MINE: 64-128-128-64, ReLU) through the one-pass AVX-512 layer give the
+// bits of the layer-by-layer path (product, bias, activation).
+TEST(NnGemm, MlpInferOnePassAgreesBitForBit) {
+  if (!detail::has_avx512f()) GTEST_SKIP() << "no AVX-512 on this CPU";
+  for (int in : {3, 5, 6})
+    for (Activation out : {Activation::Identity, Activation::Tanh}) {
+      Rng rng{uint64_t(in)};
+      Mlp<float> net({in, 64, 128, 128, 64, in == 3 ? 3 : 1}, Activation::Relu, out, rng);
+      auto buffers = net.make_buffers();
+      for (int t = 0; t < 50; ++t) {
+        VecX<float> x(in);
+        for (int i = 0; i < in; ++i) x[i] = float(rng.uniform(-3, 3));
+        const VecX<float> fast = net.infer(x, buffers);
+        detail::set_avx512_kernels_enabled(false);
+        const VecX<float> slow = net.infer(x, buffers);
+        detail::set_avx512_kernels_enabled(true);
+        ASSERT_EQ(0, std::memcmp(fast.data(), slow.data(), sizeof(float) * size_t(fast.size())))
+            << net.description() << ": differs by " << (fast - slow).cwiseAbs().maxCoeff();
+      }
+    }
+}
+
 }  // namespace
 }  // namespace isc3::nn

@@ -26,6 +26,7 @@
 #include "agents/policy_models.hpp"
 #include "agents/sfe_mine.hpp"
 #include "agents/sfr_lstm.hpp"
+#include "core/nn/gemm.hpp"
 #include "core/robot/robot_model.hpp"
 #include "envs/kinematics.hpp"
 #include "envs/ode_arm.hpp"
@@ -249,6 +250,8 @@ BENCHMARK(BM_CApiSlot)->Unit(benchmark::kMicrosecond)->UseRealTime();
 //   drive    the drive alone: PandaDrive::step_slot on a 100 mm/s circle (10 substeps)
 //   bare     10 dWorldSteps of the same model with constant gravity torques from the drive's pose
 //   stack    the four learned modules alone, per slot: SFE statistic, D3QN act, SFR push, TD3 act
+//   *-avx2   learned and stack with the AVX-512 kernels switched off (core/nn's AVX2 batch-1 path, which
+//            gives the same bits): the kernels' gain measured in the same rounds
 // (and each module alone). Resets happen between blocks, outside the timing.
 double thread_cpu_s() {
   timespec ts;
@@ -350,6 +353,12 @@ void BM_SlotVsFloor(benchmark::State& st) {
   FloorTimes& ft = floor_times();
   for (auto _ : st) {
     ft.add("learned", block([&] { env_slot(*learned, seed_l); }));
+    if (nn::detail::has_avx512f()) {  // the same env on the AVX2 batch-1 kernels (the same bits)
+      nn::detail::set_avx512_kernels_enabled(false);
+      ft.add("learned-avx2", block([&] { env_slot(*learned, seed_l); }));
+      ft.add("stack-avx2", block([&] { stack_slot(-1); }));
+      nn::detail::set_avx512_kernels_enabled(true);
+    }
     ft.add("plain", block([&] { env_slot(*plain, seed_p); }));
     ft.add("drive", block([&] {
       const double t = double(++drive_slot) * drive.slot_s();
@@ -402,6 +411,10 @@ void print_floor_table() {
               ratio("learned", "bare"), ratio("plain", "bare"), ratio("drive", "bare"), ratio("learned", "plain"));
   std::printf("  learned - plain %.2f µs per slot (the learned stack inside the env; target <= 15); modules alone %.2f µs\n",
               diff("learned", "plain"), median(ft.us["stack"]));
+  if (ft.us.count("learned-avx2"))
+    std::printf("  AVX2 kernels: learned - plain %.2f µs, learned/bare %.3fx, modules alone %.2f µs (AVX-512 / AVX2 %.3fx)\n",
+                diff("learned-avx2", "plain"), ratio("learned-avx2", "bare"), median(ft.us["stack-avx2"]),
+                ratio("stack", "stack-avx2"));
 }
 
 // The console table, then "scaling" lines: for each case run with threads 1 and 2 (same n), the

@@ -1,4 +1,4 @@
-// The batch-1 inference paths allocate nothing. Counted in this test binary by a replaced global
+// The batch-1 inference paths allocate nothing, and neither do the learned modules of a slot. Counted in this test binary by a replaced global
 // operator new and by interposing malloc & co. (Eigen allocates with malloc, not operator new), both
 // forwarding to glibc's allocator.
 #include <gtest/gtest.h>
@@ -7,6 +7,13 @@
 #include <cstdlib>
 #include <new>
 
+#include <cmath>
+#include <memory>
+#include <string>
+
+#include "agents/policy_models.hpp"
+#include "agents/sfe_mine.hpp"
+#include "agents/sfr_lstm.hpp"
 #include "core/nn/nn.hpp"
 #include "core/rng.hpp"
 
@@ -154,6 +161,38 @@ void check_encoder_decoder() {
 TEST(NnAllocations, EncoderDecoderPredictAllocatesNothing) {
   check_encoder_decoder<float>();
   check_encoder_decoder<double>();
+}
+
+// The learned modules of a slot on the committed models (assets/models), as the env calls them: the SFE
+// statistic, the D3QN update policy, the streaming SFR receiver and the TD3 gain policy. Their first call
+// is made before counting (nothing is allocated lazily), then 300 slots allocate nothing.
+TEST(NnAllocations, LearnedSlotModulesAllocateNothing) {
+  const std::string dir = std::string(ISC3_SOURCE_DIR) + "/assets/models/";
+  const Config cfg;
+  auto sfe = load_mine_extractor(dir + "sfe_mine.isc3nn");
+  auto update = load_update_policy(dir + "hr-madrl_update.isc3nn", cfg);
+  auto gain = load_gain_policy(dir + "hr-madrl_gain.isc3nn", cfg);
+  SfrStreamingReconstructor sfr(std::make_shared<const SfrModel>(SfrModel::load(dir + "sfr_lstm.isc3nn")));
+  std::unique_ptr<Reconstructor> sfr_copy = sfr.clone();
+  const TxView tx;
+  double sum = 0;
+  auto slot = [&](int k) {
+    const Eigen::Vector3d v(std::sin(0.1 * k), std::cos(0.1 * k), 0.01 * k), vs(0.5, -0.5, 0.1);
+    const double m = sfe->statistic(v, vs);
+    sum += update->act(UpdateObs(m, double(k % 20), 40.0), tx);
+    sfr.push(v);
+    sfr_copy->push(v);
+    GainObs g;
+    g << sfr.predict() - v, double(k % 2), 40.0;
+    sum += gain->act(g) + m;
+  };
+  slot(0);
+  EXPECT_EQ(allocations_during([&] {
+              for (int k = 1; k <= 300; ++k) slot(k);
+            }),
+            0);
+  EXPECT_TRUE(std::isfinite(sum));
+  EXPECT_EQ(sfr.predict(), sfr_copy->predict());  // a clone steps the same way
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <memory>
 #include <string>
 
+#include "agents/env_builder.hpp"
 #include "agents/policy_models.hpp"
 #include "agents/sfe_mine.hpp"
 #include "agents/sfr_lstm.hpp"
@@ -193,6 +194,27 @@ TEST(NnAllocations, LearnedSlotModulesAllocateNothing) {
             0);
   EXPECT_TRUE(std::isfinite(sum));
   EXPECT_EQ(sfr.predict(), sfr_copy->predict());  // a clone steps the same way
+}
+
+// A whole hr-madrl slot against a plain one (built-in policies, distance SFE, hold at the Rx) in the same
+// env: the learned stack adds no allocation per slot (the plant's own, a few per slot, are in both).
+TEST(NnAllocations, LearnedEnvSlotAllocatesNoMoreThanPlain) {
+  Config c;
+  c.env.psnr_mode = "fixed";
+  auto learned = EnvBuilder::for_scheme("hr-madrl", c, std::string(ISC3_SOURCE_DIR) + "/assets/models").make();
+  Config pc = c;
+  pc.env.update_policy = "always";
+  pc.env.gain_policy = "fixed";
+  auto plain = EnvBuilder::from_config(pc).make();
+  auto count = [&](TeleopEnv& env) {
+    env.reset(1);
+    for (int k = 0; k < 50; ++k) env.step_auto();
+    return allocations_during([&] {
+      for (int k = 0; k < 500; ++k) env.step_auto();
+    });
+  };
+  const long n_learned = count(*learned), n_plain = count(*plain);
+  EXPECT_LT(n_learned, n_plain + 50) << "learned " << n_learned << ", plain " << n_plain << " allocations in 500 slots";
 }
 
 }  // namespace

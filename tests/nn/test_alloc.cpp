@@ -1,4 +1,4 @@
-// The batch-1 inference paths allocate nothing. Counted in this test binary by a replaced global
+// The batch-1 inference paths allocate nothing, and neither do the learned modules of a slot. Counted in this test binary by a replaced global
 // operator new and by interposing malloc & co. (Eigen allocates with malloc, not operator new), both
 // forwarding to glibc's allocator.
 #include <gtest/gtest.h>
@@ -7,6 +7,14 @@
 #include <cstdlib>
 #include <new>
 
+#include <cmath>
+#include <memory>
+#include <string>
+
+#include "agents/env_builder.hpp"
+#include "agents/policy_models.hpp"
+#include "agents/sfe_mine.hpp"
+#include "agents/sfr_lstm.hpp"
 #include "core/nn/nn.hpp"
 #include "core/rng.hpp"
 
@@ -154,6 +162,59 @@ void check_encoder_decoder() {
 TEST(NnAllocations, EncoderDecoderPredictAllocatesNothing) {
   check_encoder_decoder<float>();
   check_encoder_decoder<double>();
+}
+
+// The learned modules of a slot on the committed models (assets/models), as the env calls them: the SFE
+// statistic, the D3QN update policy, the streaming SFR receiver and the TD3 gain policy. Their first call
+// is made before counting (nothing is allocated lazily), then 300 slots allocate nothing.
+TEST(NnAllocations, LearnedSlotModulesAllocateNothing) {
+  const std::string dir = std::string(ISC3_SOURCE_DIR) + "/assets/models/";
+  const Config cfg;
+  auto sfe = load_mine_extractor(dir + "sfe_mine.isc3nn");
+  auto update = load_update_policy(dir + "hr-madrl_update.isc3nn", cfg);
+  auto gain = load_gain_policy(dir + "hr-madrl_gain.isc3nn", cfg);
+  SfrStreamingReconstructor sfr(std::make_shared<const SfrModel>(SfrModel::load(dir + "sfr_lstm.isc3nn")));
+  std::unique_ptr<Reconstructor> sfr_copy = sfr.clone();
+  const TxView tx;
+  double sum = 0;
+  auto slot = [&](int k) {
+    const Eigen::Vector3d v(std::sin(0.1 * k), std::cos(0.1 * k), 0.01 * k), vs(0.5, -0.5, 0.1);
+    const double m = sfe->statistic(v, vs);
+    sum += update->act(UpdateObs(m, double(k % 20), 40.0), tx);
+    sfr.push(v);
+    sfr_copy->push(v);
+    GainObs g;
+    g << sfr.predict() - v, double(k % 2), 40.0;
+    sum += gain->act(g) + m;
+  };
+  slot(0);
+  EXPECT_EQ(allocations_during([&] {
+              for (int k = 1; k <= 300; ++k) slot(k);
+            }),
+            0);
+  EXPECT_TRUE(std::isfinite(sum));
+  EXPECT_EQ(sfr.predict(), sfr_copy->predict());  // a clone steps the same way
+}
+
+// A whole hr-madrl slot against a plain one (built-in policies, distance SFE, hold at the Rx) in the same
+// env: the learned stack adds no allocation per slot (the plant's own, a few per slot, are in both).
+TEST(NnAllocations, LearnedEnvSlotAllocatesNoMoreThanPlain) {
+  Config c;
+  c.env.psnr_mode = "fixed";
+  auto learned = EnvBuilder::for_scheme("hr-madrl", c, std::string(ISC3_SOURCE_DIR) + "/assets/models").make();
+  Config pc = c;
+  pc.env.update_policy = "always";
+  pc.env.gain_policy = "fixed";
+  auto plain = EnvBuilder::from_config(pc).make();
+  auto count = [&](TeleopEnv& env) {
+    env.reset(1);
+    for (int k = 0; k < 50; ++k) env.step_auto();
+    return allocations_during([&] {
+      for (int k = 0; k < 500; ++k) env.step_auto();
+    });
+  };
+  const long n_learned = count(*learned), n_plain = count(*plain);
+  EXPECT_LT(n_learned, n_plain + 50) << "learned " << n_learned << ", plain " << n_plain << " allocations in 500 slots";
 }
 
 }  // namespace

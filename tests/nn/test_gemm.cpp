@@ -3,6 +3,8 @@
 // network in double.
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include "core/nn/gemm.hpp"
 #include "core/nn/nn.hpp"
 #include "core/rng.hpp"
@@ -83,6 +85,81 @@ TEST(NnGemm, EigenFallbackMatchesToo) {
   check_products_against_double();
   check_float_network_against_double();
   detail::set_simd_kernels_enabled(true);
+}
+
+
+// Batch-1 products (the control loop's) give the same bits with the AVX-512 and the AVX2 kernels:
+// the per-slot networks' outputs do not depend on the CPU's vector width. Sizes of the policies,
+// MINE and the SFR's gates, an odd tail, more rows than one pass holds, accumulation, strided x.
+TEST(NnGemm, BatchOneKernelsAgreeBitForBit) {
+  if (!detail::has_avx512f()) GTEST_SKIP() << "no AVX-512 on this CPU";
+  Rng rng(11);
+  const int sizes[][2] = {{64, 3}, {64, 6}, {128, 64}, {128, 128}, {64, 128}, {3, 64}, {1, 64}, {2, 64},
+                          {256, 3}, {256, 64}, {20, 7}, {13, 5}, {300, 50}, {600, 33}};
+  for (const auto& sz : sizes)
+    for (bool accumulate : {false, true})
+      for (int stride : {1, 3}) {
+        const int m = sz[0], k = sz[1];
+        MatX<float> a(m, k), xs(stride, k), y0(m, 1);
+        for (Eigen::Index i = 0; i < a.size(); ++i) a.data()[i] = float(rng.uniform(-1, 1));
+        for (Eigen::Index i = 0; i < xs.size(); ++i) xs.data()[i] = float(rng.uniform(-1, 1));
+        for (Eigen::Index i = 0; i < y0.size(); ++i) y0.data()[i] = float(rng.uniform(-1, 1));
+        MatX<float> y512 = y0, y2 = y0;
+        detail::gemm_f32_avx2(m, 1, k, a.data(), 1, m, xs.data(), stride, 1, y512.data(), m, accumulate);
+        detail::set_avx512_kernels_enabled(false);
+        detail::gemm_f32_avx2(m, 1, k, a.data(), 1, m, xs.data(), stride, 1, y2.data(), m, accumulate);
+        detail::set_avx512_kernels_enabled(true);
+        EXPECT_EQ(0, std::memcmp(y512.data(), y2.data(), sizeof(float) * size_t(m)))
+            << m << "x" << k << " accumulate " << accumulate << " stride " << stride
+            << ": max difference " << (y512 - y2).cwiseAbs().maxCoeff();
+      }
+}
+
+// The batch-1 LSTM step with the AVX-512 cell (gates, c and h in 16 lanes) gives Eigen's bits. The weights
+// are scaled up (x8, x40) so that gate inputs reach Eigen's other branches (logistic below −9, where it
+// takes its exponential, and above its cut-off; tanh beyond its clamp), and every 7th input is tiny.
+TEST(NnGemm, LstmStepAvx512CellAgreesBitForBit) {
+  if (!detail::has_avx512f()) GTEST_SKIP() << "no AVX-512 on this CPU";
+  for (float scale : {1.0f, 8.0f, 40.0f}) {
+    Rng rng(5);
+    Lstm<float> lstm(3, 64, 3, rng);
+    lstm.params().values() *= scale;
+    LstmState<float> fast = lstm.zero_state(), eigen = lstm.zero_state();
+    for (int t = 0; t < 200; ++t) {
+      VecX<float> x(3);
+      for (int i = 0; i < 3; ++i) x[i] = float(rng.uniform(-2, 2)) * (t % 7 == 0 ? 1e-5f : 1.0f);
+      lstm.step(x, fast);
+      detail::set_avx512_kernels_enabled(false);
+      lstm.step(x, eigen);
+      detail::set_avx512_kernels_enabled(true);
+      ASSERT_EQ(0, std::memcmp(fast.h.data(), eigen.h.data(), sizeof(float) * size_t(fast.h.size())))
+          << "scale " << scale << " step " << t << ": h differs by " << (fast.h - eigen.h).cwiseAbs().maxCoeff();
+      ASSERT_EQ(0, std::memcmp(fast.c.data(), eigen.c.data(), sizeof(float) * size_t(fast.c.size())))
+          << "scale " << scale << " step " << t;
+    }
+  }
+}
+
+// The per-slot networks (policies, MINE: 64-128-128-64, ReLU) through the one-pass AVX-512 layer give the
+// bits of the layer-by-layer path (product, bias, activation).
+TEST(NnGemm, MlpInferOnePassAgreesBitForBit) {
+  if (!detail::has_avx512f()) GTEST_SKIP() << "no AVX-512 on this CPU";
+  for (int in : {3, 5, 6})
+    for (Activation out : {Activation::Identity, Activation::Tanh}) {
+      Rng rng{uint64_t(in)};
+      Mlp<float> net({in, 64, 128, 128, 64, in == 3 ? 3 : 1}, Activation::Relu, out, rng);
+      auto buffers = net.make_buffers();
+      for (int t = 0; t < 50; ++t) {
+        VecX<float> x(in);
+        for (int i = 0; i < in; ++i) x[i] = float(rng.uniform(-3, 3));
+        const VecX<float> fast = net.infer(x, buffers);
+        detail::set_avx512_kernels_enabled(false);
+        const VecX<float> slow = net.infer(x, buffers);
+        detail::set_avx512_kernels_enabled(true);
+        ASSERT_EQ(0, std::memcmp(fast.data(), slow.data(), sizeof(float) * size_t(fast.size())))
+            << net.description() << ": differs by " << (fast - slow).cwiseAbs().maxCoeff();
+      }
+    }
 }
 
 }  // namespace

@@ -9,6 +9,7 @@ target_include_directories(isc3 PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(isc3 PRIVATE isc3_core isc3_nn isc3_robot isc3_envs isc3_agents isc3_render Threads::Threads)
+target_compile_definitions(isc3 PRIVATE ISC3_BUILDING_LIBRARY)
 set_target_properties(isc3 PROPERTIES
   C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})

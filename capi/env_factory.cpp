@@ -16,6 +16,8 @@ EnvSetup setup_from_config(const Config& cfg) {
   try {
     s.cfg.validate();
     s.source = std::make_shared<TrajectorySource>(s.cfg, s.cfg.env.trajectories);
+  } catch (const IoError&) {
+    throw;
   } catch (const Error& e) {
     throw capi::ConfigError(e.what());
   }
@@ -29,16 +31,36 @@ EnvSetup setup_from_def(const isc3_env_def& def) {
     if (have_path && def.config_toml) throw Error("give config_path or config_toml, not both");
     if (have_path) cfg = Config::from_file(def.config_path);
     if (def.config_toml) cfg = Config::from_toml(def.config_toml, "config_toml");
-    if (def.psnr_db > -1000) {
+    if (def.psnr_db != ISC3_PSNR_FROM_CONFIG) {
       if (!std::isfinite(def.psnr_db) || def.psnr_db < -20 || def.psnr_db > 120)
-        throw Error("def.psnr_db = " + std::to_string(def.psnr_db) + " is out of range [-20, 120]");
+        throw Error("def.psnr_db = " + std::to_string(def.psnr_db) +
+                    " is out of range [-20, 120] dB (ISC3_PSNR_FROM_CONFIG: use the config)");
       cfg.env.psnr_mode = "fixed";
       cfg.channel.psnr_db = def.psnr_db;
     }
+    // The same names as [env] update_policy / gain_policy accept (core/config.cpp).
+    auto policy = [](const char* given, const char* field, std::initializer_list<const char*> names, std::string& to) {
+      if (!given) return;
+      std::string list;
+      for (const char* n : names) {
+        if (std::strcmp(given, n) == 0) {
+          to = n;
+          return;
+        }
+        list += std::string(list.empty() ? "" : ", ") + "\"" + n + "\"";
+      }
+      const size_t len = strnlen(given, 64);
+      throw Error(std::string("def.") + field + " = \"" + std::string(given, len) + (len == 64 ? "...\"" : "\"") +
+                  " is not one of " + list);
+    };
+    policy(def.update_policy, "update_policy", {"external", "always", "every_s", "model"}, cfg.env.update_policy);
+    policy(def.gain_policy, "gain_policy", {"external", "fixed", "model"}, cfg.env.gain_policy);
     if (def.episode_slots < 0 || def.episode_slots > 100000000)
       throw Error("def.episode_slots = " + std::to_string(def.episode_slots) + " is out of range [0, 1e8]");
     if (def.episode_slots > 0) cfg.episode.length_slots = def.episode_slots;
   } catch (const capi::ConfigError&) {
+    throw;
+  } catch (const IoError&) {
     throw;
   } catch (const Error& e) {
     throw capi::ConfigError(e.what());
@@ -66,6 +88,8 @@ std::unique_ptr<TeleopEnv> make_env(const EnvSetup& setup, int) {
     }
   } catch (const capi::ConfigError&) {
     throw;
+  } catch (const IoError&) {
+    throw;
   } catch (const Error& e) {
     throw capi::ConfigError(e.what());
   }
@@ -76,6 +100,7 @@ namespace {
 void set_space(isc3_space_spec* s, const char* name, isc3_dtype dtype, int discrete, int64_t n, int64_t dim,
                const double* lo, const double* hi) {
   std::memset(s, 0, sizeof *s);
+  s->struct_size = sizeof *s;
   std::strncpy(s->name, name, sizeof s->name - 1);
   s->dtype = dtype;
   s->discrete = discrete;
@@ -90,11 +115,12 @@ void set_space(isc3_space_spec* s, const char* name, isc3_dtype dtype, int discr
 }  // namespace
 
 void fill_specs(const Config& cfg, int agent, isc3_space_spec* obs, isc3_space_spec* act) {
-  const double inf = 1e300;
+  const double inf = HUGE_VAL;  // +INFINITY: unbounded
   const double range_sq = panda_range_sq_mm2(cfg.spaces);
   const double s2_hi = sigma2_from_psnr(-20.0, range_sq);  // the lowest PSNR the config accepts
   if (agent == ISC3_AGENT_UPDATE) {
-    const double lo[3] = {-inf, 0.0, 0.0}, hi[3] = {inf, inf, s2_hi};
+    const double tau_hi = double(cfg.episode.length_slots);  // tau never exceeds the episode
+    const double lo[3] = {-inf, 0.0, 0.0}, hi[3] = {inf, tau_hi, s2_hi};
     if (obs) set_space(obs, "update.observation", ISC3_FLOAT32, 0, 0, 3, lo, hi);
     const double alo[1] = {0}, ahi[1] = {1};
     if (act) set_space(act, "update.action", ISC3_INT32, 1, 2, 1, alo, ahi);

@@ -10,6 +10,7 @@
 #include <toml++/toml.h>
 
 #include "core/error.hpp"
+#include "core/fsutil.hpp"
 
 namespace isc3 {
 namespace {
@@ -359,11 +360,7 @@ Config Config::from_toml(std::string_view text, std::string_view source) {
 }
 
 Config Config::from_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path + ": cannot open config file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return from_toml(ss.str(), path);
+  return from_toml(read_file(path, kMaxConfigBytes), path);
 }
 
 std::string Config::to_toml(bool with_comments) const {

@@ -178,7 +178,10 @@ struct Config {
 
   // Parse TOML text (keys not given keep their defaults). `source` names the file in messages.
   static Config from_toml(std::string_view text, std::string_view source = "<string>");
+  // Throws IoError when the file is missing, not a regular file, unreadable or larger than
+  // kMaxConfigBytes; Error for its content.
   static Config from_file(const std::string& path);
+  static constexpr size_t kMaxConfigBytes = size_t(1) << 20;
   // The whole configuration as TOML, with a comment per key (units, range).
   std::string to_toml(bool with_comments = true) const;
   // Cross-field checks (lo < hi, ...). Throws isc3::Error.

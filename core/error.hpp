@@ -11,4 +11,11 @@ class Error : public std::runtime_error {
   explicit Error(const std::string& what) : std::runtime_error(what) {}
 };
 
+// A file that is missing, unreadable, not a regular file, too large or corrupt (the C ABI's
+// ISC3_ERR_IO). The message names the file.
+class IoError : public Error {
+ public:
+  using Error::Error;
+};
+
 }  // namespace isc3

@@ -45,15 +45,21 @@ void write_file_atomic(const std::string& path, std::string_view data) {
 }
 
 std::string read_file(const std::string& path, size_t max_bytes) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(st))
+    throw IoError(path + ": cannot open (" + (ec ? ec.message() : std::string("no such file")) + ")");
+  if (!std::filesystem::is_regular_file(st)) throw IoError(path + ": not a regular file");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path + ": cannot open (" + std::strerror(errno) + ")");
+  if (!in) throw IoError(path + ": cannot open (" + std::strerror(errno) + ")");
   in.seekg(0, std::ios::end);
   const auto size = static_cast<size_t>(in.tellg());
-  if (size > max_bytes) throw Error(path + ": file too large (" + std::to_string(size) + " bytes)");
+  if (size > max_bytes)
+    throw IoError(path + ": file too large (" + std::to_string(size) + " bytes, at most " + std::to_string(max_bytes) + ")");
   in.seekg(0);
   std::string s(size, '\0');
   in.read(s.data(), static_cast<std::streamsize>(size));
-  if (!in) throw Error(path + ": read failed");
+  if (!in) throw IoError(path + ": read failed");
   return s;
 }
 

@@ -209,15 +209,15 @@ Trajectory parse_trajectory_csv(std::string_view text, std::string_view source) 
   return parser.finish(line_no);
 }
 
-Trajectory read_trajectory_csv(const std::string& path) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!f) throw Error(path + ": cannot open (" + std::strerror(errno) + ")");
+namespace {
+// The CSV lines of an open file; throws IoError for read failures, Error for bad content.
+Trajectory read_csv_lines(std::FILE* f, const std::string& path) {
   CsvParser parser(path);
   std::string line;  // never longer than kMaxCsvLineBytes + 1: the parser rejects it right then
   size_t line_no = 0;
   char buf[1 << 16];
   size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f.get())) > 0) {
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) {
     for (size_t i = 0; i < n;) {
       const void* nlp = std::memchr(buf + i, '\n', n - i);
       const size_t end = nlp ? static_cast<size_t>(static_cast<const char*>(nlp) - buf) : n;
@@ -229,9 +229,22 @@ Trajectory read_trajectory_csv(const std::string& path) {
       i = end + 1;
     }
   }
-  if (std::ferror(f.get())) throw Error(path + ": read failed (" + std::strerror(errno) + ")");
+  if (std::ferror(f)) throw IoError(path + ": read failed (" + std::strerror(errno) + ")");
   if (!line.empty()) parser.line(line, ++line_no);
   return parser.finish(line_no);
+}
+}  // namespace
+
+Trajectory read_trajectory_csv(const std::string& path) {
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
+  if (!f) throw IoError(path + ": cannot open (" + std::strerror(errno) + ")");
+  try {
+    return read_csv_lines(f.get(), path);
+  } catch (const IoError&) {
+    throw;
+  } catch (const Error& e) {
+    throw IoError(e.what());  // a corrupt file
+  }
 }
 
 std::string format_trajectory_csv(const Trajectory& traj) {

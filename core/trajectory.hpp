@@ -32,6 +32,7 @@ struct Trajectory {
 // Parse CSV text; `source` names the file in error messages ("file:line: what").
 Trajectory parse_trajectory_csv(std::string_view text, std::string_view source);
 // Read a CSV file, streaming with a bounded line buffer (a file without newlines cannot exhaust memory).
+// Throws IoError when the file is missing, unreadable or corrupt (its line says what).
 Trajectory read_trajectory_csv(const std::string& path);
 // The CSV text: `t,x,y,z`, t with 6 decimals (µs), positions with 4 decimals (0.1 µm). Same input,
 // same bytes.

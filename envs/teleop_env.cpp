@@ -28,7 +28,7 @@ TrajectorySource::TrajectorySource(const Config& cfg, const std::string& spec) :
   } else if (fs::is_regular_file(spec)) {
     paths.push_back(spec);
   } else {
-    throw Error("env.trajectories = \"" + spec + "\": not \"synthetic\", a CSV file or a directory");
+    throw IoError("env.trajectories = \"" + spec + "\": not \"synthetic\", a CSV file or a directory");
   }
   for (const auto& p : paths) {
     files_.push_back(read_trajectory_at_rate(p, cfg.time.slot_hz));

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer (g++): configures
 # build-asan (ISC3_SANITIZE=ON, benchmarks and the optional libtorch/MuJoCo parts off), builds,
-# runs ctest. Any sanitizer report fails its test. Usage: scripts/sanitize.sh [ctest args...]
+# runs ctest; then the C ABI's thread tests under ThreadSanitizer (build-tsan). Any sanitizer
+# report fails its test. Usage: scripts/sanitize.sh [ctest args...]
 # Docs: docs/reliability.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+ROOT=$PWD
 BUILD_DIR=${ISC3_ASAN_BUILD_DIR:-build-asan}
 JOBS=${ISC3_JOBS:-$(nproc)}
 start=$(date +%s)
@@ -31,4 +33,19 @@ ASAN_OPTIONS=${ASAN_OPTIONS/detect_leaks=1/detect_leaks=0} ctest --output-on-fai
 # ASan's exception interceptor finds no __cxa_throw in Python (which does not link libstdc++).
 env LD_PRELOAD="$(g++ -print-file-name=libasan.so) $(g++ -print-file-name=libstdc++.so)" ASAN_OPTIONS=detect_leaks=0 \
   ctest --output-on-failure -R '^capi\.(python|install_consumer)$' "$@"
-echo "sanitize: passed (build $(( built - start )) s, tests $(( $(date +%s) - built )) s)"
+asan_done=$(date +%s)
+cd "$ROOT"
+
+# ThreadSanitizer (a separate build: TSan and ASan do not mix) for the C ABI's thread tests only:
+# libisc3 and the C clients, the rest of the suite is single-threaded per object and covered above.
+TSAN_DIR=${ISC3_TSAN_BUILD_DIR:-build-tsan}
+cmake -S . -B "$TSAN_DIR" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS="-g1 -fsanitize=thread" \
+  -DCMAKE_C_FLAGS="-g1 -fsanitize=thread" -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread \
+  -DCMAKE_SHARED_LINKER_FLAGS=-fsanitize=thread -DISC3_BUILD_BENCHMARKS=OFF -DISC3_WITH_TORCH=OFF \
+  -DISC3_WITH_MUJOCO=OFF -DISC3_WITH_MPI=OFF >/dev/null
+cmake --build "$TSAN_DIR" -j "$JOBS" --target capi_c_threads capi_c_client
+tsan_built=$(date +%s)
+(cd "$TSAN_DIR" && TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1} \
+  ctest --output-on-failure -R '^capi\.(c_threads|c_client)$' "$@")
+echo "sanitize: passed (ASan build $(( built - start )) s, tests $(( asan_done - built )) s;" \
+  "TSan build $(( tsan_built - asan_done )) s, tests $(( $(date +%s) - tsan_built )) s)"

@@ -91,7 +91,7 @@ TensorFileReader::TensorFileReader(std::string bytes, std::string origin)
 void TensorFileReader::parse() {
   const size_t n = bytes_.size();
   auto fail = [&](size_t at, const std::string& what) -> void {
-    throw Error(origin_ + ": byte " + std::to_string(at) + ": " + what);
+    throw IoError(origin_ + ": byte " + std::to_string(at) + ": " + what);  // a corrupt file
   };
   auto get32 = [&](size_t at) {
     uint32_t v;

@@ -210,6 +210,7 @@ void BM_CApiSlot(benchmark::State& st) {
   }
   float uo[3], go[5];
   isc3_step_info info{};
+  info.struct_size = sizeof info;
   isc3_env_reset(env, 1, uo);
   long i = 0;
   for (auto _ : st) {

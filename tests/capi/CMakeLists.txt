@@ -6,6 +6,27 @@ target_link_libraries(capi_c_client PRIVATE isc3)
 add_test(NAME capi.c_client COMMAND capi_c_client WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
 set_tests_properties(capi.c_client PROPERTIES LABELS capi TIMEOUT 120)
 
+# Threads: destroy while stepping, two threads on one env (also under TSan: scripts/sanitize.sh).
+add_executable(capi_c_threads c_threads.c)
+set_target_properties(capi_c_threads PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(capi_c_threads PRIVATE -Wall -Wextra -pedantic -Werror)
+target_link_libraries(capi_c_threads PRIVATE isc3 Threads::Threads)
+add_test(NAME capi.c_threads COMMAND capi_c_threads WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+set_tests_properties(capi.c_threads PROPERTIES LABELS capi TIMEOUT 600)
+
+# Node.js through koffi: the example equals the C client's first observations bit for bit.
+add_executable(capi_c_first_obs c_first_obs.c)
+set_target_properties(capi_c_first_obs PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(capi_c_first_obs PRIVATE -Wall -Wextra -pedantic -Werror)
+target_link_libraries(capi_c_first_obs PRIVATE isc3)
+find_program(NODE_EXECUTABLE node)
+find_program(NPM_EXECUTABLE npm)
+if(NODE_EXECUTABLE AND NPM_EXECUTABLE)
+  add_test(NAME capi.node COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/node_matches_c.sh ${CMAKE_BINARY_DIR}
+    ${PROJECT_SOURCE_DIR} $<TARGET_FILE:isc3> $<TARGET_FILE:capi_c_first_obs>)
+  set_tests_properties(capi.node PROPERTIES LABELS capi TIMEOUT 300)
+endif()
+
 find_program(DEBIAN_PYTHON3 /usr/bin/python3)
 if(DEBIAN_PYTHON3)
   add_test(NAME capi.python COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_python_binding.py

@@ -37,6 +37,8 @@ static const char* kSmall = "[episode]\nlength_slots = 120\nwarmup_slots = 10\n[
 static void test_version(void) {
   isc3_version_info v = isc3_version();
   CHECK(v.abi == ISC3_ABI_VERSION);
+  CHECK(v.struct_size == sizeof v);
+  CHECK(v.major == ISC3_VERSION_MAJOR && v.minor == ISC3_VERSION_MINOR && v.patch == ISC3_VERSION_PATCH);
   CHECK(v.major >= 0 && v.minor >= 0);
 }
 
@@ -65,17 +67,133 @@ static void test_create_errors(void) {
   CHECK_MSG("psnr_db");
   CHECK_STATUS(isc3_env_create_toml("[env]\nupdate_policy = \"model\"\n", &env), ISC3_ERR_CONFIG);
   CHECK_MSG("env.update_model");
-  CHECK_STATUS(isc3_env_create_toml("[env]\nsfe_model = \"/nonexistent/sfe.isc3nn\"\n", &env), ISC3_ERR_CONFIG);
+  CHECK_STATUS(isc3_env_create_toml("[env]\nsfe_model = \"/nonexistent/sfe.isc3nn\"\n", &env), ISC3_ERR_IO);
   CHECK_MSG("/nonexistent/sfe.isc3nn");
   def = isc3_default_env_def();
   def.config_path = "/nonexistent/isc3.toml";
-  CHECK_STATUS(isc3_env_create(&def, &env), ISC3_ERR_CONFIG);
+  CHECK_STATUS(isc3_env_create(&def, &env), ISC3_ERR_IO);
   CHECK_MSG("/nonexistent/isc3.toml");
+  CHECK_MSG("isc3_env_create: ");
+}
+
+/* Files: missing, not regular, too large, corrupt are ISC3_ERR_IO; NaN PSNR is CONFIG. */
+static void write_text(const char* path, const char* text) {
+  FILE* f = fopen(path, "wb");
+  CHECK(f != NULL);
+  if (!f) return;
+  fputs(text, f);
+  fclose(f);
+}
+static void test_statuses(void) {
+  isc3_env_id env;
+  isc3_vec_id vec = {0, 0};
+  isc3_env_def def = isc3_default_env_def();
+  char* big;
+  size_t i;
+  def.config_path = ".";
+  CHECK_STATUS(isc3_env_create(&def, &env), ISC3_ERR_IO); /* a directory */
+  CHECK_MSG("not a regular file");
+  def.config_path = "/dev/zero";
+  CHECK_STATUS(isc3_env_create(&def, &env), ISC3_ERR_IO);
+  write_text("capi_big.toml", "");
+  {
+    FILE* f = fopen("capi_big.toml", "wb");
+    for (i = 0; f && i < (1u << 20) + 16; ++i) fputc('#', f);
+    if (f) fclose(f);
+  }
+  def.config_path = "capi_big.toml";
+  CHECK_STATUS(isc3_env_create(&def, &env), ISC3_ERR_IO);
+  CHECK_MSG("too large");
+  remove("capi_big.toml");
+  write_text("capi_small.toml", kSmall);
+  def.config_path = "capi_small.toml";
+  CHECK_STATUS(isc3_env_create(&def, &env), ISC3_OK);
+  CHECK_STATUS(isc3_env_destroy(env), ISC3_OK);
+  remove("capi_small.toml");
+  def = isc3_default_env_def();
+  def.psnr_db = NAN;
+  CHECK_STATUS(isc3_env_create(&def, &env), ISC3_ERR_CONFIG);
+  CHECK_MSG("psnr_db");
+  def.psnr_db = 30.0;
+  def.update_policy = "sometimes";
+  CHECK_STATUS(isc3_env_create(&def, &env), ISC3_ERR_CONFIG);
+  CHECK_MSG("def.update_policy = \"sometimes\" is not one of");
+  def.update_policy = "always";
+  def.gain_policy = "fixed";
+  CHECK_STATUS(isc3_env_create(&def, &env), ISC3_OK);
+  CHECK_STATUS(isc3_env_destroy(env), ISC3_OK);
+  /* A corrupt model file and a corrupt or missing trajectory file. */
+  write_text("capi_bad.isc3nn", "ISC3TNSR but not really a tensor file");
+  CHECK_STATUS(isc3_env_create_toml("[env]\nsfe_model = \"capi_bad.isc3nn\"\n", &env), ISC3_ERR_IO);
+  CHECK_MSG("capi_bad.isc3nn");
+  remove("capi_bad.isc3nn");
+  write_text("capi_bad.csv", "t,x,y,z\n0,1,2\n");
+  CHECK_STATUS(isc3_env_create_toml("[env]\ntrajectories = \"capi_bad.csv\"\n", &env), ISC3_ERR_IO);
+  CHECK_MSG("capi_bad.csv");
+  remove("capi_bad.csv");
+  CHECK_STATUS(isc3_env_create_toml("[env]\ntrajectories = \"/nonexistent/t.csv\"\n", &env), ISC3_ERR_IO);
+  /* Bounded messages: a 4 MB unknown key. */
+  big = (char*)malloc((4u << 20) + 64);
+  CHECK(big != NULL);
+  if (big) {
+    strcpy(big, "[channel]\n");
+    for (i = strlen(big); i < (4u << 20); ++i) big[i] = 'k';
+    strcpy(big + i, " = 1\n");
+    CHECK_STATUS(isc3_env_create_toml(big, &env), ISC3_ERR_CONFIG);
+    CHECK(strlen(isc3_last_error()) <= ISC3_MAX_ERROR_BYTES);
+    CHECK(strlen(isc3_last_error()) > 100);
+    CHECK(strcmp(isc3_last_error() + strlen(isc3_last_error()) - 3, "...") == 0);
+    free(big);
+  }
+  /* Handles carry their kind. */
+  CHECK_STATUS(isc3_env_create_toml(kSmall, &env), ISC3_OK);
+  memcpy(&vec, &env, sizeof vec);
+  CHECK_STATUS(isc3_vec_reset(vec, 1, NULL), ISC3_ERR_STALE_HANDLE);
+  CHECK_MSG("is not a vector environment handle");
+  CHECK_STATUS(isc3_vec_destroy(vec), ISC3_ERR_STALE_HANDLE);
+  CHECK(isc3_env_is_valid(env));
+  CHECK_STATUS(isc3_env_destroy(env), ISC3_OK);
+}
+
+/* A failing fused step changes nothing; messages name the user's call. */
+static void test_atomic_step(void) {
+  isc3_env_id env, ref;
+  float uo[3], go[5], ruo[3], rgo[5];
+  isc3_step_info info, rinfo;
+  int i, same = 1;
+  info.struct_size = rinfo.struct_size = sizeof info;
+  CHECK_STATUS(isc3_env_create_toml(kSmall, &env), ISC3_OK);
+  CHECK_STATUS(isc3_env_create_toml(kSmall, &ref), ISC3_OK);
+  CHECK_STATUS(isc3_env_reset(env, 9, uo), ISC3_OK);
+  CHECK_STATUS(isc3_env_reset(ref, 9, ruo), ISC3_OK);
+  for (i = 0; i < 120; ++i) {
+    if (i % 7 == 3) {
+      CHECK_STATUS(isc3_env_step(env, 1, (float)NAN, &info, uo, go), ISC3_ERR_INVALID_ARGUMENT);
+      CHECK_MSG("isc3_env_step: gain action k is NaN");
+      CHECK_STATUS(isc3_env_step(env, 3, 0.0f, &info, uo, go), ISC3_ERR_INVALID_ARGUMENT);
+      CHECK_MSG("isc3_env_step: update action a = 3");
+      info.struct_size = 8;
+      CHECK_STATUS(isc3_env_step(env, 1, 0.0f, &info, uo, go), ISC3_ERR_INVALID_ARGUMENT);
+      CHECK_MSG("struct_size");
+      info.struct_size = sizeof info;
+    }
+    CHECK_STATUS(isc3_env_step(env, i % 2, 0.3f, &info, uo, go), ISC3_OK);
+    CHECK_STATUS(isc3_env_step(ref, i % 2, 0.3f, &rinfo, ruo, rgo), ISC3_OK);
+    same &= info.e_mm == rinfo.e_mm && memcmp(uo, ruo, sizeof uo) == 0 && memcmp(go, rgo, sizeof go) == 0;
+  }
+  CHECK(same);
+  CHECK(info.terminated);
+  CHECK_STATUS(isc3_env_step(env, 1, 0.0f, &info, uo, go), ISC3_ERR_STATE);
+  CHECK_MSG("isc3_env_step: ");
+  CHECK_STATUS(isc3_env_destroy(env), ISC3_OK);
+  CHECK_STATUS(isc3_env_destroy(ref), ISC3_OK);
 }
 
 static void test_specs(isc3_env_id env) {
   isc3_space_spec obs, act;
+  obs.struct_size = act.struct_size = sizeof obs;
   CHECK_STATUS(isc3_env_spec(env, ISC3_AGENT_UPDATE, &obs, &act), ISC3_OK);
+  CHECK(isinf(obs.low[0]) && obs.low[0] < 0 && isinf(obs.high[0]) && obs.high[1] == 120.0);
   CHECK(obs.shape[0] == ISC3_UPDATE_OBS_DIM && obs.dtype == ISC3_FLOAT32 && !obs.discrete);
   CHECK(act.discrete && act.n == 2 && act.dtype == ISC3_INT32);
   CHECK(strcmp(obs.name, "update.observation") == 0);
@@ -84,6 +202,9 @@ static void test_specs(isc3_env_id env) {
   CHECK_STATUS(isc3_env_spec(env, 7, &obs, &act), ISC3_ERR_INVALID_ARGUMENT);
   CHECK_MSG("agent = 7");
   CHECK_STATUS(isc3_env_spec(env, ISC3_AGENT_GAIN, NULL, NULL), ISC3_ERR_INVALID_ARGUMENT);
+  act.struct_size = 0;
+  CHECK_STATUS(isc3_env_spec(env, ISC3_AGENT_GAIN, &obs, &act), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_MSG("struct_size");
 }
 
 static double run_episode(isc3_env_id env, uint64_t seed, int every) {
@@ -91,6 +212,7 @@ static double run_episode(isc3_env_id env, uint64_t seed, int every) {
   isc3_step_info info;
   double sum = 0;
   int64_t slots = 0, i;
+  info.struct_size = sizeof info;
   CHECK_STATUS(isc3_env_reset(env, seed, uo), ISC3_OK);
   CHECK_STATUS(isc3_env_episode_slots(env, &slots), ISC3_OK);
   CHECK(slots == 120);
@@ -114,6 +236,7 @@ static void test_single_env(void) {
   float uo[3], go[5];
   isc3_step_info info;
   double a, b, c;
+  info.struct_size = sizeof info;
   CHECK_STATUS(isc3_env_create_toml(kSmall, &env), ISC3_OK);
   CHECK(isc3_env_is_valid(env));
   test_specs(env);
@@ -166,9 +289,15 @@ static void test_render(void) {
   float uo[3], go[5];
   isc3_step_info info;
   int i, differs = 0;
+  info.struct_size = sizeof info;
   CHECK_STATUS(isc3_env_create_toml(kSmall, &env), ISC3_OK);
-  CHECK_STATUS(isc3_env_render(env, img, W, H), ISC3_ERR_STATE); /* nothing stepped yet */
+  CHECK_STATUS(isc3_env_render(env, img, W, H), ISC3_ERR_STATE); /* not reset yet */
+  CHECK_MSG("isc3_env_reset");
   CHECK_STATUS(isc3_env_reset(env, 2, uo), ISC3_OK);
+  CHECK_STATUS(isc3_env_render(env, img, W, H), ISC3_OK); /* right after a reset */
+  for (i = 1; i < W * H * 3; ++i) differs |= img[i] != img[0];
+  CHECK(differs);
+  differs = 0;
   for (i = 0; i < 30; ++i) CHECK_STATUS(isc3_env_step(env, 1, 0.0f, &info, uo, go), ISC3_OK);
   CHECK_STATUS(isc3_env_render(env, NULL, W, H), ISC3_ERR_INVALID_ARGUMENT);
   CHECK_STATUS(isc3_env_render(env, img, 4, H), ISC3_ERR_INVALID_ARGUMENT);
@@ -190,6 +319,7 @@ static void test_builtin_policies(void) {
   float uo[3], go[5];
   isc3_step_info info;
   int i, sent = 0;
+  info.struct_size = sizeof info;
   CHECK_STATUS(isc3_env_create_toml("[episode]\nlength_slots = 120\nwarmup_slots = 0\n"
                                     "[env]\nupdate_policy = \"every_s\"\nevery_s = 3\ngain_policy = \"fixed\"\n",
                                     &env),
@@ -215,6 +345,7 @@ static void test_vector_env(void) {
   isc3_step_info info[N], sinfo;
   double vec_e[N][SLOTS];
   int t, i, ok = 1;
+  info[0].struct_size = sinfo.struct_size = sizeof sinfo;
   def.config_toml = kSmall;
   CHECK_STATUS(isc3_vec_create(&def, 0, 1, &vec), ISC3_ERR_INVALID_ARGUMENT);
   CHECK_STATUS(isc3_vec_create(&def, N, 0, &vec), ISC3_ERR_INVALID_ARGUMENT);
@@ -261,6 +392,8 @@ static void test_vector_env(void) {
 int main(void) {
   test_version();
   test_create_errors();
+  test_statuses();
+  test_atomic_step();
   test_single_env();
   test_builtin_policies();
   test_render();

@@ -1,7 +1,11 @@
 """Python binding tests: the contracts Gymnasium's check_env and PettingZoo's parallel_api_test check,
 written out (neither can be installed here), plus determinism and errors. Run with Debian's python3."""
 import math
+import os
 import random
+import struct
+import tempfile
+import threading
 import unittest
 
 import isc3
@@ -56,7 +60,7 @@ class ParallelApi(unittest.TestCase):
                 self.assertTrue(env.observation_space(a).contains(obs[a]), (a, obs[a]))
         self.assertEqual(steps, 150)
         self.assertTrue(term["update"] and term["gain"])
-        with self.assertRaises(isc3.Isc3Error):
+        with self.assertRaises(isc3.StateError):
             env.step({"update": 1, "gain": 0.0})
 
     def test_same_seed_same_rollout(self):
@@ -160,8 +164,172 @@ class GymnasiumApi(unittest.TestCase):
             isc3.ParallelEnv("[channel]\nloss_p = 3\n")
         self.assertEqual(cm.exception.status, 4)
         self.assertIn("channel.loss_p", str(cm.exception))
-        with self.assertRaises(isc3.Isc3Error):
+        with self.assertRaises(ValueError):
             isc3.SingleAgentEnv("nobody")
+
+
+def rollout(env, seed, steps=30, bad_every=0, case=None):
+    """Observations and rewards of `steps` slots after reset(seed) (seed None: the next episode); with
+    bad_every, a step with a NaN gain before every bad_every-th slot, which `case` asserts is refused."""
+    obs, _ = env.reset(seed=seed)
+    out = [as_list(obs["update"])]
+    rng = random.Random(1)
+    for t in range(steps):
+        a, k = rng.randrange(2), rng.uniform(-1, 1)
+        if bad_every and t % bad_every == 0:
+            with case.assertRaises(ValueError):
+                env.step({"update": a, "gain": [float("nan")]})
+        obs, rew, _, _, _ = env.step({"update": a, "gain": [k]})
+        out.append(as_list(obs["update"]) + as_list(obs["gain"]) + [rew["update"], rew["gain"]])
+    return out
+
+
+class PythonSemantics(unittest.TestCase):
+    """What Python and Gymnasium users expect of the binding."""
+
+    def setUp(self):
+        self.env = isc3.ParallelEnv(SMALL)
+
+    def tearDown(self):
+        self.env.close()
+
+    def test_reset_without_seed_draws_new_episodes_from_a_seeded_generator(self):
+        first = rollout(self.env, 5)
+        nxt = [rollout(self.env, None) for _ in range(2)]
+        self.assertNotEqual(nxt[0], nxt[1])
+        self.assertNotEqual(nxt[0], first)
+        other = isc3.ParallelEnv(SMALL)
+        self.assertEqual(rollout(other, 5), first)
+        self.assertEqual([rollout(other, None) for _ in range(2)], nxt)  # seeded once: reproducible
+        other.close()
+        g = isc3.SingleAgentEnv("gain", SMALL)
+        g.reset(seed=3)
+        o1 = as_list(g.step([0.0])[0])
+        g.reset()
+        o2 = as_list(g.step([0.0])[0])
+        self.assertNotEqual(o1, o2)
+        g.close()
+
+    def test_integers_and_types_are_checked(self):
+        env = self.env
+        for bad in (2**64, -1):
+            with self.assertRaises(ValueError):
+                env.reset(seed=bad)
+        for bad in ("1", 1.5, None.__class__):
+            with self.assertRaises(TypeError):
+                env.reset(seed=bad)
+        env.reset(seed=2**64 - 1)
+        with self.assertRaises(ValueError) as cm:
+            env.step({"update": 2**32 + 1, "gain": 0.0})  # not 1 through a 32-bit truncation
+        self.assertIn("a = 4294967297", str(cm.exception))
+        with self.assertRaises(TypeError):
+            env.step({"update": "1", "gain": 0.0})
+        with self.assertRaises(TypeError):
+            env.step({"update": 1, "gain": "fast"})
+        with self.assertRaises(TypeError):
+            env.step([1, 0.0])
+        with self.assertRaises(ValueError):
+            env.step({"update": 1, "gain": [0.0, 1.0]})
+        with self.assertRaises(ValueError):
+            env.step({"update": 1, "gain": 0.0, "nobody": 1})
+        with self.assertRaises(ValueError):
+            env.observation_space("nobody")
+        with self.assertRaises(ValueError):
+            isc3.VectorEnv(0, config_toml=SMALL)
+        with self.assertRaises(TypeError):
+            isc3.ParallelEnv(3)
+        with self.assertRaises(ValueError):
+            isc3.ParallelEnv(SMALL, episode_slots=0)
+
+    def test_a_refused_step_changes_nothing(self):
+        want = rollout(self.env, 8)
+        got = rollout(isc3.ParallelEnv(SMALL), 8, bad_every=4, case=self)  # a NaN gain every 4th slot, refused
+        self.assertEqual(got, want)
+
+    def test_render_right_after_reset_and_metadata(self):
+        for env in (isc3.ParallelEnv(SMALL, render_mode="rgb_array", render_size=(64, 48)),
+                    isc3.SingleAgentEnv("gain", SMALL, render_mode="rgb_array", render_size=(64, 48))):
+            self.assertEqual(env.metadata["render_modes"], ["rgb_array"])
+            self.assertEqual(env.metadata["render_fps"], 120.0)
+            if isinstance(env, isc3.ParallelEnv):
+                env.reset(seed=1)
+            else:
+                env.reset(seed=1)
+            img = env.render()
+            if isc3._np is not None:
+                self.assertEqual(img.shape, (48, 64, 3))
+                self.assertGreater(int(img.max()) - int(img.min()), 50)
+            env.close()
+        with self.assertRaises(ValueError):
+            isc3.ParallelEnv(SMALL, render_mode="human")
+
+    def test_config_path_dotted_keys_and_policies(self):
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "c.toml")
+            with open(path, "w") as f:
+                f.write(SMALL)
+            for agent in ("gain", "update"):
+                env = isc3.SingleAgentEnv(agent, config_path=path)
+                env.reset(seed=1)
+                n, done = 0, False
+                while not done:
+                    _, _, t, tr, _ = env.step(env.action_space.sample(random.Random(n)))
+                    n, done = n + 1, t or tr
+                self.assertEqual(n, 150)
+                env.close()
+            with self.assertRaises(isc3.IoError) as cm:
+                isc3.SingleAgentEnv("gain", config_path=d)  # a directory
+            self.assertEqual(cm.exception.status, 5)
+            self.assertIn("not a regular file", str(cm.exception))
+        with self.assertRaises(isc3.IoError):
+            isc3.ParallelEnv(config_path="/nonexistent/c.toml")
+        dotted = 'episode.length_slots = 50\nepisode.warmup_slots = 5\nenv.psnr_mode = "fixed"\n'
+        env = isc3.SingleAgentEnv("update", dotted, other_policy="fixed")
+        env.reset(seed=2)
+        n, done = 0, False
+        while not done:
+            _, _, t, tr, _ = env.step(1)
+            n, done = n + 1, t or tr
+        self.assertEqual(n, 50)
+        env.close()
+        with self.assertRaises(ValueError):
+            isc3.SingleAgentEnv("gain", SMALL, other_policy='always"\n[x]\ny = "1')
+        with self.assertRaises(ValueError):
+            isc3.SingleAgentEnv("update", SMALL, other_policy="always")  # a gain policy is needed
+
+    def test_bounds_suit_float32_boxes(self):
+        big = struct.unpack("f", struct.pack("f", 3.4028234663852886e38))[0]
+        for agent in isc3.AGENTS:
+            for space in (self.env.observation_space(agent), self.env.action_space(agent)):
+                for v in getattr(space, "low", ()) + getattr(space, "high", ()):
+                    self.assertTrue(math.isinf(v) or abs(v) <= big, (agent, v))
+        self.assertEqual(self.env.observation_space("update").high[1], 150.0)  # tau <= episode length
+
+    def test_close_while_another_thread_steps(self):
+        rounds, stale = 200, 0
+        for r in range(rounds):
+            env = isc3.ParallelEnv(SMALL)
+            env.reset(seed=r)
+            seen = []
+
+            def stepper():
+                try:
+                    for _ in range(1000):
+                        if not env.agents:
+                            env.reset(seed=1)
+                        env.step({"update": 1, "gain": 0.0})
+                except isc3.StaleHandle:
+                    seen.append("stale")
+                except Exception as e:  # noqa: BLE001 - anything else fails the test
+                    seen.append(repr(e))
+
+            t = threading.Thread(target=stepper)
+            t.start()
+            env.close()
+            t.join()
+            self.assertIn(seen, ([], ["stale"]))
+            stale += len(seen)
+        self.assertGreater(stale, 0)
 
 
 class VectorApi(unittest.TestCase):

@@ -77,6 +77,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   float uobs[ISC3_UPDATE_OBS_DIM], gobs[ISC3_GAIN_OBS_DIM];
   isc3_step_info info;
+  info.struct_size = sizeof info;
   for (int calls = 0; calls < 4000; ++calls) {
     uint8_t op;
     if (!prog.take(&op, 1)) break;
@@ -123,6 +124,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       case 4: {
         prog.take(&a8, 1);
         isc3_space_spec o, act;
+        o.struct_size = act.struct_size = sizeof o;
         check_status("isc3_env_spec", isc3_env_spec(env, a8, &o, &act));
         break;
       }

@@ -80,6 +80,7 @@ int main(int argc, char** argv) {
   float uobs[ISC3_UPDATE_OBS_DIM], gobs[ISC3_GAIN_OBS_DIM];
   isc3_step_info info;
   uint64_t lcg = 12345, seed = 1;
+  info.struct_size = sizeof info;
   int64_t resets = 0, creations = 1, faults = 0, in_episode = 0;
   long rss_warm = -1, rss_max = 0, rss_min = 1L << 40;
   const double t0 = now_s();

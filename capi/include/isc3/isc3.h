@@ -1,52 +1,88 @@
 /* isc3: the stable C ABI (C99). Every call returns an isc3_status; on failure the message is in
  * isc3_last_error() (thread-local, valid until the next isc3 call on the same thread).
- * Nothing in this library aborts, exits or throws across this boundary. */
+ * Nothing in this library aborts, exits or throws across this boundary.
+ *
+ * Units: positions and distances in mm (Panda workspace frame), variances in mm^2, time in slots
+ * (the slot rate is [time] slot_hz of the config, 120 Hz by default), PSNR in dB, gains in 1/s,
+ * rewards dimensionless (see docs/env.md), fractions in [0, 1].
+ *
+ * Threading
+ *   - Calls on different handles may run concurrently on any threads.
+ *   - Calls on one handle are serialised by the library: a second thread calling into an env or a
+ *     vector env that another thread is inside waits until that call returns. The result is as if
+ *     the calls ran one after the other, in some order; interleaving two episodes' steps on one
+ *     handle is still the caller's business.
+ *   - Destroying a handle while another thread is inside a call on it is safe: the running call
+ *     finishes on a live object, the handle is stale from the moment destroy returns, and the
+ *     object is freed when the last running call on it returns.
+ *   - A vector env steps its envs on its own pool of `threads` worker threads (created at
+ *     isc3_vec_create, joined at destroy); a vector call returns when every env has finished.
+ *   - isc3_env_render draws on the calling thread with the env's own off-screen context.
+ *   - isc3_last_error() is per thread. isc3_version() may be called at any time. */
 #ifndef ISC3_ISC3_H
 #define ISC3_ISC3_H
 
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
+/* ISC3_API: exported when building libisc3 (ISC3_BUILDING_LIBRARY), imported when using it. */
 #if defined(_WIN32)
+#if defined(ISC3_BUILDING_LIBRARY)
 #define ISC3_API __declspec(dllexport)
 #else
+#define ISC3_API __declspec(dllimport)
+#endif
+#elif defined(ISC3_BUILDING_LIBRARY)
 #define ISC3_API __attribute__((visibility("default")))
+#else
+#define ISC3_API
 #endif
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-/* Bumped on every incompatible change of a struct or a call below. */
-#define ISC3_ABI_VERSION 1
+/* The version of this header (the project version; a mismatch with the build fails to compile
+ * libisc3); isc3_version() gives the library's at run time. */
+#define ISC3_VERSION_MAJOR 0
+#define ISC3_VERSION_MINOR 1
+#define ISC3_VERSION_PATCH 0
+/* Bumped on every incompatible change of a struct or a call below (docs/capi.md lists them). */
+#define ISC3_ABI_VERSION 2
 
 typedef enum isc3_status {
   ISC3_OK = 0,
-  ISC3_ERR_INVALID_ARGUMENT = 1, /* null pointer, wrong size, NaN/Inf, out-of-range value */
-  ISC3_ERR_STALE_HANDLE = 2,     /* destroyed or never-created handle */
-  ISC3_ERR_ABI_MISMATCH = 3,     /* header and library disagree on ISC3_ABI_VERSION */
+  ISC3_ERR_INVALID_ARGUMENT = 1, /* null pointer, wrong struct size, NaN/Inf, out-of-range value */
+  ISC3_ERR_STALE_HANDLE = 2,     /* null, destroyed, never-created or other-kind handle */
+  ISC3_ERR_ABI_MISMATCH = 3,     /* def.abi_version or def.struct_size differ from the library's */
   ISC3_ERR_CONFIG = 4,           /* bad configuration (message names key, value, range) */
-  ISC3_ERR_IO = 5,               /* file missing, unreadable, corrupt */
+  ISC3_ERR_IO = 5,               /* file missing, unreadable, not a regular file, too large, corrupt */
   ISC3_ERR_STATE = 6,            /* call not valid now (e.g. step before reset) */
   ISC3_ERR_INTERNAL = 7          /* a bug: please report with the message */
 } isc3_status;
 
+/* Messages are at most this many bytes (longer ones are cut, ending in "..."). */
+#define ISC3_MAX_ERROR_BYTES 1024
+
 typedef struct isc3_version_info {
-  int major, minor, patch;
-  int abi; /* ISC3_ABI_VERSION of the library */
+  uint32_t struct_size; /* sizeof(isc3_version_info) of the library */
+  int32_t major, minor, patch;
+  int32_t abi;          /* ISC3_ABI_VERSION of the library */
 } isc3_version_info;
 
 /* Library version and ABI version. */
 ISC3_API isc3_version_info isc3_version(void);
 
-/* The message of the last failed call on this thread ("" if none). Valid until the next isc3 call
- * on this thread. */
+/* The message of the last failed call on this thread ("" if none), naming the call. Valid until
+ * the next isc3 call on this thread. */
 ISC3_API const char* isc3_last_error(void);
-
 
 /* ------------------------------------------------------------------ handles
  * Handles are small value structs (Box2D style): all-zero is null; a destroyed handle is detected
- * (ISC3_ERR_STALE_HANDLE) because its generation no longer matches. */
+ * (ISC3_ERR_STALE_HANDLE) because its generation no longer matches; an env handle given where a
+ * vector handle is expected (or the reverse) is ISC3_ERR_STALE_HANDLE too (the index carries the
+ * kind). */
 typedef struct isc3_env_id {
   uint32_t index;
   uint32_t generation;
@@ -58,27 +94,43 @@ typedef struct isc3_vec_id {
 } isc3_vec_id;
 
 /* ------------------------------------------------------------------ definition
- * Fill with isc3_default_env_def(), then change what you need. */
+ * Fill with isc3_default_env_def() (inline: it records this header's ABI version and struct
+ * size, which isc3_env_create / isc3_vec_create check against the library's), then change what
+ * you need. Strings are copied at create. */
+#define ISC3_PSNR_FROM_CONFIG (-1e9)
+
 typedef struct isc3_env_def {
-  int abi_version;          /* ISC3_ABI_VERSION of the caller's header: checked at create */
-  size_t struct_size;       /* sizeof(isc3_env_def) of the caller: checked at create */
-  const char* config_toml;  /* TOML text (see `isc3 config --defaults`); NULL: defaults. Copied. */
-  const char* config_path;  /* a TOML file instead of config_toml (giving both is ISC3_ERR_CONFIG);
-                               NULL: none. */
-  double psnr_db;           /* > -1000: fixed PSNR (dB) for every episode, overriding [env] psnr_mode;
-                               default -1e9 (use the config). Range [-20, 120]. */
-  int64_t episode_slots;    /* > 0: slots per episode, overriding [episode] length_slots; default 0 */
+  uint32_t struct_size;      /* sizeof(isc3_env_def) of the caller's header */
+  int32_t abi_version;       /* ISC3_ABI_VERSION of the caller's header */
+  const char* config_toml;   /* TOML text (see `isc3 config --defaults`); NULL: defaults */
+  const char* config_path;   /* a TOML file instead (at most 1 MiB; giving both is ISC3_ERR_CONFIG;
+                                missing, unreadable or not a regular file: ISC3_ERR_IO); NULL: none */
+  double psnr_db;            /* dB in [-20, 120]: fixed PSNR for every episode, overriding [env]
+                                psnr_mode; ISC3_PSNR_FROM_CONFIG (default): the config's. NaN: CONFIG */
+  int64_t episode_slots;     /* slots in [1, 1e8]: overrides [episode] length_slots; 0 (default): the config's */
+  const char* update_policy; /* overrides [env] update_policy: "external", "always", "every_s" or
+                                "model"; NULL (default): the config's */
+  const char* gain_policy;   /* overrides [env] gain_policy: "external", "fixed" or "model";
+                                NULL (default): the config's */
 } isc3_env_def;
 
-ISC3_API isc3_env_def isc3_default_env_def(void);
+static inline isc3_env_def isc3_default_env_def(void) {
+  isc3_env_def d;
+  memset(&d, 0, sizeof d);
+  d.struct_size = (uint32_t)sizeof(isc3_env_def);
+  d.abi_version = ISC3_ABI_VERSION;
+  d.psnr_db = ISC3_PSNR_FROM_CONFIG;
+  return d;
+}
 
 /* ------------------------------------------------------------------ agents, observations, actions
  * Two agents act in each slot, update (Tx) first, then gain (Rx):
- *   update: observation (3) float32 [m_i (SFE statistic), tau_i (slots since the last send),
- *           sigma^2 (mm^2)]; action int32 a in {0, 1} (1 = send).
+ *   update: observation (3) float32 [m_i (SFE statistic, unbounded), tau_i (slots since
+ *           the last send, in [0, [episode] length_slots]), sigma^2 (mm^2, in [0, the variance at
+ *           -20 dB])]; action int32 a in {0, 1} (1 = send).
  *   gain:   observation (5) float32 [dx (3, mm) = reconstruction - hand, a_i as seen by the Rx
  *           (1 if a packet arrived), sigma^2 (mm^2)]; action float32 k in [-1, 1]
- *           (clipped), K = K_max (1 + k) / 2.
+ *           (clipped), K = K_max (1 + k) / 2 (1/s).
  * The first [episode] warmup_slots slots force a = 1. */
 #define ISC3_AGENT_UPDATE 0
 #define ISC3_AGENT_GAIN 1
@@ -87,36 +139,43 @@ ISC3_API isc3_env_def isc3_default_env_def(void);
 
 typedef enum isc3_dtype { ISC3_FLOAT32 = 0, ISC3_INT32 = 1 } isc3_dtype;
 
+/* Set struct_size = sizeof(isc3_space_spec) before isc3_env_spec. */
 typedef struct isc3_space_spec {
-  char name[32];     /* e.g. "update.observation" */
-  isc3_dtype dtype;
-  int discrete;      /* 1: values 0 .. n-1 */
+  uint32_t struct_size;
+  char name[32];     /* e.g. "update.observation", NUL-terminated */
+  int32_t dtype;     /* isc3_dtype */
+  int32_t discrete;  /* 1: values 0 .. n-1 */
   int64_t n;         /* number of discrete values (discrete only) */
-  int ndim;          /* 1 */
+  int32_t ndim;      /* 1 */
   int64_t shape[4];
-  double low[8];     /* per element bounds (first shape[0] entries); +-1e300 for unbounded */
+  double low[8];     /* per element bounds (first shape[0] entries), in the element's unit;
+                        -INFINITY / +INFINITY where unbounded */
   double high[8];
 } isc3_space_spec;
 
-/* What happened in one slot. Positions in Panda-space mm (workspace frame). */
+/* What happened in one slot. Positions in Panda-space mm (workspace frame). Set struct_size =
+ * sizeof(isc3_step_info) (in the first row for the vector calls) before the first step; the
+ * library writes it back into every row it fills. */
 typedef struct isc3_step_info {
-  int64_t slot;           /* index in the episode */
+  uint32_t struct_size;
   int32_t a;              /* applied update decision (forced to 1 in warm-up) */
+  int64_t slot;           /* index in the episode, from 0 */
   int32_t delivered;      /* 1 if a packet reached the Rx */
-  int32_t warmup;
-  int32_t terminated;     /* end of the trajectory segment */
-  int32_t truncated;      /* step limit or physics fault */
-  int32_t fault;          /* the physics produced NaN/Inf; the episode was cut */
-  double reward_update;   /* r_i */
-  double reward_gain;     /* -v_i */
-  double e_mm;            /* control error ||hand - sensed target|| */
-  double gain_K;          /* 1/s */
-  double dc;              /* duty cycle so far */
-  double sigma2_mm2;      /* total noise variance per axis */
-  double psnr_db;
-  double x_hat_b[3];      /* sensed target */
-  double x_tilde[3];      /* Rx reconstruction */
-  double x_bar[3];        /* hand after the slot */
+  int32_t warmup;         /* 1 in the warm-up slots */
+  int32_t terminated;     /* 1 at the end of the trajectory segment */
+  int32_t truncated;      /* 1 at the step limit or a physics fault */
+  int32_t fault;          /* 1: the physics produced NaN/Inf; the episode was cut */
+  int32_t reserved;       /* 0 */
+  double reward_update;   /* r_i of the update agent (dimensionless, docs/env.md) */
+  double reward_gain;     /* -v_i of the gain agent: minus the Huber loss of e_mm (mm) */
+  double e_mm;            /* control error ||hand - sensed target|| (mm) */
+  double gain_K;          /* applied control gain K (1/s) */
+  double dc;              /* duty cycle of the episode so far, a fraction in [0, 1] */
+  double sigma2_mm2;      /* total noise variance per axis (mm^2) */
+  double psnr_db;         /* PSNR of the episode (dB) */
+  double x_hat_b[3];      /* sensed target (mm) */
+  double x_tilde[3];      /* Rx reconstruction (mm) */
+  double x_bar[3];        /* hand after the slot (mm) */
 } isc3_step_info;
 
 /* ------------------------------------------------------------------ single environment */
@@ -129,11 +188,13 @@ ISC3_API isc3_status isc3_env_create_toml(const char* config_toml, isc3_env_id* 
 ISC3_API isc3_status isc3_env_destroy(isc3_env_id env);
 ISC3_API int isc3_env_is_valid(isc3_env_id env);
 
-/* Observation and action spaces of an agent (ISC3_AGENT_UPDATE or ISC3_AGENT_GAIN). */
+/* Observation and action spaces of an agent (ISC3_AGENT_UPDATE or ISC3_AGENT_GAIN). Either
+ * output may be NULL, not both. */
 ISC3_API isc3_status isc3_env_spec(isc3_env_id env, int agent, isc3_space_spec* observation,
                                    isc3_space_spec* action);
 
-/* New episode from seed. update_obs: caller buffer of ISC3_UPDATE_OBS_DIM floats (may be NULL). */
+/* New episode from seed (any value). update_obs: caller buffer of ISC3_UPDATE_OBS_DIM floats (may
+ * be NULL). */
 ISC3_API isc3_status isc3_env_reset(isc3_env_id env, uint64_t seed, float* update_obs);
 
 /* Phase 1 of a slot: the update action. gain_obs: ISC3_GAIN_OBS_DIM floats (may be NULL). */
@@ -143,21 +204,27 @@ ISC3_API isc3_status isc3_env_step_update(isc3_env_id env, int32_t a, float* gai
 ISC3_API isc3_status isc3_env_step_gain(isc3_env_id env, float k, isc3_step_info* info, float* update_obs);
 /* Both phases. The gain action k is applied after a (use the two-phase calls when the gain agent
  * must see this slot's gain observation). gain_obs (5 floats, may be NULL) receives the gain
- * observation the slot used. */
+ * observation the slot used. Both actions are checked before either phase runs: a failing call
+ * leaves the env as it was. */
 ISC3_API isc3_status isc3_env_step(isc3_env_id env, int32_t a, float k, isc3_step_info* info, float* update_obs,
                                    float* gain_obs);
 /* Renders the current state off-screen (OSMesa): the arm, the last 2 s of the pen's and the hand's
- * paths, sent samples and predicted stretches. rgb: caller buffer of width * height * 3 bytes, rows
- * top-down (an "rgb_array"). width, height in [16, 8192]. Needs at least one stepped slot. */
+ * paths since rendering began (the trail is recorded from the first render call of the env on),
+ * sent samples and predicted stretches. rgb: caller buffer of width * height * 3 bytes, rows
+ * top-down (an "rgb_array"). width, height in [16, 8192]. Needs a reset. */
 ISC3_API isc3_status isc3_env_render(isc3_env_id env, uint8_t* rgb, int32_t width, int32_t height);
 /* Number of slots of the current episode. */
 ISC3_API isc3_status isc3_env_episode_slots(isc3_env_id env, int64_t* out);
+/* The slot rate ([time] slot_hz, Hz): one step is 1 / slot_hz seconds (the render frame rate). */
+ISC3_API isc3_status isc3_env_slot_hz(isc3_env_id env, double* out);
 
 /* ------------------------------------------------------------------ vector environment
- * n environments stepped on a thread pool; env i is seeded seed + i and equals a single env reset
- * with seed + i. Auto-reset: when env i ends (terminated or truncated), the info row reports the
- * final slot and the observation rows already hold the first observation of its next episode,
- * reset with seed + i + n * (episode count of env i). Buffers are row-major (n x dim). */
+ * n in [1, 65536] environments stepped on threads in [1, 256] worker threads; env i is seeded
+ * seed + i and equals a single env reset with seed + i. Auto-reset: when env i ends (terminated or
+ * truncated), the info row reports the final slot and the observation rows already hold the first
+ * observation of its next episode, reset with seed + i + n * (episode count of env i). Buffers are
+ * row-major (n x dim). Every action is checked before any env moves: a call failing on a bad
+ * action or a wrong phase changes nothing. */
 ISC3_API isc3_status isc3_vec_create(const isc3_env_def* def, int32_t n, int32_t threads, isc3_vec_id* out);
 ISC3_API isc3_status isc3_vec_destroy(isc3_vec_id vec);
 ISC3_API isc3_status isc3_vec_size(isc3_vec_id vec, int32_t* n);

@@ -17,7 +17,9 @@ from __future__ import annotations
 
 import ctypes as C
 import math
+import numbers
 import os
+import random
 from pathlib import Path
 
 try:  # optional
@@ -25,9 +27,12 @@ try:  # optional
 except ImportError:  # pragma: no cover - exercised when numpy is absent
     _np = None
 
-__all__ = ["Isc3Error", "ParallelEnv", "SingleAgentEnv", "VectorEnv", "Box", "Discrete", "version", "load_library"]
+__all__ = ["Isc3Error", "InvalidArgument", "StaleHandle", "ConfigError", "IoError", "StateError", "ParallelEnv", "SingleAgentEnv", "VectorEnv", "Box", "Discrete", "version", "load_library"]
 
-ABI_VERSION = 1
+ABI_VERSION = 2
+PSNR_FROM_CONFIG = -1e9
+UPDATE_POLICIES = ("external", "always", "every_s", "model")
+GAIN_POLICIES = ("external", "fixed", "model")
 UPDATE_OBS_DIM, GAIN_OBS_DIM = 3, 5
 AGENTS = ("update", "gain")
 
@@ -45,30 +50,61 @@ class Isc3Error(RuntimeError):
         self.status = status
 
 
+class InvalidArgument(Isc3Error, ValueError):
+    """ISC3_ERR_INVALID_ARGUMENT: a value out of range, NaN, a wrong number of actions."""
+
+
+class StaleHandle(Isc3Error):
+    """ISC3_ERR_STALE_HANDLE: the environment was closed."""
+
+
+class ConfigError(Isc3Error, ValueError):
+    """ISC3_ERR_CONFIG: a bad configuration (key, value, range)."""
+
+
+class IoError(Isc3Error, OSError):
+    """ISC3_ERR_IO: a file missing, unreadable or corrupt."""
+
+
+class StateError(Isc3Error):
+    """ISC3_ERR_STATE: a call not valid now (step before reset, after the end)."""
+
+
+_ERRORS = {1: InvalidArgument, 2: StaleHandle, 4: ConfigError, 5: IoError, 6: StateError}
+
+
+def _error(status: int, message: str) -> Isc3Error:
+    return _ERRORS.get(status, Isc3Error)(status, message)
+
+
 class _Id(C.Structure):
     _fields_ = [("index", C.c_uint32), ("generation", C.c_uint32)]
 
 
 class _Def(C.Structure):
-    _fields_ = [("abi_version", C.c_int), ("struct_size", C.c_size_t), ("config_toml", C.c_char_p),
-                ("config_path", C.c_char_p), ("psnr_db", C.c_double), ("episode_slots", C.c_int64)]
+    _fields_ = [("struct_size", C.c_uint32), ("abi_version", C.c_int32), ("config_toml", C.c_char_p),
+                ("config_path", C.c_char_p), ("psnr_db", C.c_double), ("episode_slots", C.c_int64),
+                ("update_policy", C.c_char_p), ("gain_policy", C.c_char_p)]
 
 
 class _Space(C.Structure):
-    _fields_ = [("name", C.c_char * 32), ("dtype", C.c_int), ("discrete", C.c_int), ("n", C.c_int64),
-                ("ndim", C.c_int), ("shape", C.c_int64 * 4), ("low", C.c_double * 8), ("high", C.c_double * 8)]
+    _fields_ = [("struct_size", C.c_uint32), ("name", C.c_char * 32), ("dtype", C.c_int32),
+                ("discrete", C.c_int32), ("n", C.c_int64), ("ndim", C.c_int32), ("shape", C.c_int64 * 4),
+                ("low", C.c_double * 8), ("high", C.c_double * 8)]
 
 
 class _Info(C.Structure):
-    _fields_ = [("slot", C.c_int64), ("a", C.c_int32), ("delivered", C.c_int32), ("warmup", C.c_int32),
-                ("terminated", C.c_int32), ("truncated", C.c_int32), ("fault", C.c_int32),
+    _fields_ = [("struct_size", C.c_uint32), ("a", C.c_int32), ("slot", C.c_int64), ("delivered", C.c_int32),
+                ("warmup", C.c_int32), ("terminated", C.c_int32), ("truncated", C.c_int32), ("fault", C.c_int32),
+                ("reserved", C.c_int32),
                 ("reward_update", C.c_double), ("reward_gain", C.c_double), ("e_mm", C.c_double),
                 ("gain_K", C.c_double), ("dc", C.c_double), ("sigma2_mm2", C.c_double), ("psnr_db", C.c_double),
                 ("x_hat_b", C.c_double * 3), ("x_tilde", C.c_double * 3), ("x_bar", C.c_double * 3)]
 
 
 class _Version(C.Structure):
-    _fields_ = [("major", C.c_int), ("minor", C.c_int), ("patch", C.c_int), ("abi", C.c_int)]
+    _fields_ = [("struct_size", C.c_uint32), ("major", C.c_int32), ("minor", C.c_int32), ("patch", C.c_int32),
+                ("abi", C.c_int32)]
 
 
 _lib = None
@@ -96,7 +132,6 @@ def load_library(path: str | None = None):
     sig = {
         "isc3_version": ([], _Version),
         "isc3_last_error": ([], C.c_char_p),
-        "isc3_default_env_def": ([], _Def),
         "isc3_env_create": ([C.POINTER(_Def), C.POINTER(_Id)], st),
         "isc3_env_destroy": ([_Id], st),
         "isc3_env_is_valid": ([_Id], C.c_int),
@@ -105,6 +140,9 @@ def load_library(path: str | None = None):
         "isc3_env_step_update": ([_Id, C.c_int32, C.POINTER(C.c_float)], st),
         "isc3_env_step_gain": ([_Id, C.c_float, C.POINTER(_Info), C.POINTER(C.c_float)], st),
         "isc3_env_episode_slots": ([_Id, C.POINTER(C.c_int64)], st),
+        "isc3_env_slot_hz": ([_Id, C.POINTER(C.c_double)], st),
+        "isc3_env_step": ([_Id, C.c_int32, C.c_float, C.POINTER(_Info), C.POINTER(C.c_float), C.POINTER(C.c_float)],
+                          st),
         "isc3_env_render": ([_Id, C.POINTER(C.c_uint8), C.c_int32, C.c_int32], st),
         "isc3_vec_create": ([C.POINTER(_Def), C.c_int32, C.c_int32, C.POINTER(_Id)], st),
         "isc3_vec_destroy": ([_Id], st),
@@ -119,7 +157,7 @@ def load_library(path: str | None = None):
         fn = getattr(lib, name)
         fn.argtypes, fn.restype = args, res
     v = lib.isc3_version()
-    if v.abi != ABI_VERSION:
+    if v.abi != ABI_VERSION or v.struct_size != C.sizeof(_Version):
         raise Isc3Error(3, f"libisc3 ABI {v.abi}, this binding expects {ABI_VERSION}")
     _lib = lib
     return lib
@@ -132,7 +170,41 @@ def version() -> tuple:
 
 def _check(status: int) -> None:
     if status != 0:
-        raise Isc3Error(status, _lib.isc3_last_error().decode("utf-8", "replace"))
+        raise _error(status, _lib.isc3_last_error().decode("utf-8", "replace"))
+
+
+def _int(x, what, lo, hi):
+    """x as a Python int in [lo, hi]: TypeError for a non-integer type, ValueError out of range."""
+    if isinstance(x, bool) or not isinstance(x, numbers.Integral):
+        if _np is not None and isinstance(x, _np.ndarray) and x.shape == () and x.dtype.kind in "iu":
+            x = x.item()
+        else:
+            raise TypeError(f"{what} must be an int, got {type(x).__name__} {x!r}")
+    x = int(x)
+    if not lo <= x <= hi:
+        raise InvalidArgument(1, f"{what} = {x} is out of range [{lo}, {hi}]")
+    return x
+
+
+def _seed(seed):
+    return _int(seed, "seed", 0, 2**64 - 1)
+
+
+class _SeedSequence:
+    """Gymnasium's reset semantics: reset(seed=s) seeds a generator once and plays seed s; reset()
+    plays the next seed drawn from it (a generator seeded from the OS when never seeded)."""
+
+    def __init__(self):
+        self._rng = None
+
+    def next(self, seed):
+        if seed is not None:
+            seed = _seed(seed)
+            self._rng = random.Random(seed)
+            return seed
+        if self._rng is None:
+            self._rng = random.Random()
+        return self._rng.getrandbits(64)
 
 
 def _array(buf, n):
@@ -187,20 +259,39 @@ def _space(s: _Space):
     return Box([s.low[i] for i in range(d)], [s.high[i] for i in range(d)], (d,))
 
 
-def _env_def(config_toml, config_path, psnr_db, episode_slots):
-    """An isc3_env_def from the keyword arguments, and the byte strings it points to (keep them alive)."""
-    d = load_library().isc3_default_env_def()
+def _text(x, what):
+    if not isinstance(x, (str, os.PathLike)):
+        raise TypeError(f"{what} must be a str, got {type(x).__name__}")
+    return os.fspath(x).encode()
+
+
+def _env_def(config_toml, config_path, psnr_db, episode_slots, update_policy=None, gain_policy=None):
+    """An isc3_env_def (filled here, like the header's inline isc3_default_env_def, so that the library
+    checks this binding's layout) and the byte strings it points to (keep them alive)."""
+    load_library()
+    d = _Def()
+    d.struct_size, d.abi_version, d.psnr_db = C.sizeof(_Def), ABI_VERSION, PSNR_FROM_CONFIG
     keep = []
     if config_toml is not None:
-        keep.append(config_toml.encode())
+        keep.append(_text(config_toml, "config_toml"))
         d.config_toml = keep[-1]
     if config_path is not None:
-        keep.append(str(config_path).encode())
+        keep.append(_text(config_path, "config_path"))
         d.config_path = keep[-1]
     if psnr_db is not None:
+        if isinstance(psnr_db, bool) or not isinstance(psnr_db, numbers.Real):
+            raise TypeError(f"psnr_db must be a number, got {type(psnr_db).__name__}")
         d.psnr_db = float(psnr_db)
     if episode_slots is not None:
-        d.episode_slots = int(episode_slots)
+        d.episode_slots = _int(episode_slots, "episode_slots", 1, 100_000_000)
+    for field, value, names in (("update_policy", update_policy, UPDATE_POLICIES),
+                                ("gain_policy", gain_policy, GAIN_POLICIES)):
+        if value is None:
+            continue
+        if value not in names:
+            raise ValueError(f"{field} must be one of {', '.join(names)}; got {value!r}")
+        keep.append(value.encode())
+        setattr(d, field, keep[-1])
     return d, keep
 
 
@@ -212,17 +303,20 @@ def _info_dict(i):
 
 
 class _Owner:
-    """Owns one C object (``self.id``); ``close()`` destroys it once, and so does the finaliser."""
+    """Owns one C object (``self.id``); ``close()`` destroys it once, and so does the finaliser. The
+    id stays: a call after close (from any thread) is refused by the library as a stale handle."""
 
     id = None
+    _closed = False
 
     def _destroy(self):
         raise NotImplementedError
 
     def close(self):
-        if self.id is not None and _lib is not None:
-            self._destroy()
-        self.id = None
+        if self._closed or self.id is None or _lib is None:
+            return
+        self._closed = True
+        self._destroy()
 
     def __del__(self):
         try:
@@ -234,37 +328,49 @@ class _Owner:
 class _Handle(_Owner):
     """Owns one C environment."""
 
-    def __init__(self, config_toml=None, config_path=None, psnr_db=None, episode_slots=None):
+    def __init__(self, config_toml=None, config_path=None, psnr_db=None, episode_slots=None, update_policy=None,
+                 gain_policy=None):
         lib = load_library()
-        d, self._keep = _env_def(config_toml, config_path, psnr_db, episode_slots)
-        self.id = _Id()
-        _check(lib.isc3_env_create(C.byref(d), C.byref(self.id)))
+        d, self._keep = _env_def(config_toml, config_path, psnr_db, episode_slots, update_policy, gain_policy)
+        eid = _Id()
+        _check(lib.isc3_env_create(C.byref(d), C.byref(eid)))
+        self.id = eid  # owned only once created
         self.uo = (C.c_float * UPDATE_OBS_DIM)()
         self.go = (C.c_float * GAIN_OBS_DIM)()
         self.info = _Info()
+        self.info.struct_size = C.sizeof(_Info)
         self.spaces = {}
         for i, agent in enumerate(AGENTS):
             o, a = _Space(), _Space()
+            o.struct_size = a.struct_size = C.sizeof(_Space)
             _check(lib.isc3_env_spec(self.id, i, C.byref(o), C.byref(a)))
             self.spaces[agent] = (_space(o), _space(a))
+        hz = C.c_double()
+        _check(lib.isc3_env_slot_hz(self.id, C.byref(hz)))
+        self.slot_hz = hz.value
 
     def _destroy(self):
-        if _lib.isc3_env_is_valid(self.id):
-            _check(_lib.isc3_env_destroy(self.id))
+        _check(_lib.isc3_env_destroy(self.id))
 
     def reset(self, seed):
-        _check(_lib.isc3_env_reset(self.id, C.c_uint64(seed & 0xFFFFFFFFFFFFFFFF), self.uo))
+        _check(_lib.isc3_env_reset(self.id, C.c_uint64(_seed(seed)), self.uo))
         return _array(self.uo, UPDATE_OBS_DIM)
 
+    def step(self, a, k):
+        """Both phases, atomically (a refused call changes nothing): (gain_obs, update_obs, info)."""
+        _check(_lib.isc3_env_step(self.id, a, k, C.byref(self.info), self.uo, self.go))
+        return _array(self.go, GAIN_OBS_DIM), _array(self.uo, UPDATE_OBS_DIM), self.info
+
     def step_update(self, a):
-        _check(_lib.isc3_env_step_update(self.id, int(a), self.go))
+        _check(_lib.isc3_env_step_update(self.id, a, self.go))
         return _array(self.go, GAIN_OBS_DIM)
 
     def step_gain(self, k):
-        _check(_lib.isc3_env_step_gain(self.id, float(k), C.byref(self.info), self.uo))
+        _check(_lib.isc3_env_step_gain(self.id, k, C.byref(self.info), self.uo))
         return _array(self.uo, UPDATE_OBS_DIM), self.info
 
     def render(self, width, height):
+        width, height = _int(width, "render width", 16, 8192), _int(height, "render height", 16, 8192)
         buf = (C.c_uint8 * (width * height * 3))()
         _check(_lib.isc3_env_render(self.id, buf, int(width), int(height)))
         if _np is not None:
@@ -276,23 +382,52 @@ class _Handle(_Owner):
 
 
 def _to_int_action(a):
+    """An update action: 0 or 1 (bool, int or a numpy integer/scalar array)."""
+    if _np is not None and isinstance(a, _np.ndarray):
+        if a.size != 1:
+            raise ValueError(f"update action must be a scalar, got shape {a.shape}")
+        a = a.reshape(()).item()
     if isinstance(a, bool):
         return int(a)
-    try:
-        v = float(a if _np is None or not hasattr(a, "item") else a.item())
-    except (TypeError, ValueError):
-        raise Isc3Error(1, f"update action {a!r} is not a number")
-    if v != int(v):
-        raise Isc3Error(1, f"update action {a!r} is not 0 or 1")
-    return int(v)
+    if isinstance(a, numbers.Real) and not isinstance(a, numbers.Integral):
+        if not float(a).is_integer():
+            raise ValueError(f"update action = {a!r} is not 0 or 1")
+        a = int(a)
+    if not isinstance(a, numbers.Integral):
+        raise TypeError(f"update action must be 0 or 1, got {type(a).__name__} {a!r}")
+    if int(a) not in (0, 1):
+        raise InvalidArgument(1, f"update action a = {int(a)} is not 0 or 1")
+    return int(a)
 
 
 def _to_float_action(k):
-    if hasattr(k, "__len__"):
+    """A gain action: a finite number or a length-1 sequence of one."""
+    if isinstance(k, (str, bytes)):
+        raise TypeError(f"gain action must be a number or a length-1 array, got {type(k).__name__}")
+    if _np is not None and isinstance(k, _np.ndarray):
+        if k.size != 1:
+            raise ValueError(f"gain action must have shape (1,), got {k.shape}")
+        k = k.reshape(()).item()
+    elif hasattr(k, "__len__"):
         if len(k) != 1:
-            raise Isc3Error(1, f"gain action must have shape (1,), got length {len(k)}")
+            raise ValueError(f"gain action must have shape (1,), got length {len(k)}")
         k = k[0]
-    return float(k)
+    if isinstance(k, bool) or not isinstance(k, numbers.Real):
+        raise TypeError(f"gain action must be a number, got {type(k).__name__} {k!r}")
+    k = float(k)
+    if not math.isfinite(k):
+        raise InvalidArgument(1, f"gain action k = {k} is NaN or infinite")
+    return k
+
+
+def _check_render_mode(render_mode, render_size):
+    if render_mode not in (None, "rgb_array"):
+        raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+    try:
+        w, h = render_size
+    except (TypeError, ValueError):
+        raise TypeError(f"render_size must be (width, height), got {render_size!r}") from None
+    return render_mode, (_int(w, "render width", 16, 8192), _int(h, "render height", 16, 8192))
 
 
 class ParallelEnv:
@@ -304,27 +439,27 @@ class ParallelEnv:
     calls, which ``SingleAgentEnv`` and the C API offer.)
     """
 
-    metadata = {"name": "isc3_teleop_v0", "render_modes": ["rgb_array"]}
+    metadata = {"name": "isc3_teleop_v0", "render_modes": ["rgb_array"], "render_fps": 120}
     possible_agents = list(AGENTS)
 
     def __init__(self, config_toml=None, *, config_path=None, psnr_db=None, episode_slots=None,
                  render_mode=None, render_size=(640, 480)):
-        if render_mode not in (None, "rgb_array"):
-            raise Isc3Error(1, f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self.render_mode, self.render_size = render_mode, tuple(render_size)
+        self.render_mode, self.render_size = _check_render_mode(render_mode, render_size)
         self._h = _Handle(config_toml, config_path, psnr_db, episode_slots)
+        self.metadata = dict(type(self).metadata, render_fps=self._h.slot_hz)  # one step is one slot
+        self._seeds = _SeedSequence()
         self.agents = []
         self._gain_obs = None
 
     def observation_space(self, agent):
-        return self._h.spaces[agent][0]
+        return self._h.spaces[_agent(agent)][0]
 
     def action_space(self, agent):
-        return self._h.spaces[agent][1]
+        return self._h.spaces[_agent(agent)][1]
 
     def reset(self, seed=None, options=None):
+        uo = self._h.reset(self._seeds.next(seed))
         self.agents = list(AGENTS)
-        uo = self._h.reset(0 if seed is None else int(seed))
         # Before the first slot: the reconstruction is the hand's start, so dx = 0.
         s2 = float(uo[2])
         zero = [0.0, 0.0, 0.0, 0.0, s2]
@@ -334,12 +469,17 @@ class ParallelEnv:
 
     def step(self, actions):
         if not self.agents:
-            raise Isc3Error(6, "step after the episode ended: call reset()")
+            raise StateError(6, "step after the episode ended or before reset(): call reset()")
+        if not isinstance(actions, dict):
+            raise TypeError(f"actions must be a dict {{agent: action}}, got {type(actions).__name__}")
         missing = [a for a in self.agents if a not in actions]
         if missing:
-            raise Isc3Error(1, f"actions missing for agents {missing}")
-        go = self._h.step_update(_to_int_action(actions["update"]))
-        uo, info = self._h.step_gain(_to_float_action(actions["gain"]))
+            raise InvalidArgument(1, f"actions missing for agents {missing}")
+        unknown = [a for a in actions if a not in AGENTS]
+        if unknown:
+            raise InvalidArgument(1, f"actions for unknown agents {unknown} (agents: {list(AGENTS)})")
+        a, k = _to_int_action(actions["update"]), _to_float_action(actions["gain"])
+        go, uo, info = self._h.step(a, k)  # atomic: a refused step changes nothing
         # The gain agent next sees this slot's Rx state relative to the moved hand.
         x_t, x_b = info.x_tilde, info.x_bar
         nxt = [x_t[0] - x_b[0], x_t[1] - x_b[1], x_t[2] - x_b[2], float(go[3]), float(go[4])]
@@ -357,7 +497,7 @@ class ParallelEnv:
 
     def render(self):
         """An (H, W, 3) uint8 array (bytes without numpy) of the current state: the arm and the last
-        2 s of the pen's and hand's paths. Needs at least one step."""
+        2 s of the pen's and hand's paths since rendering began. Needs a reset()."""
         if self.render_mode != "rgb_array":
             return None
         return self._h.render(*self.render_size)
@@ -366,31 +506,42 @@ class ParallelEnv:
         self._h.close()
 
 
-class SingleAgentEnv:
-    """Gymnasium-style view of one agent; the other agent is the built-in policy of the config
-    ([env] update_policy or gain_policy, e.g. "always" / "fixed"). The gain agent here observes the
-    exact same-slot observation (two-phase stepping)."""
+def _agent(agent):
+    if agent not in AGENTS:
+        raise ValueError(f"agent must be one of {list(AGENTS)}, got {agent!r}")
+    return agent
 
-    metadata = {"render_modes": ["rgb_array"]}
+
+class SingleAgentEnv:
+    """Gymnasium-style view of one agent; the other agent is a built-in policy (``other_policy``, default
+    "always" for the update agent and "fixed" for the gain agent; passed to the library through the
+    definition, so any config text or file works). The gain agent here observes the exact same-slot
+    observation (two-phase stepping)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 120}
 
     def __init__(self, agent="gain", config_toml=None, *, config_path=None, psnr_db=None, episode_slots=None,
                  other_policy=None, render_mode=None, render_size=(640, 480)):
-        self.render_mode, self.render_size = render_mode, tuple(render_size)
-        if agent not in AGENTS:
-            raise Isc3Error(1, f"agent must be 'update' or 'gain', got {agent!r}")
-        self.agent = agent
-        cfg = config_toml or ""
+        self.render_mode, self.render_size = _check_render_mode(render_mode, render_size)
+        self.agent = _agent(agent)
         if other_policy is None:
             other_policy = "fixed" if agent == "update" else "always"
-        key = "gain_policy" if agent == "update" else "update_policy"
-        cfg = _with_env_key(cfg, key, other_policy)
-        self._h = _Handle(cfg, config_path, psnr_db, episode_slots)
+        builtin = GAIN_POLICIES if agent == "update" else UPDATE_POLICIES
+        builtin = tuple(p for p in builtin if p not in ("external", "model"))
+        if other_policy not in builtin:
+            raise ValueError(f"other_policy for the {agent} agent must be one of {', '.join(builtin)}; "
+                             f"got {other_policy!r}")
+        policies = {"gain_policy": other_policy, "update_policy": "external"} if agent == "update" else \
+            {"update_policy": other_policy, "gain_policy": "external"}
+        self._h = _Handle(config_toml, config_path, psnr_db, episode_slots, **policies)
+        self.metadata = dict(type(self).metadata, render_fps=self._h.slot_hz)
         self.observation_space, self.action_space = self._h.spaces[agent]
+        self._seeds = _SeedSequence()
         self._needs_reset = True
         self._last_gain = None
 
     def reset(self, *, seed=None, options=None):
-        uo = self._h.reset(0 if seed is None else int(seed))
+        uo = self._h.reset(self._seeds.next(seed))
         self._needs_reset = False
         if self.agent == "update":
             return uo, {}
@@ -399,10 +550,9 @@ class SingleAgentEnv:
 
     def step(self, action):
         if self._needs_reset:
-            raise Isc3Error(6, "step before reset() or after the episode ended")
+            raise StateError(6, "step before reset() or after the episode ended")
         if self.agent == "update":
-            self._h.step_update(_to_int_action(action))
-            uo, info = self._h.step_gain(0.0)  # built-in gain policy decides
+            uo, info = self._h.step(_to_int_action(action), 0.0)[1:]  # built-in gain policy decides
             obs = uo
             reward = float(info.reward_update)
         else:
@@ -442,8 +592,10 @@ class VectorEnv(_Owner):
 
     def __init__(self, n, *, threads=None, config_toml=None, config_path=None, psnr_db=None, episode_slots=None):
         lib = load_library()
+        n = _int(n, "n", 1, 65536)
         if threads is None:
-            threads = max(1, min(int(n), os.cpu_count() or 1))
+            threads = max(1, min(n, os.cpu_count() or 1))
+        threads = _int(threads, "threads", 1, 256)
         d, self._keep = _env_def(config_toml, config_path, psnr_db, episode_slots)
         vid = _Id()
         _check(lib.isc3_vec_create(C.byref(d), int(n), int(threads), C.byref(vid)))
@@ -456,6 +608,7 @@ class VectorEnv(_Owner):
         self._a = (C.c_int32 * n)()
         self._k = (C.c_float * n)()
         self._info = (_Info * n)()
+        self._info[0].struct_size = C.sizeof(_Info)
 
     def _rows(self, buf, dim):
         if _np is not None:
@@ -465,7 +618,7 @@ class VectorEnv(_Owner):
     def _actions(self, values, buf, convert, what):
         values = list(values.ravel()) if _np is not None and isinstance(values, _np.ndarray) else list(values)
         if len(values) != self.num_envs:
-            raise Isc3Error(1, f"{what}: {len(values)} actions for {self.num_envs} environments")
+            raise InvalidArgument(1, f"{what}: {len(values)} actions for {self.num_envs} environments")
         for i, v in enumerate(values):
             buf[i] = convert(v)
 
@@ -480,7 +633,7 @@ class VectorEnv(_Owner):
         return self._rows(self._uo, UPDATE_OBS_DIM), ru, rg, te, tr, [_info_dict(self._info[i]) for i in range(n)]
 
     def reset(self, seed=0):
-        _check(_lib.isc3_vec_reset(self.id, C.c_uint64(int(seed) & 0xFFFFFFFFFFFFFFFF), self._uo))
+        _check(_lib.isc3_vec_reset(self.id, C.c_uint64(_seed(seed)), self._uo))
         return self._rows(self._uo, UPDATE_OBS_DIM)
 
     def step_update(self, a):
@@ -489,7 +642,7 @@ class VectorEnv(_Owner):
         return self._rows(self._go, GAIN_OBS_DIM)
 
     def step_gain(self, k):
-        self._actions(k, self._k, float, "step_gain")
+        self._actions(k, self._k, _to_float_action, "step_gain")
         _check(_lib.isc3_vec_step_gain(self.id, self._k, self._info, self._uo))
         return self._results()
 
@@ -497,32 +650,10 @@ class VectorEnv(_Owner):
         """Both phases; returns (update_obs, gain_obs of this slot, reward_update, reward_gain,
         terminated, truncated, infos)."""
         self._actions(a, self._a, _to_int_action, "step")
-        self._actions(k, self._k, float, "step")
+        self._actions(k, self._k, _to_float_action, "step")
         _check(_lib.isc3_vec_step(self.id, self._a, self._k, self._info, self._uo, self._go))
         uo, ru, rg, te, tr, infos = self._results()
         return uo, self._rows(self._go, GAIN_OBS_DIM), ru, rg, te, tr, infos
 
     def _destroy(self):
         _check(_lib.isc3_vec_destroy(self.id))
-
-
-def _with_env_key(toml_text: str, key: str, value: str) -> str:
-    """Sets [env] key = "value" in a TOML text (appending to or creating the [env] table)."""
-    lines = toml_text.splitlines()
-    out, in_env, done = [], False, False
-    for line in lines:
-        stripped = line.strip()
-        if stripped.startswith("["):
-            if in_env and not done:
-                out.append(f'{key} = "{value}"')
-                done = True
-            in_env = stripped == "[env]"
-        if in_env and stripped.split("=")[0].strip() == key:
-            continue  # replaced below
-        out.append(line)
-    if in_env and not done:
-        out.append(f'{key} = "{value}"')
-        done = True
-    if not done:
-        out += ["[env]", f'{key} = "{value}"']
-    return "\n".join(out) + "\n"

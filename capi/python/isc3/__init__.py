@@ -451,6 +451,11 @@ class ParallelEnv:
         self.agents = []
         self._gain_obs = None
 
+    @property
+    def unwrapped(self):
+        """The env itself (PettingZoo's wrappers and checkers ask for it)."""
+        return self
+
     def observation_space(self, agent):
         return self._h.spaces[_agent(agent)][0]
 
@@ -539,6 +544,11 @@ class SingleAgentEnv:
         self._seeds = _SeedSequence()
         self._needs_reset = True
         self._last_gain = None
+
+    @property
+    def unwrapped(self):
+        """The env itself (Gymnasium's wrappers and checkers ask for it)."""
+        return self
 
     def reset(self, *, seed=None, options=None):
         uo = self._h.reset(self._seeds.next(seed))

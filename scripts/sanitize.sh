@@ -45,7 +45,9 @@ cmake -S . -B "$TSAN_DIR" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS="-g1 -fsa
   -DISC3_WITH_MUJOCO=OFF -DISC3_WITH_MPI=OFF >/dev/null
 cmake --build "$TSAN_DIR" -j "$JOBS" --target capi_c_threads capi_c_client
 tsan_built=$(date +%s)
-(cd "$TSAN_DIR" && TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1} \
+# LP_NUM_THREADS=0: OSMesa's llvmpipe rasterises on the calling thread; its own (uninstrumented)
+# worker threads otherwise show up as races inside libOSMesa.
+(cd "$TSAN_DIR" && LP_NUM_THREADS=0 TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1} \
   ctest --output-on-failure -R '^capi\.(c_threads|c_client)$' "$@")
 echo "sanitize: passed (ASan build $(( built - start )) s, tests $(( asan_done - built )) s;" \
   "TSan build $(( tsan_built - asan_done )) s, tests $(( $(date +%s) - tsan_built )) s)"

@@ -17,7 +17,8 @@
  *     object is freed when the last running call on it returns.
  *   - A vector env steps its envs on its own pool of `threads` worker threads (created at
  *     isc3_vec_create, joined at destroy); a vector call returns when every env has finished.
- *   - isc3_env_render draws on the calling thread with the env's own off-screen context.
+ *   - isc3_env_render draws with the env's own off-screen context, on the calling thread (OSMesa's
+ *     llvmpipe may add its own worker threads; LP_NUM_THREADS=0 keeps it on the calling thread).
  *   - isc3_last_error() is per thread. isc3_version() may be called at any time. */
 #ifndef ISC3_ISC3_H
 #define ISC3_ISC3_H

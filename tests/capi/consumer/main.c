@@ -7,6 +7,7 @@ int main(void) {
   isc3_env_id env;
   float uo[ISC3_UPDATE_OBS_DIM], go[ISC3_GAIN_OBS_DIM];
   isc3_step_info info;
+  info.struct_size = sizeof info;
   if (isc3_env_create_toml(NULL, &env) != ISC3_OK || isc3_env_reset(env, 1, uo) != ISC3_OK ||
       isc3_env_step(env, 1, 0.0f, &info, uo, go) != ISC3_OK) {
     fprintf(stderr, "consumer: %s\n", isc3_last_error());

@@ -13,6 +13,8 @@ EnvSetup setup_from_config(const Config& cfg) {
   s.cfg = cfg;
   try {
     s.builder = std::make_shared<const EnvBuilder>(EnvBuilder::from_config(s.cfg));
+  } catch (const IoError&) {
+    throw;
   } catch (const Error& e) {
     throw capi::ConfigError(e.what());
   }
@@ -26,16 +28,36 @@ EnvSetup setup_from_def(const isc3_env_def& def) {
     if (have_path && def.config_toml) throw Error("give config_path or config_toml, not both");
     if (have_path) cfg = Config::from_file(def.config_path);
     if (def.config_toml) cfg = Config::from_toml(def.config_toml, "config_toml");
-    if (def.psnr_db > -1000) {
+    if (def.psnr_db != ISC3_PSNR_FROM_CONFIG) {
       if (!std::isfinite(def.psnr_db) || def.psnr_db < -20 || def.psnr_db > 120)
-        throw Error("def.psnr_db = " + std::to_string(def.psnr_db) + " is out of range [-20, 120]");
+        throw Error("def.psnr_db = " + std::to_string(def.psnr_db) +
+                    " is out of range [-20, 120] dB (ISC3_PSNR_FROM_CONFIG: use the config)");
       cfg.env.psnr_mode = "fixed";
       cfg.channel.psnr_db = def.psnr_db;
     }
+    // The same names as [env] update_policy / gain_policy accept (core/config.cpp).
+    auto policy = [](const char* given, const char* field, std::initializer_list<const char*> names, std::string& to) {
+      if (!given) return;
+      std::string list;
+      for (const char* n : names) {
+        if (std::strcmp(given, n) == 0) {
+          to = n;
+          return;
+        }
+        list += std::string(list.empty() ? "" : ", ") + "\"" + n + "\"";
+      }
+      const size_t len = strnlen(given, 64);
+      throw Error(std::string("def.") + field + " = \"" + std::string(given, len) + (len == 64 ? "...\"" : "\"") +
+                  " is not one of " + list);
+    };
+    policy(def.update_policy, "update_policy", {"external", "always", "every_s", "model"}, cfg.env.update_policy);
+    policy(def.gain_policy, "gain_policy", {"external", "fixed", "model"}, cfg.env.gain_policy);
     if (def.episode_slots < 0 || def.episode_slots > 100000000)
       throw Error("def.episode_slots = " + std::to_string(def.episode_slots) + " is out of range [0, 1e8]");
     if (def.episode_slots > 0) cfg.episode.length_slots = def.episode_slots;
   } catch (const capi::ConfigError&) {
+    throw;
+  } catch (const IoError&) {
     throw;
   } catch (const Error& e) {
     throw capi::ConfigError(e.what());
@@ -48,6 +70,7 @@ std::unique_ptr<TeleopEnv> make_env(const EnvSetup& setup, int) { return setup.b
 namespace {
 void copy_space(const Space& from, isc3_space_spec* s) {
   std::memset(s, 0, sizeof *s);
+  s->struct_size = sizeof *s;
   std::strncpy(s->name, from.name.c_str(), sizeof s->name - 1);
   s->dtype = from.discrete ? ISC3_INT32 : ISC3_FLOAT32;
   s->discrete = from.discrete ? 1 : 0;

@@ -1,5 +1,5 @@
 #pragma once
-// Classic baselines of SPEC §7 (docs/baselines.md): what the receiver shows between packets (a
+// Classic baselines of docs/spec.md §7 (docs/baselines.md): what the receiver shows between packets (a
 // predictor), the triggers that decide at the transmitter, and a constant-velocity Kalman filter.
 //
 // One building block serves several schemes: an RxPredictor says what the Rx shows when nothing

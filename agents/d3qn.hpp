@@ -1,5 +1,5 @@
 #pragma once
-// Dueling double DQN for the update agent T (SPEC §5, paper §III.C):
+// Dueling double DQN for the update agent T (docs/spec.md §5, paper §III.C):
 //   network  FC 3-64-128-128-64 (ReLU) then a linear head 64 -> [V, A_0, A_1]
 //   dueling  Q(s, a) = V(s) + A(s, a) − ½ Σ_a' A(s, a')
 //   target   Y = r + γ (1 − d_o) Q'(s', argmax_a Q(s', a))        (double DQN: online picks, target rates)

@@ -1,5 +1,5 @@
 #pragma once
-// The evaluation harness (SPEC §4): every (scheme, PSNR, seed, trajectory) is one episode; one row
+// The evaluation harness (docs/spec.md §4): every (scheme, PSNR, seed, trajectory) is one episode; one row
 // each. A row depends only on its own four keys (and the config): the env seed is derived from the
 // seed and the trajectory's name, so any split of the grid over threads, processes or MPI ranks gives
 // the same rows. Schemes share the noise of a (seed, trajectory): a paired comparison.

@@ -37,7 +37,7 @@ struct ObsScale {
 using UpdateObsF = Eigen::Matrix<float, kUpdateObsDim, 1>;
 using GainObsF = Eigen::Matrix<float, kGainObsDim, 1>;
 
-// Hidden layer widths of every agent network (SPEC §5: FC 64-128-128-64). The agents take them as an
+// Hidden layer widths of every agent network (docs/spec.md §5: FC 64-128-128-64). The agents take them as an
 // option so that the known-optimum tests (tests/rl/test_known_optimum.cpp) can run small networks.
 inline const std::vector<int> kAgentHidden{64, 128, 128, 64};
 // {in, hidden..., out}; throws isc3::Error naming `who` when a width is below 1.

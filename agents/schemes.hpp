@@ -1,5 +1,5 @@
 #pragma once
-// Every scheme of SPEC §7 by name: what the Tx, the Rx and the controller of the environment are.
+// Every scheme of docs/spec.md §7 by name: what the Tx, the Rx and the controller of the environment are.
 // `isc3 eval --schemes case1,kalman,...` and the sweep build schemes only through here.
 //
 // A name may carry parameters: "deadband_hold:k=0.05,thr=1", "case2:s=6", "kalman:accel=0.2".

@@ -1,5 +1,5 @@
 #pragma once
-// The learned semantic modules of SPEC §5 behind the env's interfaces (envs/semantic.hpp), and what
+// The learned semantic modules of docs/spec.md §5 behind the env's interfaces (envs/semantic.hpp), and what
 // their trainers share: operator data in Panda space, training checkpoints. Docs: docs/si.md.
 //
 //   auto sfe = isc3::load_sfe("assets/models/sfe_mine.isc3nn", cfg);   // FeatureExtractor: m_i

@@ -8,7 +8,7 @@
 //   v̂_{t+j} = scale · C z_j    linear decoder → velocity (mm per slot)
 //
 // Trained on rollouts: L = Σ_{j=0..J} ‖C K^j φ(w_t) − v_{t+j}/scale‖² / (J+1) (j = 0 reconstructs the
-// newest velocity, j ≥ 1 predicts), with status noise on the input window as the SFR gets (SPEC §5).
+// newest velocity, j ≥ 1 predicts), with status noise on the input window as the SFR gets (docs/spec.md §5).
 // Its trigger: the Tx mirrors the Rx's Koopman predictor and sends when the sensed position leaves the
 // prediction by more than a threshold (MirrorTrigger). Gradients by hand (small, checked in tests).
 //

@@ -1,5 +1,5 @@
 #pragma once
-// SFE: the Mutual Information Neural Estimator (MINE, Belghazi et al. 2018) of paper §III.A, SPEC §5.
+// SFE: the Mutual Information Neural Estimator (MINE, Belghazi et al. 2018) of paper §III.A, docs/spec.md §5.
 //
 // A statistics network T_θ(x, z) (FC 2d-64-128-128-64-1, ReLU; d = 3 velocities, so 6 inputs) is
 // trained to maximise the Donsker-Varadhan bound

@@ -1,5 +1,5 @@
 #pragma once
-// SFR: the LSTM encoder-decoder of paper §III.B and Algorithm 2, SPEC §5, and the receivers built on it.
+// SFR: the LSTM encoder-decoder of paper §III.B and Algorithm 2, docs/spec.md §5, and the receivers built on it.
 //
 // The network (core/nn LstmEncoderDecoder, 3 layers x 64 units in the encoder and in the decoder) reads
 // T = 80 received velocities and predicts the next M = 20; the receiver uses y_1. Features:

@@ -1,5 +1,5 @@
 #pragma once
-// TD3 for the gain agent F (SPEC §5, paper §III.C, Fujimoto et al. 2018):
+// TD3 for the gain agent F (docs/spec.md §5, paper §III.C, Fujimoto et al. 2018):
 //   actor    μ: FC 5-64-128-128-64-1, tanh output (k ∈ [−1, 1])
 //   critics  Q1, Q2: FC 6-64-128-128-64-1 on [s; k]
 //   target   k̂' = clip(μ'(s') + clip(N(0, σ_π²), −c, c), −1, 1),  σ_π² = 0.2, c = 0.1

@@ -12,6 +12,7 @@
 #include "core/fsutil.hpp"
 #include "core/robot/robot_model.hpp"
 #include "core/signal.hpp"
+#include "envs/spaces.hpp"
 #include "envs/vector_env.hpp"
 #include "render/renderer.hpp"
 #include "render/trail_recorder.hpp"
@@ -397,6 +398,16 @@ isc3_status isc3_env_slot_hz(isc3_env_id id, double* out) {
   return with_env("isc3_env_slot_hz", id, [&](EnvEntry& en) {
     need(out != nullptr, "out is NULL");
     *out = en.env->config().time.slot_hz;
+    return ISC3_OK;
+  });
+}
+
+isc3_status isc3_env_next_gain_obs(isc3_env_id id, float* out) {
+  return with_env("isc3_env_next_gain_obs", id, [&](EnvEntry& en) {
+    need(out != nullptr, "out is NULL");
+    if (!en.env->started()) throw StateError("call isc3_env_reset first");
+    const GainObs g = en.env->next_gain_obs();
+    for (int j = 0; j < kGainObsDim; ++j) out[j] = float(g[j]);
     return ISC3_OK;
   });
 }

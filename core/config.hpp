@@ -1,5 +1,5 @@
 #pragma once
-// The one configuration of isc3: every default of SPEC.md in one place (config.cpp, visit()).
+// The one configuration of isc3: every default of docs/spec.md in one place (config.cpp, visit()).
 // TOML file format; unknown keys and out-of-range values are errors that name the key, the value,
 // the allowed range and the line. `isc3 config --defaults` prints the full default file.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// The signal chain of one slot (SPEC §2-4): Touch -> Panda mapping, sensing and channel noise,
+// The signal chain of one slot (docs/spec.md §2-4): Touch -> Panda mapping, sensing and channel noise,
 // packet loss and delay, the Huber error, the update reward and the evaluation metrics.
 // Positions here are in millimetres (Panda space unless a name says touch).
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// The synthetic operator: human-like pen motion in Touch space (SPEC §6, docs/data.md).
+// The synthetic operator: human-like pen motion in Touch space (docs/spec.md §6, docs/data.md).
 //
 // The operator writes Hershey-font text, draws shapes (circles, spirals, polygons, stars, figure
 // eights) on a virtual page, and makes free 3-D gestures (reaches, loops, waves). Every movement is

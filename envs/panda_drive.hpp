@@ -1,5 +1,5 @@
 #pragma once
-// The drive system G of SPEC §3.8: a commanded hand velocity (m/s, robot base frame) moves the Panda
+// The drive system G of docs/spec.md §3.8: a commanded hand velocity (m/s, robot base frame) moves the Panda
 // in ODE, one slot at a time.
 //
 //   v_cmd --Cartesian limits (|v| <= 1.7 m/s, |dv/dt| <= 13 m/s^2, per slot; a software floor keeps the

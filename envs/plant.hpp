@@ -1,7 +1,7 @@
 #pragma once
 // What the teleoperation environment needs of the robot: a hand that follows a velocity command.
-// The Panda implementation (envs/panda_plant.cpp) wraps the ODE drive system G of SPEC §3.8.
-// Positions are Panda-space mm (relative to the workspace origin, SPEC §2); commands are m/s.
+// The Panda implementation (envs/panda_plant.cpp) wraps the ODE drive system G of docs/spec.md §3.8.
+// Positions are Panda-space mm (relative to the workspace origin, docs/spec.md §2); commands are m/s.
 #include <memory>
 
 #include <Eigen/Core>

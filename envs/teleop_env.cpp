@@ -161,7 +161,7 @@ SlotInfo TeleopEnv::act_gain(double k) {
   const double K = cfg_.control.k_max * (1.0 + k) / 2.0;
   const double dt = cfg_.dt();
 
-  // Controller (SPEC §3.7): v = K (x̃ - x̄) [+ V̂_rx / dt]. The drive system limits it to the
+  // Controller (docs/spec.md §3.7): v = K (x̃ - x̄) [+ V̂_rx / dt]. The drive system limits it to the
   // Panda's Cartesian limits (1.7 m/s, 13 m/s^2).
   Vec3 v_mm_s = K * (x_tilde_ - plant_->hand_mm());
   if (cfg_.control.feedforward) v_mm_s += v_rx_ / dt;

@@ -1,5 +1,5 @@
 #pragma once
-// The ISC3 teleoperation environment (SPEC §3): one episode follows one operator trajectory
+// The ISC3 teleoperation environment (docs/spec.md §3): one episode follows one operator trajectory
 // segment; each slot the update agent (Tx) decides whether to send, then the gain agent (Rx)
 // sets the control gain, then the Panda moves for one slot.
 //
@@ -7,7 +7,7 @@
 //   reset()            -> update observation of slot 0
 //   act_update(a)      -> gain observation of this slot   (channel, SFR selector)
 //   act_gain(k)        -> SlotResult (rewards, flags, info) and the next update observation
-// step(a, k) does both phases. The first warmup_slots slots force a_i = 1 (SPEC §3.3).
+// step(a, k) does both phases. The first warmup_slots slots force a_i = 1 (docs/spec.md §3.3).
 #include <memory>
 #include <optional>
 #include <string>
@@ -105,6 +105,7 @@ class TeleopEnv {
   // The update action the built-in policy (if any) takes now; external: nullopt.
   std::optional<int> builtin_update_action();
   bool needs_reset() const { return phase_ == Phase::Done || phase_ == Phase::Fresh; }
+  bool started() const { return phase_ != Phase::Fresh; }  // reset() was called at least once
   bool awaiting_gain() const { return phase_ == Phase::Gain; }
   long slot() const { return slot_; }
   long episode_slots() const { return static_cast<long>(traj_.size()); }

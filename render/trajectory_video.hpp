@@ -16,7 +16,7 @@
 
 namespace isc3 {
 
-// Per-slot data of one run. Positions are Panda-space mm (relative to the workspace origin, SPEC §2).
+// Per-slot data of one run. Positions are Panda-space mm (relative to the workspace origin, docs/spec.md §2).
 struct SlotSeries {
   std::vector<Eigen::Vector3d> pen_mm;   // x̂_b,i: the sensed pen mapped to Panda space (the target)
   std::vector<Eigen::Vector3d> hand_mm;  // x̄_i: the hand (TCP)

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The effect of T (the SFR's input window, also the warm-up) and of delta_l (the Huber threshold of the
-# rewards) on the proposed method (SPEC section 8, docs/results.md). For each variant: retrain what
+# rewards) on the proposed method (docs/spec.md §8, docs/results.md). For each variant: retrain what
 # depends on it (T: the SFR, then HR-MADRL; delta_l: HR-MADRL), evaluate it like the main results, and
 # name its rows hr-madrl:T=..,delta_l=.. so that `isc3 report` draws the effect figure.
 #   scripts/effect_T_delta.sh [OUT_DIR]      (default out/effect; resumable: finished steps are skipped)

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The paper's figures (SPEC section 8) from an isc3 results CSV, and a Markdown report embedding them.
+"""The paper's figures (docs/spec.md §8) from an isc3 results CSV, and a Markdown report embedding them.
 
   /usr/bin/python3 scripts/plot_results.py --results results.csv --out DIR \
       [--models assets/models] [--traces DIR] [--tuning results.tuning.csv]
@@ -285,7 +285,7 @@ def main():
           f"Results: `{a.results}` ({len(rows)} episodes, {len(g)} schemes, PSNR "
           f"{min(r['psnr'] for r in rows):g}-{max(r['psnr'] for r in rows):g} dB). Means with 95 % confidence "
           "intervals (Student t over seeds x trajectories). S_e is the mean of |x_hat_b - x_bar| after the warm-up, "
-          "DC includes the warm-up slots (SPEC section 4).", ""]
+          "DC includes the warm-up slots (docs/spec.md §4).", ""]
     plot_vs_psnr(g, "se", "S_e (mm)", os.path.join(a.out, "error_vs_psnr.png"), "Control error versus PSNR", logy=True)
     plot_vs_psnr(g, "dc", "duty cycle", os.path.join(a.out, "dc_vs_psnr.png"), "Duty cycle versus PSNR")
     plot_error_vs_dc(g, tuning, os.path.join(a.out, "error_vs_dc.png"))

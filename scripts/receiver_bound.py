@@ -2,8 +2,8 @@
 """How well can any linear receiver know the operator's position when only a fraction of the samples
 arrive?  A feasibility bound for the DC / S_e targets of docs/rl.md.
 
-For each PSNR the script adds the channel's noise (SPEC §3.4, sigma per axis from the PSNR) to the
-held-out operator paths (Touch mm mapped to Panda mm with the SPEC §2 default boxes) and estimates the
+For each PSNR the script adds the channel's noise (docs/spec.md §3.4, sigma per axis from the PSNR) to the
+held-out operator paths (Touch mm mapped to Panda mm with the docs/spec.md §2 default boxes) and estimates the
 position with a constant-velocity Kalman filter per axis, robot-free (estimation error only):
   all       every sample arrives (what Case 1 receives);
   every S   every S-th sample after the warm-up (in 1200-slot episodes with the
@@ -29,7 +29,7 @@ import numpy as np
 
 TOUCH_LO, TOUCH_HI = np.array([-105.0, -100.0, -220.0]), np.array([263.0, 150.0, 100.0])
 PANDA_LO, PANDA_HI = np.array([-200.0, -200.0, 0.0]), np.array([200.0, 200.0, 400.0])
-BOX_SQ = 480000.0  # ||x_b,u - x_b,l||^2 in mm^2 (SPEC §3.4)
+BOX_SQ = 480000.0  # ||x_b,u - x_b,l||^2 in mm^2 (docs/spec.md §3.4)
 F = np.array([[1.0, 1.0], [0.0, 1.0]])
 
 

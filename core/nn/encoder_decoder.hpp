@@ -1,5 +1,5 @@
 #pragma once
-// The LSTM encoder-decoder of SPEC §5 (the SFR predictor): an encoder LSTM reads T inputs; a decoder LSTM
+// The LSTM encoder-decoder of docs/spec.md §5 (the SFR predictor): an encoder LSTM reads T inputs; a decoder LSTM
 // of the same shape starts from the encoder's final state (every layer's h and c) and from the last
 // input, and emits M outputs autoregressively: its input at step m is its own output of step m−1.
 //   y_m = head(h_m^top) (+ y_{m−1} when residual; y_0's predecessor is x_T)

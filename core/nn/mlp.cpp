@@ -30,7 +30,10 @@ typename Mlp<S>::Buffers Mlp<S>::make_buffers() const {
 template <typename S>
 std::string Mlp<S>::description() const {
   std::string s = "mlp ";
-  for (size_t l = 0; l < sizes_.size(); ++l) s += (l ? "-" : "") + std::to_string(sizes_[l]);
+  for (size_t l = 0; l < sizes_.size(); ++l) {
+    if (l) s += '-';
+    s += std::to_string(sizes_[l]);
+  }
   s += " ";
   s += activation_name(hidden_);
   s += " ";

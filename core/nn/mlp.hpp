@@ -1,5 +1,5 @@
 #pragma once
-// Multilayer perceptron from a size list, e.g. {6, 64, 128, 128, 64, 1} (SPEC §5), with one activation
+// Multilayer perceptron from a size list, e.g. {6, 64, 128, 128, 64, 1} (docs/spec.md §5), with one activation
 // for the hidden layers and one for the output. Column-major batches: x is (in x B), y is (out x B).
 //
 //   Mlp<float> net({6, 64, 128, 128, 64, 1}, Activation::Relu, Activation::Identity, rng);

@@ -65,7 +65,7 @@ class Parameters {
   VecX<S> grads_;
 };
 
-// θ_target ← ρ θ_source + (1 − ρ) θ_target (SPEC §5, ρ = 0.005). Throws on a layout mismatch.
+// θ_target ← ρ θ_source + (1 − ρ) θ_target (docs/spec.md §5, ρ = 0.005). Throws on a layout mismatch.
 template <typename S>
 void polyak_update(Parameters<S>& target, const Parameters<S>& source, double rho);
 

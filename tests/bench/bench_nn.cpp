@@ -1,4 +1,4 @@
-// Benchmarks of the nn module at the paper's sizes (SPEC §5), float, one thread:
+// Benchmarks of the nn module at the paper's sizes (docs/spec.md §5), float, one thread:
 //   mlp_b1_forward        MLP 6-64-128-128-64-1 (ReLU), one sample, inference
 //   mlp_b1024_train       the same, batch 1024: forward + MSE + backward + Adam
 //   lstm_b1_forward       LSTM encoder-decoder 3 -> 3x64, encode T = 80, decode M = 20, batch 1, inference

@@ -33,7 +33,7 @@ void torch_mlp_b1024_train(benchmark::State& state) {
   }
 }
 
-// SPEC §5 encoder-decoder: encoder LSTM reads T = 80 steps, the decoder starts from its state and the last
+// docs/spec.md §5 encoder-decoder: encoder LSTM reads T = 80 steps, the decoder starts from its state and the last
 // input and feeds back its own (residual) outputs for M = 20 steps.
 struct EncoderDecoder : torch::nn::Module {
   torch::nn::LSTM encoder{nullptr}, decoder{nullptr};

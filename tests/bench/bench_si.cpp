@@ -1,5 +1,5 @@
 // Benchmarks of the semantic modules (agents/sfe_mine, agents/sfr_lstm), float, one thread, at the
-// paper's sizes (SPEC §5: MINE 6-64-128-128-64-1; LSTM encoder-decoder 3x64, T = 80, M = 20):
+// paper's sizes (docs/spec.md §5: MINE 6-64-128-128-64-1; LSTM encoder-decoder 3x64, T = 80, M = 20):
 //   sfr_slot/windowed     the receiver's whole per-slot work, re-encoding the last T = 80 inputs
 //   sfr_slot/streaming    the same with the stateful encoder: one encoder step + one decoder step
 //   sfe_statistic         one m_i (MINE forward, one sample)

@@ -63,6 +63,20 @@ class ParallelApi(unittest.TestCase):
         with self.assertRaises(isc3.StateError):
             env.step({"update": 1, "gain": 0.0})
 
+    def test_gain_observation_is_the_rx_state_after_the_motion(self):
+        # Computed by the library (isc3_env_next_gain_obs): [x~ - x_bar, delivered, sigma^2] as float32.
+        env = self.env
+        obs, _ = env.reset(seed=4)
+        self.assertEqual(as_list(obs["gain"])[:4], [0.0, 0.0, 0.0, 0.0])
+        self.assertEqual(float(obs["gain"][4]), float(obs["update"][2]))
+        f32 = lambda v: struct.unpack("f", struct.pack("f", v))[0]
+        for t in range(30):
+            obs, _, _, _, infos = env.step({"update": t % 2, "gain": 0.1})
+            i = infos["gain"]
+            want = [f32(i["x_tilde"][j] - i["x_bar"][j]) for j in range(3)]
+            self.assertEqual(as_list(obs["gain"])[:3], want)
+            self.assertEqual(float(obs["gain"][3]), 1.0 if i["delivered"] else 0.0)
+
     def test_same_seed_same_rollout(self):
         def rollout(seed):
             env = isc3.ParallelEnv(SMALL)

@@ -85,7 +85,8 @@ TEST(Config, KeysAreUniqueAndComplete) {
   EXPECT_EQ(s.size(), keys.size());
   EXPECT_GT(keys.size(), 60u);
   // Every key appears in the printed defaults.
-  const std::string text = "\n" + Config{}.to_toml(false);
+  std::string text = "\n";
+  text += Config{}.to_toml(false);
   for (const auto& k : keys) {
     const auto name = k.substr(k.find('.') == std::string::npos ? 0 : k.find('.') + 1);
     EXPECT_NE(text.find("\n" + name + " = "), std::string::npos) << k;

@@ -1,4 +1,4 @@
-// The synthetic operator (SPEC §6), Hershey fonts and datasets.
+// The synthetic operator (docs/spec.md §6), Hershey fonts and datasets.
 #include <gtest/gtest.h>
 
 #include <signal.h>

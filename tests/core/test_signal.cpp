@@ -38,7 +38,7 @@ TEST(Mapping, RoundTrip) {
 TEST(Noise, SigmaFromPsnr) {
   const Config c;
   EXPECT_DOUBLE_EQ(panda_range_sq_mm2(c.spaces), 480000.0);
-  EXPECT_NEAR(std::sqrt(sigma2_from_psnr(30.0)), 21.9089, 1e-4);  // SPEC: 30 dB -> 21.9 mm
+  EXPECT_NEAR(std::sqrt(sigma2_from_psnr(30.0)), 21.9089, 1e-4);  // docs/spec.md §3: 30 dB -> 21.9 mm
   EXPECT_NEAR(std::sqrt(sigma2_from_psnr(40.0)), 6.9282, 1e-4);   // 40 dB -> 6.9 mm
   EXPECT_NEAR(psnr_from_sigma2(sigma2_from_psnr(23.5)), 23.5, 1e-12);
   EXPECT_NEAR(channel_sigma2(480.0, 0.025), 480.0 - 0.000625, 1e-12);

@@ -20,7 +20,7 @@ const RobotModel& panda() {
   return model;
 }
 
-// The P law of SPEC §3.3 step 7, once per slot: v = K (target - hand), in m/s from mm.
+// The P law of docs/spec.md §3.3 step 7, once per slot: v = K (target - hand), in m/s from mm.
 Eigen::Vector3d p_law(double gain_s, const Eigen::Vector3d& target_mm, const PandaDrive& drive) {
   return gain_s * (target_mm - drive.hand_position_mm()) * 1e-3;
 }
@@ -88,7 +88,7 @@ TEST(PandaDrive, GainTradeOffIsReal) {
 TEST(PandaDrive, HoldsItsPoseUnderGravityFor10Seconds) {
   Config cfg;
   PandaDrive drive(cfg, panda());
-  for (const Eigen::Vector3d hand_mm : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(200, -200, 200), Eigen::Vector3d(-200, 200, 0)}) {
+  for (const Eigen::Vector3d& hand_mm : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(200, -200, 200), Eigen::Vector3d(-200, 200, 0)}) {
     drive.reset_hand_mm(hand_mm);
     const Eigen::Vector3d start = drive.hand_position_mm();
     EXPECT_LT((start - hand_mm).norm(), 1e-2);

@@ -12,12 +12,13 @@
 #include "envs/kinematics.hpp"
 #include "envs/ode_arm.hpp"
 #include "envs/panda_drive.hpp"
+#include "tests/support/franka_meshes.hpp"
 
 namespace isc3 {
 namespace {
 
 const std::string kUrdf = std::string(ISC3_SOURCE_DIR) + "/assets/panda/panda.urdf";
-const std::string kOfficialMeshes = std::string(ISC3_SOURCE_DIR) + "/../shared/assets/franka-meshes";
+const std::string kOfficialMeshes = isc3::test_support::franka_meshes_dir(ISC3_SOURCE_DIR);
 
 const RobotModel& panda() {
   static const RobotModel model = RobotModel::load_urdf(kUrdf);
@@ -89,7 +90,7 @@ TEST(PandaModel, UrdfHasTheFrankaFacts) {
 }
 
 TEST(PandaModel, OfficialMeshDirectoryReplacesTheVisuals) {
-  if (!std::filesystem::is_directory(kOfficialMeshes)) GTEST_SKIP() << "no official meshes at " << kOfficialMeshes;
+  if (kOfficialMeshes.empty()) GTEST_SKIP() << "no official meshes (searched " << isc3::test_support::franka_meshes_search_path() << ")";
   const RobotModel m = RobotModel::load_urdf(kUrdf, kOfficialMeshes);
   int dae = 0;
   for (const auto& l : m.links)

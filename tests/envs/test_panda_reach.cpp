@@ -76,13 +76,19 @@ TEST(PandaReach, AScriptedPolicySucceedsAndEpisodesEnd) {
         // The classic scripted Reach policy: a = (goal - hand) / 0.05, clipped.
         const ReachStep st = env.step((o.desired_goal - o.achieved_goal) / 0.05);
         o = st.obs;
-        if (dense) EXPECT_LE(st.reward, 0.0);
+        if (dense) {
+          EXPECT_LE(st.reward, 0.0);
+        }
         if (st.terminated || st.truncated) {
           successes += st.is_success;
           steps_total += env.elapsed_steps();
           EXPECT_LE(env.elapsed_steps(), 50);
-          if (st.truncated) EXPECT_EQ(env.elapsed_steps(), 50);
-          if (!dense) EXPECT_EQ(st.reward, st.is_success ? 0.0 : -1.0);
+          if (st.truncated) {
+            EXPECT_EQ(env.elapsed_steps(), 50);
+          }
+          if (!dense) {
+            EXPECT_EQ(st.reward, st.is_success ? 0.0 : -1.0);
+          }
           break;
         }
       }

@@ -271,7 +271,9 @@ TEST(Scpc, LearnsLongerIntervalsAtLowPsnrAndSendsEveryS) {
     const int a = tx.act(Vec3mm::Zero(), t);
     tx.observe_sent(a, t);
     if (a) {
-      if (prev >= 0) EXPECT_EQ(i - prev, S);
+      if (prev >= 0) {
+        EXPECT_EQ(i - prev, S);
+      }
       prev = i;
     }
   }

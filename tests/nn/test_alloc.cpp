@@ -145,7 +145,7 @@ TEST(NnAllocations, LstmStepAllocatesNothing) {
 template <typename S>
 void check_encoder_decoder() {
   Rng rng(3);
-  EncoderDecoderConfig cfg;  // SPEC §5: 3 -> 3x64 LSTM, T = 80, M = 20
+  EncoderDecoderConfig cfg;  // docs/spec.md §5: 3 -> 3x64 LSTM, T = 80, M = 20
   LstmEncoderDecoder<S> sfr(cfg, rng);
   MatX<S> window = MatX<S>::Random(3, cfg.input_steps);
   MatX<S> prediction(3, cfg.output_steps);

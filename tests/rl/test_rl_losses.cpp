@@ -1,4 +1,4 @@
-// Numbers for every loss and target of the RL agents (SPEC §5), on hand-made inputs.
+// Numbers for every loss and target of the RL agents (docs/spec.md §5), on hand-made inputs.
 #include <gtest/gtest.h>
 
 #include <cmath>

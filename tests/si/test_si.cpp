@@ -181,7 +181,9 @@ TEST(SiSfr, StreamingEqualsWindowedForTheFirstTSlotsAndClonesCarryState) {
     stream.push(v[size_t(i)]);
     window.push(v[size_t(i)]);
     const double d = (stream.predict() - window.predict()).norm(), scale = 0.05 + window.predict().norm();
-    if (i == 0) ASSERT_LT(d, 1e-4 * scale);
+    if (i == 0) {
+      ASSERT_LT(d, 1e-4 * scale);
+    }
     worst = std::max(worst, d / scale);
   }
   std::printf("streaming vs windowed over the first T slots: worst |dy1| / (0.05 + |y1|) = %.4f\n", worst);

@@ -19,6 +19,10 @@ std::atomic<long> g_news{0};
 }  // namespace
 
 // Counting replacements of the global allocation functions (forwarding to malloc), for the test below.
+// GCC cannot see that the replaced operator new allocates with malloc, so it takes the free() in the
+// replaced operator delete for a mismatch: the warning is silenced for these definitions only.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(std::size_t size) {
   g_news.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(size ? size : 1)) return p;
@@ -26,6 +30,7 @@ void* operator new(std::size_t size) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
 
 namespace {
 

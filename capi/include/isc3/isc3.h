@@ -218,6 +218,11 @@ ISC3_API isc3_status isc3_env_render(isc3_env_id env, uint8_t* rgb, int32_t widt
 ISC3_API isc3_status isc3_env_episode_slots(isc3_env_id env, int64_t* out);
 /* The slot rate ([time] slot_hz, Hz): one step is 1 / slot_hz seconds (the render frame rate). */
 ISC3_API isc3_status isc3_env_slot_hz(isc3_env_id env, double* out);
+/* The gain agent's observation of the Rx after the last slot's motion, before the next slot's packet:
+ * [x~ - x_bar (3, mm), 1 if a packet arrived in the last slot, sigma^2 (mm^2)]; right after a reset
+ * [0, 0, 0, 0, sigma^2]. What a caller that gives both agents their actions at once (a parallel-agents
+ * view such as PettingZoo's) shows the gain agent. out: ISC3_GAIN_OBS_DIM floats. Needs a reset. */
+ISC3_API isc3_status isc3_env_next_gain_obs(isc3_env_id env, float* out /* ISC3_GAIN_OBS_DIM */);
 
 /* ------------------------------------------------------------------ vector environment
  * n in [1, 65536] environments stepped on threads in [1, 256] worker threads; env i is seeded

@@ -141,6 +141,7 @@ def load_library(path: str | None = None):
         "isc3_env_step_gain": ([_Id, C.c_float, C.POINTER(_Info), C.POINTER(C.c_float)], st),
         "isc3_env_episode_slots": ([_Id, C.POINTER(C.c_int64)], st),
         "isc3_env_slot_hz": ([_Id, C.POINTER(C.c_double)], st),
+        "isc3_env_next_gain_obs": ([_Id, C.POINTER(C.c_float)], st),
         "isc3_env_step": ([_Id, C.c_int32, C.c_float, C.POINTER(_Info), C.POINTER(C.c_float), C.POINTER(C.c_float)],
                           st),
         "isc3_env_render": ([_Id, C.POINTER(C.c_uint8), C.c_int32, C.c_int32], st),
@@ -361,6 +362,12 @@ class _Handle(_Owner):
         _check(_lib.isc3_env_step(self.id, a, k, C.byref(self.info), self.uo, self.go))
         return _array(self.go, GAIN_OBS_DIM), _array(self.uo, UPDATE_OBS_DIM), self.info
 
+    def next_gain_obs(self):
+        """The gain agent's view of the Rx before the next slot's packet (computed by the library)."""
+        buf = (C.c_float * GAIN_OBS_DIM)()
+        _check(_lib.isc3_env_next_gain_obs(self.id, buf))
+        return _array(buf, GAIN_OBS_DIM)
+
     def step_update(self, a):
         _check(_lib.isc3_env_step_update(self.id, a, self.go))
         return _array(self.go, GAIN_OBS_DIM)
@@ -465,10 +472,7 @@ class ParallelEnv:
     def reset(self, seed=None, options=None):
         uo = self._h.reset(self._seeds.next(seed))
         self.agents = list(AGENTS)
-        # Before the first slot: the reconstruction is the hand's start, so dx = 0.
-        s2 = float(uo[2])
-        zero = [0.0, 0.0, 0.0, 0.0, s2]
-        self._gain_obs = _np.asarray(zero, dtype=_np.float32) if _np is not None else zero
+        self._gain_obs = self._h.next_gain_obs()  # before the first slot: [0, 0, 0, 0, σ²]
         obs = {"update": uo, "gain": self._gain_obs}
         return obs, {a: {} for a in self.agents}
 
@@ -484,11 +488,9 @@ class ParallelEnv:
         if unknown:
             raise InvalidArgument(1, f"actions for unknown agents {unknown} (agents: {list(AGENTS)})")
         a, k = _to_int_action(actions["update"]), _to_float_action(actions["gain"])
-        go, uo, info = self._h.step(a, k)  # atomic: a refused step changes nothing
+        _, uo, info = self._h.step(a, k)  # atomic: a refused step changes nothing
         # The gain agent next sees this slot's Rx state relative to the moved hand.
-        x_t, x_b = info.x_tilde, info.x_bar
-        nxt = [x_t[0] - x_b[0], x_t[1] - x_b[1], x_t[2] - x_b[2], float(go[3]), float(go[4])]
-        self._gain_obs = _np.asarray(nxt, dtype=_np.float32) if _np is not None else nxt
+        self._gain_obs = self._h.next_gain_obs()
         term, trunc = bool(info.terminated), bool(info.truncated)
         d = self._h.info_dict()
         obs = {"update": uo, "gain": self._gain_obs}

@@ -160,8 +160,14 @@ std::string rl_model_card(const Config& cfg, const TrainerOptions& opt, const st
     << ", " << curve.size() << " episodes, " << (curve.empty() ? 0 : curve.back().updates) << " gradient updates\n";
   o << "- Trajectories: `" << card_path(cfg.env.trajectories) << "`; training PSNR uniform in [" << cfg.channel.train_psnr_lo_db
     << ", " << cfg.channel.train_psnr_hi_db << "] dB\n";
-  o << "- SFE: " << (cfg.env.sfe_model.empty() ? "the env's fallback" : "`" + card_path(cfg.env.sfe_model) + "`")
-    << "; SFR: " << (cfg.env.sfr_model.empty() ? "the env's fallback" : "`" + card_path(cfg.env.sfr_model) + "`") << "\n";
+  const auto module = [&](const std::string& path) {
+    if (path.empty()) return std::string("the env's fallback");
+    std::string q = "`";
+    q += card_path(path);
+    q += '`';
+    return q;
+  };
+  o << "- SFE: " << module(cfg.env.sfe_model) << "; SFR: " << module(cfg.env.sfr_model) << "\n";
   o << "- Configuration: the defaults (`isc3 config --defaults`)";
   const std::vector<std::string> changed = changed_keys(cfg);
   if (changed.empty()) o << "\n";

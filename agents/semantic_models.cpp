@@ -79,7 +79,8 @@ std::string LossLog::csv() const {
   for (const auto& row : rows) {
     for (size_t k = 0; k < row.size(); ++k) {
       std::snprintf(buf, sizeof buf, k == 0 ? "%.0f" : "%.7g", row[k]);
-      s += (k ? "," : "") + std::string(buf);
+      if (k) s += ',';
+      s += buf;
     }
     s += "\n";
   }

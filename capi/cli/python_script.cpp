@@ -21,8 +21,13 @@ ScriptRun run_python_script(const std::string& name, const std::vector<std::stri
   if (!std::filesystem::is_regular_file(script)) throw Error(script + " not found (set ISC3_SCRIPTS_DIR)");
   if (!std::filesystem::exists(kPython))
     throw Error(std::string(kPython) + " not found (needs Python 3 with numpy and matplotlib: scripts/install-deps.sh)");
-  std::string cmd = std::string(kPython) + " " + shell_quote(script);
-  for (const auto& a : args) cmd += " " + shell_quote(a);
+  std::string cmd = kPython;
+  cmd += ' ';
+  cmd += shell_quote(script);
+  for (const auto& a : args) {
+    cmd += ' ';
+    cmd += shell_quote(a);
+  }
   cmd += " 2>&1";
   std::fflush(stdout);
   ScriptRun run;

@@ -21,18 +21,18 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:check_initialization_order=1:
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/lsan.supp}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 cd "$BUILD_DIR"
-ctest --output-on-failure -j "$JOBS" -E '^capi\.python$|^capi\.install_consumer$|^Sweep\.Mpi' "$@"
+ctest --output-on-failure -j "$JOBS" -E '^capi\.(python|node|install_consumer)$|^Sweep\.Mpi' "$@"
 # The MPI sweep runs `isc3 sweep` under mpirun: Open MPI leaks in MPI_Init, mostly from plugins it
 # dlopens and closes again, so the stacks cannot be attributed (or suppressed) by library. There
 # ASan and UBSan stay on and only leak checking is off.
 ASAN_OPTIONS=${ASAN_OPTIONS/detect_leaks=1/detect_leaks=0} ctest --output-on-failure -R '^Sweep\.Mpi' "$@"
-# Two tests load the instrumented libisc3.so into uninstrumented programs: the Python binding (into
-# the interpreter) and the installed-package consumers (built with plain flags by CMake and
-# pkg-config). The ASan runtime must then be preloaded; leak checking is off there because it would
-# report CPython's, CMake's and the compilers' never-freed state. libstdc++ is preloaded too, or
+# Three tests load the instrumented libisc3.so into uninstrumented programs: the Python and Node.js
+# bindings (into the interpreters) and the installed-package consumers (built with plain flags by CMake
+# and pkg-config). The ASan runtime must then be preloaded; leak checking is off there because it would
+# report CPython's, Node's, CMake's and the compilers' never-freed state. libstdc++ is preloaded too, or
 # ASan's exception interceptor finds no __cxa_throw in Python (which does not link libstdc++).
 env LD_PRELOAD="$(g++ -print-file-name=libasan.so) $(g++ -print-file-name=libstdc++.so)" ASAN_OPTIONS=detect_leaks=0 \
-  ctest --output-on-failure -R '^capi\.(python|install_consumer)$' "$@"
+  ctest --output-on-failure -R '^capi\.(python|node|install_consumer)$' "$@"
 asan_done=$(date +%s)
 cd "$ROOT"
 

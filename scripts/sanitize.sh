@@ -21,7 +21,10 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:check_initialization_order=1:
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/lsan.supp}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 cd "$BUILD_DIR"
-ctest --output-on-failure -j "$JOBS" -E '^capi\.(python|node|install_consumer)$|^Sweep\.Mpi' "$@"
+# The known-optimum learning tests and the 10^5-slot random-action fault runs are statistical tests
+# that repeat code the rest of the suite runs under the sanitizers (230 of the stage's 550 s of test
+# time); they run in the plain suite of scripts/test.sh.
+ctest --output-on-failure -j "$JOBS" -E '^capi\.(python|node|install_consumer)$|^Sweep\.Mpi|^KnownOptimum\.|^PandaFaults\.' "$@"
 # The MPI sweep runs `isc3 sweep` under mpirun: Open MPI leaks in MPI_Init, mostly from plugins it
 # dlopens and closes again, so the stacks cannot be attributed (or suppressed) by library. There
 # ASan and UBSan stay on and only leak checking is off.

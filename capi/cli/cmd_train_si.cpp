@@ -3,14 +3,15 @@
 // and, with --plot, a PNG of it (scripts/plot_training.py, /usr/bin/python3 + matplotlib).
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "agents/semantic_models.hpp"
 #include "agents/sfe_mine.hpp"
 #include "agents/sfr_lstm.hpp"
 #include "capi/cli/commands.hpp"
+#include "capi/cli/python_script.hpp"
 #include "core/error.hpp"
 #include "core/fsutil.hpp"
 
@@ -18,28 +19,20 @@ namespace isc3::cli {
 
 namespace {
 
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-// scripts/plot_training.py from scripts_dir() (source tree, install or $ISC3_SCRIPTS_DIR).
-void plot_curve(const std::string& csv, const std::string& title, const std::string& flags) {
-  const std::filesystem::path script = std::filesystem::path(scripts_dir()) / "plot_training.py";
-  if (!std::filesystem::exists(script)) {
-    std::fprintf(stderr, "isc3: note: %s not found, no plot\n", script.string().c_str());
-    return;
-  }
+// scripts/plot_training.py (capi/cli/python_script.hpp); a failed plot is a note, not a failure.
+void plot_curve(const std::string& csv, const std::string& title, std::vector<std::string> flags) {
   std::string png = csv;
   if (png.size() > 4 && png.compare(png.size() - 4, 4, ".csv") == 0) png.resize(png.size() - 4);
   png += ".png";
-  const std::string cmd = "/usr/bin/python3 " + shell_quote(script.string()) + " " + shell_quote(csv) + " --out " +
-                          shell_quote(png) + " --title " + shell_quote(title) + " " + flags;
-  if (std::system(cmd.c_str()) != 0)
-    std::fprintf(stderr, "isc3: note: plotting failed (%s)\n", cmd.c_str());
-  else
+  std::vector<std::string> args = {csv, "--out", png, "--title", title};
+  args.insert(args.end(), flags.begin(), flags.end());
+  try {
+    const ScriptRun r = run_python_script("plot_training.py", args);
+    if (r.status != 0) throw Error(r.output);
     std::printf("plot: %s\n", png.c_str());
+  } catch (const Error& e) {
+    std::fprintf(stderr, "isc3: note: plotting failed: %s\n", e.what());
+  }
 }
 
 void prepare_output(const std::string& model_path) {
@@ -74,7 +67,7 @@ int train_sfe(const Global& g, const TrainSiArgs& a) {
   std::printf("lag_slots  mi_nats  mean_m_i   (test split)\n");
   for (size_t k = 0; k < r.lags.size(); ++k) std::printf("%9d  %7.4f  %8.4f\n", r.lags[k], r.lag_mi[k], r.lag_mean_m[k]);
   std::printf("loss curve: %s\n", loss_csv_path(a.out).c_str());
-  if (a.plot) plot_curve(loss_csv_path(a.out), "isc3 train sfe (MINE)", "--separate --smooth 10");
+  if (a.plot) plot_curve(loss_csv_path(a.out), "isc3 train sfe (MINE)", {"--separate", "--smooth", "10"});
   return 0;
 }
 
@@ -112,7 +105,7 @@ int train_sfr(const Global& g, const TrainSiArgs& a) {
     write_file_atomic(eval_path, md);
     std::printf("evaluation: %s\n", eval_path.c_str());
   }
-  if (a.plot) plot_curve(loss_csv_path(a.out), "isc3 train sfr (LSTM encoder-decoder)", "--logy");
+  if (a.plot) plot_curve(loss_csv_path(a.out), "isc3 train sfr (LSTM encoder-decoder)", {"--logy"});
   return 0;
 }
 

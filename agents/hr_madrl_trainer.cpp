@@ -66,6 +66,12 @@ ObsScale obs_scale_of(const Config& cfg) {
   return s;
 }
 
+double learning_reward_scale(const Config& cfg, const TeleopEnv& env) {
+  if (cfg.agents.reward_norm == "none") return 0.01;
+  const double dl = env.reward().delta_l;
+  return 1.0 / (10.0 * dl * dl);
+}
+
 EpisodeRecord record_of(const EpisodeSummary& s, int64_t episode, long slots) {
   EpisodeRecord r;
   r.episode = episode;

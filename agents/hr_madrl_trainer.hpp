@@ -39,7 +39,6 @@ struct TrainerOptions {
   std::string out_dir;               // checkpoint, curve CSV, policy files
   int64_t episodes = -1;             // episodes in all (a resumed run counts the earlier ones); <0: [agents] episodes
   int64_t checkpoint_every = 10;     // episodes between checkpoints (and one at the end)
-  double reward_scale = 0.01;        // rewards (mm²) enter the TD targets and advantages times this (Q stays O(10))
   bool huber_td = true;              // D3QN TD loss: Huber (δ = 1, scaled-reward units) or squared
   bool segment_end_is_terminal = false;  // the segment's end: d_o = 1 (true) or a time limit (false)
   bool resume = true;                // continue from out_dir/checkpoint.isc3nn if it exists

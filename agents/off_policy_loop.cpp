@@ -133,6 +133,7 @@ class OffPolicyLoop final : public RlLoop {
   // (stored with d_o = 1); a physics fault drops the slot.
   long collect(uint64_t seed) {
     Eigen::Vector3f su = normalise_update_obs(env_->reset(seed), scale_);
+    const double reward_scale = learning_reward_scale(cfg_, *env_);
     std::optional<Transition> pending;
     long slots = 0;
     while (true) {
@@ -152,8 +153,8 @@ class OffPolicyLoop final : public RlLoop {
       t.sg = sg;
       t.a = info.a;
       t.k = float(k);
-      t.r_update = float(opt_.reward_scale * info.reward_update);
-      t.r_gain = float(opt_.reward_scale * info.reward_gain);
+      t.r_update = float(reward_scale * info.reward_update);
+      t.r_gain = float(reward_scale * info.reward_gain);
       if (info.terminated || info.truncated) {
         if (info.terminated && opt_.segment_end_is_terminal) {
           t.done = true;

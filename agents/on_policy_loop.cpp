@@ -80,6 +80,7 @@ class OnPolicyLoop final : public RlLoop {
   // One env episode into rollout_; returns the slots played.
   long collect(uint64_t seed) {
     Eigen::Vector3f su = normalise_update_obs(env_->reset(seed), scale_);
+    const double reward_scale = learning_reward_scale(cfg_, *env_);
     PpoRollout& r = rollout_;
     r.clear();
     long slots = 0;
@@ -98,12 +99,12 @@ class OnPolicyLoop final : public RlLoop {
         r.a.push_back(info.a);
         r.logp_a.push_back(logp_a);
         r.value_u.push_back(value_u);
-        r.r_update.push_back(float(opt_.reward_scale * info.reward_update));
+        r.r_update.push_back(float(reward_scale * info.reward_update));
         r.sg.push_back(sg);
         r.k.push_back(k);
         r.logp_k.push_back(logp_k);
         r.value_g.push_back(value_g);
-        r.r_gain.push_back(float(opt_.reward_scale * info.reward_gain));
+        r.r_gain.push_back(float(reward_scale * info.reward_gain));
         r.done.push_back(terminal ? 1.f : 0.f);
       }
       if (info.terminated || info.truncated) {

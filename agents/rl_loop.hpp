@@ -52,6 +52,11 @@ std::unique_ptr<RlLoop> make_on_policy_loop(const Config& cfg, const TrainerOpti
 uint64_t training_episode_seed(uint64_t seed, int64_t episode);
 // T and δ_u of the observation normalisation (agents/replay_buffer.hpp), from the config.
 ObsScale obs_scale_of(const Config& cfg);
+// What the learners multiply this episode's rewards (mm²) by ([agents] reward_norm, docs/rl.md
+// "Reward normalisation"): 1 / (10 δ_l(σ)²) with the episode's threshold (the env after reset), or
+// 1 / (100 mm²). σ is constant in an episode and part of both agents' observations, so the first
+// rescales each PSNR's returns without changing which policy is best at that PSNR.
+double learning_reward_scale(const Config& cfg, const TeleopEnv& env);
 // The row of a finished env episode (the loop adds ε, δ_a², losses, counters).
 EpisodeRecord record_of(const EpisodeSummary& s, int64_t episode, long slots);
 

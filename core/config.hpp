@@ -115,6 +115,7 @@ struct AgentsConfig {
   double td3_expl_var = 0.2;
   double td3_expl_decay = 0.999;
   int64_t d3qn_target_every = 3;     // D3QN target update when j mod this = 0, j = 1..N_u
+  std::string reward_norm = "sigma"; // rewards enter the learners over 10 δ_l(σ)² (sigma) or over 100 mm² (none)
   double ppo_gae_lambda = 0.95;      // Case 7 (PPO): GAE λ
   double ppo_clip = 0.2;             // clipped-objective ε
   double ppo_lr = 3e-4;              // Adam learning rate of every PPO network

@@ -114,6 +114,7 @@ class TeleopEnv {
   const Plant& plant() const { return *plant_; }
   const Trajectory& trajectory() const { return traj_; }
   double sigma2_mm2() const { return sigma2_; }
+  const UpdateReward& reward() const { return reward_; }  // this episode's thresholds (after reset)
 
  private:
   enum class Phase { Fresh, Update, Gain, Done };

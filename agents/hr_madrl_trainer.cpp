@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "agents/curve_bands.hpp"
 #include "agents/env_builder.hpp"
 #include "agents/resumable_run.hpp"
 #include "agents/rl_loop.hpp"
@@ -195,6 +196,8 @@ std::string rl_model_card(const Config& cfg, const TrainerOptions& opt, const st
     std::snprintf(b, sizeof b, "- Last %zu training episodes: DC %.3f, S_e %.2f mm (exploring; eps %.3f)\n", n, dc, se,
                   curve.back().eps);
     o << b;
+    o << "\nTraining per PSNR band (the first and the last 20 % of the episodes, exploring; docs/rl.md):\n\n"
+      << band_progress_table(band_progress(curve)) << "\n";
   }
   if (!evaluation.empty())
     o << "\nEvaluation (`isc3 eval` harness, deterministic policies, held-out trajectories; DC includes the warm-up):\n\n```\n"

@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Plot an RL training curve (curve.csv of `isc3 train ...`): episode reward r, Huber cost v, DC, S_e, eps.
-DC and S_e are drawn per band of the episode's PSNR (10-20, 20-30, 30-40, 40-50 dB): the training PSNR is
-drawn per episode, and mixed together the bands hide each other's trends.
+The reward, DC and S_e are drawn per band of the episode's PSNR (10-20, 20-30, 30-40, 40-50 dB): the
+training PSNR is drawn per episode, and mixed together the bands hide each other's trends. The reward of
+each band is divided by the magnitude of its mean over the first 20 % of the episodes (the bands differ by
+orders of magnitude), so -1 is where a band started and a rising line is a band that improves.
 
 usage: /usr/bin/python3 scripts/plot_rl.py out/rl/hr-madrl/curve.csv out.png [more curve.csv ...]
 """
@@ -33,7 +35,7 @@ def main():
         raise SystemExit(__doc__)
     out = sys.argv[2]
     inputs = [sys.argv[1]] + sys.argv[3:]
-    panels = [("return_r", "episode reward $\\sum r_i$"), ("mean_v_mm2", "mean Huber cost $v_i$ (mm$^2$)"),
+    panels = [("return_r", "$\\sum r_i$ / |first 20 %|, by band"), ("mean_v_mm2", "mean Huber cost $v_i$ (mm$^2$)"),
               ("dc", "duty cycle, by PSNR band"), ("se_mm", "$S_e$ (mm), by PSNR band"), ("eps", "$\\epsilon$")]
     bands = [(10, 20), (20, 30), (30, 40), (40, 50.001)]
     band_colors = ["tab:red", "tab:orange", "tab:green", "tab:blue"]
@@ -47,15 +49,21 @@ def main():
         style = styles[n_in % len(styles)]
         for ax, (key, title) in zip(axes, panels):
             y = d[key]
-            if key in ("dc", "se_mm"):
+            if key in ("return_r", "dc", "se_mm"):
                 for (lo, hi), color in zip(bands, band_colors):
                     sel = (d["psnr_db"] >= lo) & (d["psnr_db"] < hi)
                     if not sel.any():
                         continue
-                    ys = smooth(y[sel])
+                    yb = y[sel]
+                    if key == "return_r":
+                        first = sel & (np.arange(len(y)) < len(y) // 5)
+                        if not first.any():
+                            continue
+                        yb = yb / abs(y[first].mean())
+                    ys = smooth(yb, 30 if key == "return_r" else 10)
                     ep = d["episode"][sel][len(y[sel]) - len(ys):]
                     name = f"{lo:.0f}-{hi:.0f} dB" + (f" ({label})" if len(inputs) > 1 else "")
-                    ax.plot(ep, ys, style, color=color, label=name if key == "dc" else None)
+                    ax.plot(ep, ys, style, color=color, label=name if key == "return_r" else None)
                 if key == "se_mm":
                     ax.set_yscale("log")
             else:
@@ -63,8 +71,7 @@ def main():
                 ys = smooth(y)
                 ax.plot(d["episode"][len(y) - len(ys):], ys, style, label=label, color=ax.lines[-1].get_color())
             ax.set_ylabel(title)
-    axes[2].legend(fontsize=7, ncol=2)
-    axes[0].legend()
+    axes[0].legend(fontsize=7, ncol=2)
     axes[-1].set_xlabel("episode")
     fig.tight_layout()
     fig.savefig(out, dpi=110)

@@ -62,11 +62,33 @@ def read_results(path):
     return rows
 
 
+SEEDED = re.compile(r"^(.+)/seed(\d+)$")
+
+
 def group(rows):
+    """Rows by scheme and PSNR. A scheme labelled <name>/seed<S> (a training run of `isc3 sweep`'s training
+    grid) is grouped under <name> with one entry per training seed, the mean of that seed's episodes: the
+    tables' intervals are then over training seeds, the unit of replication of a learned scheme."""
     g = OrderedDict()
+    per_seed = OrderedDict()
     for r in rows:
-        g.setdefault(r["scheme"], defaultdict(list))[r["psnr"]].append(r)
+        m = SEEDED.match(r["scheme"])
+        if m:
+            per_seed.setdefault(m.group(1), OrderedDict()).setdefault(int(m.group(2)), defaultdict(list))[r["psnr"]].append(r)
+            g.setdefault(m.group(1), defaultdict(list))
+        else:
+            g.setdefault(r["scheme"], defaultdict(list))[r["psnr"]].append(r)
+    for name, seeds in per_seed.items():
+        for seed, per in seeds.items():
+            for p, rs in per.items():
+                mean = {k: float(np.mean([x[k] for x in rs])) for k in ("dc", "se", "p95", "max", "dcw")}
+                g[name][p].append(dict(mean, scheme=name, psnr=p, seed=seed, episodes=len(rs)))
     return g
+
+
+def seeds_of(per):
+    """The training seeds of a grouped scheme (empty for a scheme without seeds)."""
+    return sorted({r["seed"] for rs in per.values() for r in rs if "seed" in r})
 
 
 def style(name, i):
@@ -81,7 +103,13 @@ def plot_vs_psnr(g, key, ylabel, path, title, logy=False, only=None):
             continue
         ps = sorted(per)
         m = [mean_ci([r[key] for r in per[p]]) for p in ps]
-        ax.errorbar(ps, [a for a, _ in m], yerr=[b for _, b in m], label=name, capsize=2, **style(name, i))
+        seeds = seeds_of(per)
+        label = f"{name} ({len(seeds)} seeds)" if seeds else name
+        line = ax.errorbar(ps, [a for a, _ in m], yerr=[b for _, b in m], label=label, capsize=2, **style(name, i))
+        if seeds:  # each training seed's point beside the mean over seeds
+            xs = [p for p in ps for _ in per[p]]
+            ax.plot(xs, [r[key] for p in ps for r in per[p]], style(name, i)["marker"], color=line[0].get_color(),
+                    alpha=0.35, markersize=3, linestyle="none")
     ax.set_xlabel("PSNR (dB)")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
@@ -108,7 +136,10 @@ def plot_error_vs_dc(g, tuning, path):
             dc = mean_ci([r["dc"] for r in per[p]])[0]
             se = mean_ci([r["se"] for r in per[p]])[0]
             st = style(name, i)
-            ax.plot([dc], [se], st["marker"], label=name, markersize=6)
+            pt = ax.plot([dc], [se], st["marker"], label=name, markersize=6)
+            if seeds_of(per):  # each training seed's operating point
+                ax.plot([r["dc"] for r in per[p]], [r["se"] for r in per[p]], st["marker"], color=pt[0].get_color(),
+                        alpha=0.35, markersize=3)
             ax.annotate(name, (dc, se), fontsize=6, xytext=(3, 3), textcoords="offset points")
         for base, pts in tuning.items():
             sel = sorted((float(t["dc"]), float(t["se_mm"])) for t in pts if t["psnr_db"] != "all" and float(t["psnr_db"]) == p)
@@ -252,11 +283,14 @@ def table(g, key, fmt):
     psnrs = sorted({p for per in g.values() for p in per})
     out = ["| scheme | " + " | ".join(f"{p:g} dB" for p in psnrs) + " |", "|---|" + "---|" * len(psnrs)]
     for name, per in g.items():
+        seeds = seeds_of(per)
+        if seeds:
+            name = f"{name} ({len(seeds)} seeds)"
         cells = []
         for p in psnrs:
             if p in per:
                 m, c = mean_ci([r[key] for r in per[p]])
-                cells.append(fmt.format(m, c))
+                cells.append(fmt.format(m, c) if not seeds or "±" in fmt else fmt.format(m) + " ± " + fmt.format(c))
             else:
                 cells.append("")
         out.append(f"| {name} | " + " | ".join(cells) + " |")
@@ -284,7 +318,9 @@ def main():
     md = ["# isc3 evaluation report", "",
           f"Results: `{a.results}` ({len(rows)} episodes, {len(g)} schemes, PSNR "
           f"{min(r['psnr'] for r in rows):g}-{max(r['psnr'] for r in rows):g} dB). Means with 95 % confidence "
-          "intervals (Student t over seeds x trajectories). S_e is the mean of |x_hat_b - x_bar| after the warm-up, "
+          "intervals (Student t over seeds x trajectories; for a learned scheme trained with several seeds, "
+          "\"(n seeds)\", over its training seeds: each seed's mean over the episodes is one sample, and the "
+          "figures draw each seed's point). S_e is the mean of |x_hat_b - x_bar| after the warm-up, "
           "DC includes the warm-up slots (docs/spec.md §4).", ""]
     plot_vs_psnr(g, "se", "S_e (mm)", os.path.join(a.out, "error_vs_psnr.png"), "Control error versus PSNR", logy=True)
     plot_vs_psnr(g, "dc", "duty cycle", os.path.join(a.out, "dc_vs_psnr.png"), "Duty cycle versus PSNR")

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "agents/curve_bands.hpp"
 #include "agents/hr_madrl_trainer.hpp"
@@ -65,6 +66,7 @@ TEST(RewardNorm, SigmaBringsThePsnrBandsToOneScale) {
   const double none10 = mean_scaled_reward(small_config("none"), 10, &s10);
   const double none50 = mean_scaled_reward(small_config("none"), 50, &s50);
   // Unnormalised, the 10 dB rewards are hundreds of times the 50 dB ones; normalised, within 10x.
+  std::printf("mean scaled reward per slot: sigma %.4g (10 dB) %.4g (50 dB); none %.4g %.4g\n", sigma10, sigma50, none10, none50);
   EXPECT_GT(none10 / none50, 100.0) << none10 << " " << none50;
   EXPECT_LT(sigma10 / sigma50, 10.0) << sigma10 << " " << sigma50;
   EXPECT_GT(sigma10 / sigma50, 0.1) << sigma10 << " " << sigma50;

@@ -64,12 +64,12 @@ double t975(int64_t dof) {
 
 void write_trace(const std::string& path, const std::vector<SlotInfo>& slots) {
   std::ostringstream o;
-  o << "slot,a,delivered,xhat_x,xhat_y,xhat_z,xtilde_x,xtilde_y,xtilde_z,xbar_x,xbar_y,xbar_z,e_mm,gain_K\n";
+  o << "slot,a,delivered,xhat_x,xhat_y,xhat_z,xtilde_x,xtilde_y,xtilde_z,xbar_x,xbar_y,xbar_z,e_mm,gain_K,reward_update\n";
   for (const auto& s : slots) {
     o << s.slot << ',' << s.a << ',' << int(s.delivered);
     for (const Vec3* v : {&s.x_hat_b, &s.x_tilde, &s.x_bar})
       for (int k = 0; k < 3; ++k) o << ',' << fmt("%.4f", (*v)[k]);
-    o << ',' << fmt("%.4f", s.e_mm) << ',' << fmt("%.3f", s.gain_K) << '\n';
+    o << ',' << fmt("%.4f", s.e_mm) << ',' << fmt("%.3f", s.gain_K) << ',' << fmt("%.6g", s.reward_update) << '\n';
   }
   write_file_atomic(path, o.str());
 }
@@ -162,6 +162,7 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
       row.p95_mm = s.error.p95;
       row.max_mm = s.error.max;
       row.fault = info.fault;
+      row.return_update = s.return_update;
       if (trace)
         write_trace(req.trace_dir + "/" + safe_name(b.name()) + "_" + psnr_text(psnr) + "dB.csv", trace_slots);
     } catch (const std::exception& e) {
@@ -224,14 +225,14 @@ std::vector<std::string> csv_split(const std::string& line, const std::string& w
 }  // namespace
 
 std::string results_csv_header() {
-  return "scheme,psnr_db,seed,trajectory,slots,dc,se_mm,p95_mm,max_mm,dc_after_warmup,fault";
+  return "scheme,psnr_db,seed,trajectory,slots,dc,se_mm,p95_mm,max_mm,dc_after_warmup,fault,return_update";
 }
 
 std::string format_row(const EvalRow& r) {
   std::ostringstream o;
   o << csv_field(r.scheme) << ',' << psnr_text(r.psnr_db) << ',' << r.seed << ',' << csv_field(r.trajectory) << ',' << r.slots << ','
     << fmt("%.6f", r.dc) << ',' << fmt("%.6f", r.se_mm) << ',' << fmt("%.6f", r.p95_mm) << ',' << fmt("%.6f", r.max_mm)
-    << ',' << fmt("%.6f", r.dc_after_warmup) << ',' << int(r.fault);
+    << ',' << fmt("%.6f", r.dc_after_warmup) << ',' << int(r.fault) << ',' << fmt("%.6g", r.return_update);
   return o.str();
 }
 
@@ -293,6 +294,7 @@ std::vector<EvalRow> parse_results_csv(const std::string& text, const std::strin
     r.max_mm = num("max_mm");
     if (col.count("dc_after_warmup")) r.dc_after_warmup = num("dc_after_warmup");
     if (col.count("fault")) r.fault = num("fault") != 0;
+    if (col.count("return_update")) r.return_update = num("return_update");
     rows.push_back(std::move(r));
   }
   return rows;

@@ -45,6 +45,7 @@ struct EvalRow {
   double se_mm = 0, p95_mm = 0, max_mm = 0;   // after warm-up
   double dc_after_warmup = 0;
   bool fault = false;          // the physics faulted: the episode was cut
+  double return_update = 0;    // Σ r_i, the update agent's hybrid reward over the episode (mm²)
 };
 
 struct EvalTask {
@@ -67,7 +68,8 @@ std::vector<EvalTask> make_tasks(const EvalRequest& req, size_t num_schemes);
 // their rows in task order. The MPI sweep gives each rank its own offset.
 EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress = {}, size_t offset = 0, size_t stride = 1);
 
-// results.csv: scheme,psnr_db,seed,trajectory,slots,dc,se_mm,p95_mm,max_mm,dc_after_warmup,fault
+// results.csv: scheme,psnr_db,seed,trajectory,slots,dc,se_mm,p95_mm,max_mm,dc_after_warmup,fault,return_update
+// (a file without the last three columns reads with them 0)
 std::string results_csv_header();
 std::string format_row(const EvalRow& r);
 std::string results_csv(const std::vector<EvalRow>& rows);

@@ -6,13 +6,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <sstream>
 
 #include "agents/evaluation.hpp"
 #include "core/error.hpp"
 #include "core/fsutil.hpp"
+#include "core/signal.hpp"
 #include "core/synth_operator.hpp"
 #include "core/trajectory.hpp"
 
@@ -37,6 +40,13 @@ std::vector<std::string> write_trajectories(const std::string& dir, int n, long 
     paths.push_back(p);
   }
   return paths;
+}
+
+// A number as the results file writes it (%.6g).
+std::string g6(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", x);
+  return b;
 }
 
 EvalRequest small_request(const std::vector<std::string>& trajs) {
@@ -89,6 +99,46 @@ TEST(Evaluation, RowsDoNotDependOnThreadsOrTaskSplit) {
     EXPECT_GE(r.p95_mm, r.se_mm * 0.5);
     EXPECT_GE(r.max_mm, r.p95_mm);
   }
+  fs::remove_all(dir);
+}
+
+TEST(Evaluation, RowsCarryTheUpdateAgentsReturn) {
+  const std::string dir = temp_dir("return");
+  const auto trajs = write_trajectories(dir, 1, 400);
+  EvalRequest req = small_request(trajs);
+  req.schemes = {"case1", "case2:s=3"};
+  req.psnr_db = {25};
+  req.seeds = 1;
+  req.trace_dir = dir + "/traces";
+  req.trace_psnr_db = 25;
+  const EvalResult res = run_evaluation(req);
+  ASSERT_EQ(res.rows.size(), 2u);
+  // The row's return is the sum of the trace's per-slot rewards; Case 1 pays -v_i every slot, so its
+  // return is minus the sum of Huber costs of the trace's errors at the episode's threshold.
+  const double sigma2 = sigma2_from_psnr(25, panda_range_sq_mm2(req.cfg.spaces));
+  const double delta_l = req.cfg.reward.delta_l_mm + req.cfg.reward.delta_l_per_sigma * std::sqrt(3 * sigma2);
+  for (const auto& row : res.rows) {
+    std::istringstream in(read_file(dir + "/traces/" + (row.scheme == "case1" ? "case1" : "case2_s_3") + "_25dB.csv"));
+    std::string line;
+    std::getline(in, line);
+    double sum = 0, huber_sum = 0;
+    while (std::getline(in, line)) {
+      std::vector<double> v;
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, ',');) v.push_back(std::stod(c));
+      ASSERT_EQ(v.size(), 15u);
+      sum += v[14];
+      huber_sum += huber(v[12], delta_l);
+    }
+    EXPECT_NEAR(row.return_update, sum, 1e-4 * std::abs(sum)) << row.scheme;
+    if (row.scheme == "case1") EXPECT_NEAR(row.return_update, -huber_sum, 1e-3 * huber_sum);
+    EXPECT_LT(row.return_update, 0);
+  }
+  // Round trip, and a file without the column reads with 0.
+  write_results_csv(dir + "/r.csv", res.rows);
+  EXPECT_DOUBLE_EQ(read_results_csv(dir + "/r.csv")[0].return_update, std::stod(g6(res.rows[0].return_update)));
+  write_file_atomic(dir + "/old.csv", "scheme,psnr_db,seed,trajectory,slots,dc,se_mm,p95_mm,max_mm\ncase1,20,1,t,10,1,1,1,1\n");
+  EXPECT_EQ(read_results_csv(dir + "/old.csv")[0].return_update, 0.0);
   fs::remove_all(dir);
 }
 

@@ -187,7 +187,8 @@ std::string rl_model_card(const Config& cfg, const TrainerOptions& opt, const st
   o << "- Files:";
   if (opt.scheme != Scheme::Case3) o << " " << name << "_update.isc3nn";
   if (opt.scheme != Scheme::Case5) o << " " << name << "_gain.isc3nn";
-  o << "; the training curve curve.csv\n";
+  o << "; the training curve curve.csv (copied to assets/models as " << name << ".curve.csv, drawn per PSNR band in "
+    << name << ".curve.png by scripts/plot_rl.py)\n";
   if (!curve.empty()) {
     const size_t n = std::max<size_t>(1, curve.size() / 10);
     double dc = 0, se = 0;

@@ -1,36 +1,32 @@
 #!/usr/bin/env bash
-# Reproduce the trained policies of assets/models/ (docs/rl.md): the default configuration, the
-# project's synthetic operator dataset (seed 1), seed 1 for training. Each scheme writes out/rl/<scheme>/
-# (checkpoint, curve.csv, curve.png, eval.csv, policy files, the model card <scheme>.md); the policies
-# and the card are copied to assets/models/. Re-running resumes any interrupted training from its checkpoint.
+# Reproduce the trained policies of assets/models/ (docs/rl.md): the seed-1 run of each scheme of
+# scripts/train_rl_seeds.sh (the default configuration, the project's synthetic operator dataset, seed 1),
+# evaluated on the dataset's held-out test split (the model card gets the evaluation), then its
+# policies, curve and card copied to assets/models/. Re-running resumes an interrupted training.
 #   SCHEMES="hr-madrl case5" scripts/train_rl_models.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${ISC3_BIN:-build/bin/isc3}
 DATA=${DATA:-out/rl/data}
-OUT=${OUT:-out/rl}
-SEED=${SEED:-1}
+OUT=${OUT:-out/seeds}
+CONFIG=${CONFIG:-out/rl/train.toml}
 EVAL_EPISODES=${EVAL_EPISODES:-6}
-mkdir -p "$OUT" assets/models
-# The env hosts the learned SFE and SFR while the agents train (the evaluation loads the same files).
-CONFIG=${CONFIG:-$OUT/train.toml}
-if [ ! -f "$CONFIG" ]; then
-  printf '[env]\nsfe_model = "assets/models/sfe_mine.isc3nn"\nsfr_model = "assets/models/sfr_lstm.isc3nn"\n' > "$CONFIG"
-fi
-[ -f "$DATA/manifest.json" ] || "$BIN" data generate --out "$DATA" --seed 1
-for scheme in ${SCHEMES:-hr-madrl case5 case3 case6 case7}; do
-  cmd=("$BIN" --config "$CONFIG" train "$scheme" --seed "$SEED" --trajectories "$DATA/train" --eval-trajectories "$DATA/test"
-       --eval-episodes "$EVAL_EPISODES" --out "$OUT/$scheme" ${EXTRA_ARGS:-})
-  mkdir -p "$OUT/$scheme"
-  "${cmd[@]}" | tee "$OUT/$scheme/train.log"
-  /usr/bin/python3 scripts/plot_rl.py "$OUT/$scheme/curve.csv" "$OUT/$scheme/curve.png" || true
-  for f in "$OUT/$scheme/${scheme}"_update.isc3nn "$OUT/$scheme/${scheme}"_gain.isc3nn; do
+SCHEMES=${SCHEMES:-hr-madrl case5 case3 case6 case7}
+runs=""
+for scheme in $SCHEMES; do runs="$runs $scheme:1"; done
+RUNS="$runs" OUT="$OUT" DATA="$DATA" CONFIG="$CONFIG" ISC3_BIN="$BIN" scripts/train_rl_seeds.sh
+mkdir -p assets/models
+for scheme in $SCHEMES; do
+  dir="$OUT/$scheme/seed1"
+  # The run is finished: this only evaluates it and writes the model card with the evaluation.
+  "$BIN" --config "$CONFIG" train "$scheme" --seed 1 --trajectories "$DATA/train" --eval-trajectories "$DATA/test" \
+    --eval-episodes "$EVAL_EPISODES" --out "$dir"
+  /usr/bin/python3 scripts/plot_rl.py "$dir/curve.csv" "$dir/curve.png"
+  for f in "$dir/${scheme}"_update.isc3nn "$dir/${scheme}"_gain.isc3nn; do
     if [ -f "$f" ]; then cp "$f" assets/models/; fi
   done
-  cp "$OUT/$scheme/curve.csv" "assets/models/${scheme}.curve.csv"
-  if [ -f "$OUT/$scheme/curve.png" ]; then cp "$OUT/$scheme/curve.png" "assets/models/${scheme}.curve.png"; fi
-  # The trainer writes the model card (with the evaluation) into the run's directory.
-  card="assets/models/${scheme}.md"
-  cp "$OUT/$scheme/${scheme}.md" "$card"
-  echo "wrote $card"
+  cp "$dir/curve.csv" "assets/models/${scheme}.curve.csv"
+  cp "$dir/curve.png" "assets/models/${scheme}.curve.png"
+  cp "$dir/${scheme}.md" "assets/models/${scheme}.md"
+  echo "wrote assets/models/${scheme}.md"
 done

@@ -100,18 +100,27 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
   if (stride < 1 || offset >= stride) throw Error("eval: bad task split");
   for (double p : req.psnr_db)
     if (!std::isfinite(p) || p < -20 || p > 120) throw Error("eval: PSNR " + psnr_text(p) + " dB outside [-20, 120]");
+  for (const auto* per : {&req.scheme_models_dirs, &req.scheme_labels})
+    if (!per->empty() && per->size() != req.schemes.size())
+      throw Error("eval: " + std::to_string(per->size()) + " per-scheme models dirs or labels for " +
+                  std::to_string(req.schemes.size()) + " schemes");
   req.cfg.validate();
 
   EvalResult res;
   // Build every scheme once; each episode's env shares its loaded modules.
   std::vector<std::shared_ptr<const EnvBuilder>> builds;
-  for (const auto& name : req.schemes) {
+  std::vector<std::string> labels;  // per build: the rows' scheme column
+  for (size_t i = 0; i < req.schemes.size(); ++i) {
+    const std::string& name = req.schemes[i];
+    auto given = [&](const std::vector<std::string>& v) { return v.empty() || v[i].empty() ? std::string() : v[i]; };
+    const std::string dir = given(req.scheme_models_dirs), label = given(req.scheme_labels);
     try {
-      builds.push_back(std::make_shared<const EnvBuilder>(EnvBuilder::for_scheme(name, req.cfg, req.models_dir)));
-      res.schemes_run.push_back(name);
+      builds.push_back(std::make_shared<const EnvBuilder>(EnvBuilder::for_scheme(name, req.cfg, dir.empty() ? req.models_dir : dir)));
+      labels.push_back(label.empty() ? builds.back()->name() : label);
+      res.schemes_run.push_back(label.empty() ? name : label);
     } catch (const SchemeUnavailable& e) {
       if (!req.skip_unavailable) throw;
-      res.unavailable.push_back(e.what());
+      res.unavailable.push_back(label.empty() ? std::string(e.what()) : label + ": " + e.what());
     }
   }
   std::vector<Trajectory> trajs;
@@ -135,6 +144,7 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
   auto run_task = [&](size_t k) {
     const EvalTask& t = all[mine[k]];
     const EnvBuilder& b = *builds[t.scheme];
+    const std::string& label = labels[t.scheme];
     EvalRow& row = rows[k];
     try {
       const uint64_t seed = req.cfg.seed + t.seed;
@@ -151,7 +161,7 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
         if (trace) trace_slots.push_back(info);
       } while (!info.terminated && !info.truncated);
       const EpisodeSummary s = env.summary();
-      row.scheme = b.name();
+      row.scheme = label;
       row.psnr_db = psnr;
       row.seed = seed;
       row.trajectory = names[t.trajectory];
@@ -163,9 +173,9 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
       row.max_mm = s.error.max;
       row.fault = info.fault;
       if (trace)
-        write_trace(req.trace_dir + "/" + safe_name(b.name()) + "_" + psnr_text(psnr) + "dB.csv", trace_slots);
+        write_trace(req.trace_dir + "/" + safe_name(label) + "_" + psnr_text(psnr) + "dB.csv", trace_slots);
     } catch (const std::exception& e) {
-      errors[k] = b.name() + " at " + psnr_text(req.psnr_db[t.psnr]) + " dB on " + names[t.trajectory] + ": " + e.what();
+      errors[k] = label + " at " + psnr_text(req.psnr_db[t.psnr]) + " dB on " + names[t.trajectory] + ": " + e.what();
     }
     const int64_t d = ++done;
     if (progress) {

@@ -29,6 +29,10 @@ struct EvalRequest {
   int seeds = 1;                              // seeds cfg.seed, cfg.seed + 1, ...
   int64_t slots = -1;                         // slots per episode: <0 [episode] length_slots, 0 whole file
   std::string models_dir;                     // empty: assets/models
+  // Optional, empty or one entry per scheme: the scheme's own models directory (an empty entry:
+  // models_dir) and its name in the rows and traces (an empty entry: the scheme as given). The sweep
+  // evaluates each trained run this way ("hr-madrl" from its run directory as "hr-madrl/seed2").
+  std::vector<std::string> scheme_models_dirs, scheme_labels;
   int threads = 1;
   bool skip_unavailable = true;               // learned schemes without files: listed, not run
   std::string trace_dir;                      // if set: per-slot traces of seed 0, trajectory 0 at trace_psnr_db

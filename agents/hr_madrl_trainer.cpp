@@ -329,4 +329,6 @@ TrainResult HrMadrlTrainer::run() { return impl_->run(); }
 
 std::string card_path_of(const TrainerOptions& opt) { return opt.out_dir + "/" + scheme_name(opt.scheme) + ".md"; }
 
+bool run_finished(const TrainerOptions& opt) { return std::filesystem::is_regular_file(card_path_of(opt)); }
+
 }  // namespace isc3

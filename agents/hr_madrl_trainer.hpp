@@ -96,6 +96,9 @@ class HrMadrlTrainer {
 std::string rl_model_card(const Config& cfg, const TrainerOptions& opt, const std::vector<EpisodeRecord>& curve,
                           const std::string& evaluation);
 std::string card_path_of(const TrainerOptions& opt);  // out_dir/<scheme>.md
+// A run has finished when its model card exists (written atomically, only at the end): nothing to
+// load, nothing to train.
+bool run_finished(const TrainerOptions& opt);
 
 // The env for training and evaluation: the config's trajectory source, and learned SFE/SFR models
 // when env.sfe_model / env.sfr_model name files (agents/semantic_models.hpp).

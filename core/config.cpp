@@ -232,8 +232,10 @@ struct Parser {
   const toml::table& root;
   std::string source;
   std::set<std::string> known;
+  bool with_lines = true;  // messages name source:line (a file) or the source alone (Config::set)
 
   std::string where(const toml::node& n) const {
+    if (!with_lines) return source;
     const auto& src = n.source();
     return source + ":" + std::to_string(src.begin.line);
   }
@@ -370,6 +372,29 @@ Config Config::from_toml(std::string_view text, std::string_view source) {
   p.reject_unknown();
   c.validate();
   return c;
+}
+
+void Config::set(std::string_view dotted_key, std::string_view toml_value, std::string_view where) {
+  const std::string w(where), key(dotted_key);
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + std::string(toml_value), w);
+  } catch (const toml::parse_error& e) {
+    throw Error(w + ": " + key + " = " + std::string(toml_value) + " is not a TOML value (" + std::string(e.description()) + ")");
+  }
+  const toml::node& value = *parsed.get("v");
+  toml::table root;
+  const size_t dot = key.find('.');
+  if (dot == std::string::npos) {
+    value.visit([&](const auto& v) { root.insert(key, v); });
+  } else {
+    toml::table section;
+    value.visit([&](const auto& v) { section.insert(key.substr(dot + 1), v); });
+    root.insert(key.substr(0, dot), std::move(section));
+  }
+  Parser p{root, w, {}, false};
+  visit(*this, p);
+  p.reject_unknown();
 }
 
 Config Config::from_file(const std::string& path) {

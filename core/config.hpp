@@ -194,6 +194,10 @@ struct Config {
   // kMaxConfigBytes; Error for its content.
   static Config from_file(const std::string& path);
   static constexpr size_t kMaxConfigBytes = size_t(1) << 20;
+  // Sets one key by its dotted name ("agents.eps_decay", "seed") from a TOML value ("0.001", "true",
+  // "\"text\"", "[1, 2, 3]"), with the checks of a file (unknown key, type, range); `where` starts the
+  // messages (e.g. "sweep.toml:12"). Cross-field checks are left to validate().
+  void set(std::string_view dotted_key, std::string_view toml_value, std::string_view where = "config");
   // The whole configuration as TOML, with a comment per key (units, range).
   std::string to_toml(bool with_comments = true) const;
   // Cross-field checks (lo < hi, ...). Throws isc3::Error.

@@ -58,6 +58,13 @@ void print_eval_outputs(const EvalOutputs& o, const EvalResult& res, const std::
         std::printf("  %s = %-8g DC %.3f  S_e %.2f mm\n", tune_param.c_str(), t.value, t.dc.mean, t.se_mm.mean);
     std::printf("wrote %s\n", o.tuning.c_str());
   }
+  if (!o.seeds.empty()) {
+    std::printf("over training seeds (mean and 95 %% interval over seeds):\n");
+    for (const auto& r : o.seed_rows)
+      std::printf("  %-24s %5g dB  %lld seeds  DC %.3f +- %.3f  S_e %.2f +- %.2f mm\n", r.group.c_str(), r.psnr_db,
+                  (long long)r.dc.n, r.dc.mean, r.dc.ci95, r.se_mm.mean, r.se_mm.ci95);
+    std::printf("wrote %s\n", o.seeds.c_str());
+  }
   for (const auto& u : res.unavailable) std::fprintf(stderr, "isc3: unavailable: %s\n", u.c_str());
 }
 

@@ -1,6 +1,7 @@
-// `mpirun -np N isc3 sweep FILE`: the evaluation grid of a sweep file dealt across MPI ranks
-// (agents/sweep.hpp; docs/cluster.md). This file is the transport: each rank runs its share, rank 0
-// gathers the rows as text, agents/sweep merges them and writes the outputs.
+// `mpirun -np N isc3 sweep FILE`: the training grid, then the evaluation grid of a sweep file dealt
+// across MPI ranks (agents/sweep.hpp; docs/cluster.md). This file is the transport: each rank trains
+// its share of the runs, all wait for all, each evaluates its share, rank 0 gathers the rows as text,
+// agents/sweep merges them and writes the outputs.
 #include <cstdio>
 #include <memory>
 
@@ -52,32 +53,53 @@ int sweep(const Global& g0, const std::string& sweep_path) {
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);
 #endif
+  const std::string who = "sweep rank " + std::to_string(rank) + "/" + std::to_string(size);
   std::string error;
   SweepSpec sf;
-  EvalResult res;
+  Config train_base;
   try {
     sf = read_sweep_file(sweep_path);
     Global g = g0;
     if (!sf.config_path.empty()) g.config_path = sf.config_path;
     sf.request.cfg = g.load_config();
+    train_base = sf.request.cfg;
     if (sf.has_seed) sf.request.cfg.seed = sf.seed;
-    if (rank != 0) sf.request.trace_dir.clear();  // traces: rank 0 would need all tasks; only its own are written
-    std::unique_ptr<Progress> prog;
-    res = run_evaluation(sf.request, [&](int64_t done, int64_t total) {
-      if (rank != 0) return;
-      if (!prog) prog = std::make_unique<Progress>("sweep rank 0/" + std::to_string(size), total, "episodes");
-      prog->update(done);
-    }, size_t(rank), size_t(size));
-    if (prog) prog->finish();
+    if (sf.has_train) {
+      const TrainShare t = train_share(train_base, sf.train, size_t(rank), size_t(size), who);
+      std::fprintf(stderr, "%s: %lld runs trained, %lld finished before\n", who.c_str(), (long long)t.trained,
+                   (long long)t.skipped);
+    }
   } catch (const std::exception& e) {
     error = e.what();
+  }
+  // Every rank waits for every training run; a rank whose training failed sends its message, the
+  // others skip the evaluation.
+  int failed = error.empty() ? 0 : 1;
+#ifdef ISC3_HAVE_MPI
+  MPI_Allreduce(MPI_IN_PLACE, &failed, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+#endif
+  EvalResult res;
+  if (!failed) {
+    try {
+      if (rank != 0) sf.request.trace_dir.clear();  // traces: rank 0 would need all tasks; only its own are written
+      std::unique_ptr<Progress> prog;
+      res = run_evaluation(sf.request, [&](int64_t done, int64_t total) {
+        if (rank != 0) return;
+        if (!prog) prog = std::make_unique<Progress>("sweep rank 0/" + std::to_string(size), total, "episodes");
+        prog->update(done);
+      }, size_t(rank), size_t(size));
+      if (prog) prog->finish();
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
   }
   const std::vector<std::string> payloads = gather_payloads(rank_payload(res.rows, error), rank, size);
   int rc = 0;
   if (rank == 0) {
     try {
       res.rows = merge_rank_payloads(payloads);
-      const EvalOutputs o = write_eval_outputs(sf.out, res.rows, sf.tune, sf.tune_param, sf.tune_values);
+      const EvalOutputs o = write_eval_outputs(sf.out, res.rows, sf.tune, sf.tune_param, sf.tune_values,
+                                               sf.has_train ? sf.train.runs() : std::vector<TrainRun>{});
       print_eval_outputs(o, res, sf.tune_param);
       std::printf("%zu rows from %d ranks\n", res.rows.size(), size);
     } catch (const std::exception& e) {

@@ -137,8 +137,12 @@ TrainGrid read_train_table(const std::string& path, const toml::table& t, const 
   if (t.contains("variants")) {
     const auto* vars = t["variants"].as_table();
     if (!vars) throw Error(r.where("variants") + " must be tables [train.variants.NAME]");
-    for (const auto& [k, v] : *vars) {
-      const std::string name(k.str());
+    std::vector<std::pair<std::string, const toml::node*>> in_file_order;  // a TOML table iterates by name
+    for (const auto& [k, v] : *vars) in_file_order.emplace_back(std::string(k.str()), &v);
+    std::stable_sort(in_file_order.begin(), in_file_order.end(),
+                     [](const auto& a, const auto& b) { return a.second->source().begin.line < b.second->source().begin.line; });
+    for (const auto& [name, node] : in_file_order) {
+      const toml::node& v = *node;
       const auto* tab = v.as_table();
       if (!tab) throw Error(r.line_of(&v) + ": train.variants." + name + " must be a table [train.variants." + name + "]");
       if (!plain_name(name))

@@ -311,9 +311,10 @@ TrainShare train_share(const Config& base, const TrainGrid& grid, size_t offset,
       ++share.skipped;
       continue;
     }
+    const Config cfg = train_run_config(base, grid, run);
     std::fprintf(stderr, "%s: start in %s at %s\n", tag.c_str(), run.dir.c_str(), utc_now().c_str());
     const auto t0 = std::chrono::steady_clock::now();
-    const TrainResult res = HrMadrlTrainer(train_run_config(base, grid, run), o).run();
+    const TrainResult res = HrMadrlTrainer(cfg, o).run();
     if (!res.finished) throw Error("sweep: " + run.label() + " stopped before its last episode");
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::fprintf(stderr, "%s: finished, %zu episodes (%lld slots collected here), %.1f s, at %s\n", tag.c_str(), res.curve.size(),

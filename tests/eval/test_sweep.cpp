@@ -364,3 +364,40 @@ TEST(Sweep, TrainingGridResumesSkipsAndSplitsLikeOneRank) {
   EXPECT_NE(read_file(runs[0].dir + "/hr-madrl_gain.isc3nn"), read_file(runs[1].dir + "/hr-madrl_gain.isc3nn"));
   fs::remove_all(dir);
 }
+
+// `isc3 sweep` with a training grid under mpirun -np 2 writes the same results as one process, each
+// rank trains its own runs, and the same command again trains nothing.
+TEST(Sweep, MpiTrainingGridOnTwoRanks) {
+  const std::string bin = std::string(ISC3_BIN_DIR) + "/isc3";
+  if (!fs::exists(bin)) GTEST_SKIP() << bin << " not built (build the isc3_cli target)";
+  if (std::system("command -v mpirun >/dev/null 2>&1") != 0) GTEST_SKIP() << "mpirun not installed";
+  const std::string dir = temp_dir("mpitrain");
+  write_trajectories(dir + "/data", 2, 300);
+  write_file_atomic(dir + "/small.toml", kSmallTrainingToml);
+  for (const char* name : {"one", "two"})
+    write_file_atomic(dir + "/" + name + ".toml", "config = \"small.toml\"\n" + training_sweep("data", name));
+  auto run = [&](const std::string& launcher, const std::string& name, const std::string& log) {
+    const std::string cmd = launcher + bin + " sweep " + dir + "/" + name + ".toml > " + dir + "/" + log + " 2>&1";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << read_file(dir + "/" + log);
+    return read_file(dir + "/" + log);
+  };
+  const std::string mpi = "mpirun --allow-run-as-root --oversubscribe -np 2 ";
+  run("", "one", "one.log");
+  const std::string log = run(mpi, "two", "two.log");
+  for (const char* f : {"results.csv", "results.summary.csv", "results.seeds.csv"})
+    EXPECT_EQ(read_file(dir + "/one/" + f), read_file(dir + "/two/" + f)) << f;
+  const std::string results = read_file(dir + "/two/results.csv");
+  EXPECT_EQ(std::count(results.begin(), results.end(), '\n'), 1 + 5 * 2 * 2);
+  // Run i on rank i % 2.
+  for (const char* line : {"sweep rank 0/2: run 1/4 hr-madrl/seed1: start", "sweep rank 1/2: run 2/4 hr-madrl/seed2: start",
+                           "sweep rank 0/2: run 3/4 case3/seed1: finished", "sweep rank 1/2: run 4/4 case3/seed2: finished",
+                           "from 2 ranks", "results.seeds.csv"})
+    EXPECT_NE(log.find(line), std::string::npos) << line << "\n" << log;
+  const std::string curve = read_file(dir + "/two/runs/case3/seed2/curve.csv");
+  const std::string again = run(mpi, "two", "again.log");
+  EXPECT_NE(again.find("sweep rank 0/2: 0 runs trained, 2 finished before"), std::string::npos) << again;
+  EXPECT_NE(again.find("sweep rank 1/2: 0 runs trained, 2 finished before"), std::string::npos) << again;
+  EXPECT_EQ(read_file(dir + "/two/runs/case3/seed2/curve.csv"), curve);
+  EXPECT_EQ(read_file(dir + "/one/results.csv"), read_file(dir + "/two/results.csv"));
+  fs::remove_all(dir);
+}

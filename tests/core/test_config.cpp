@@ -92,3 +92,34 @@ TEST(Config, KeysAreUniqueAndComplete) {
     EXPECT_NE(text.find("\n" + name + " = "), std::string::npos) << k;
   }
 }
+
+TEST(Config, SetByDottedKeyChecksLikeAFile) {
+  Config c;
+  c.agents.gamma = 0.5;
+  c.set("agents.eps_decay", "0.0012345678901234567");
+  c.set("seed", "7");
+  c.set("env.trajectories", "\"data/train\"");
+  c.set("channel.disturbance", "true");
+  c.set("spaces.touch_lo_mm", "[-1, -2, -3]");
+  EXPECT_EQ(c.agents.eps_decay, 0.0012345678901234567);
+  EXPECT_EQ(c.seed, 7u);
+  EXPECT_EQ(c.env.trajectories, "data/train");
+  EXPECT_TRUE(c.channel.disturbance);
+  EXPECT_EQ(c.spaces.touch_lo_mm[2], -3.0);
+  EXPECT_EQ(c.agents.gamma, 0.5);  // the other keys keep their values
+  auto message = [&](const char* key, const char* value) {
+    try {
+      Config d;
+      d.set(key, value, "sweep.toml:9");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message("agents.bogus", "1"), "sweep.toml:9: unknown key 'agents.bogus'");
+  EXPECT_EQ(message("agents", "1"), "sweep.toml:9: unknown key 'agents'");
+  EXPECT_EQ(message("agents.eps_decay.x", "1"), "sweep.toml:9: unknown key 'agents.eps_decay.x'");
+  EXPECT_EQ(message("agents.batch", "0"), "sweep.toml:9: agents.batch = 0 is out of range [1, 1000000]");
+  EXPECT_EQ(message("agents.batch", "\"many\""), "sweep.toml:9: agents.batch must be an integer");
+  EXPECT_NE(message("agents.batch", "1 2").find("sweep.toml:9: agents.batch = 1 2 is not a TOML value"), std::string::npos);
+}

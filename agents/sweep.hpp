@@ -20,7 +20,9 @@
 // finished run, run_finished(), is skipped; an unfinished one resumes). Evaluation grid: the file's
 // schemes, then every trained run as its scheme with its run directory as models directory, labelled
 // [<variant>/]<scheme>/seed<S>; rank r of n runs the tasks r, r + n, ... (agents/evaluation.hpp: any
-// split gives the same rows).
+// split gives the same rows). The transport: every rank reads the file, calls train_share(rank, n),
+// waits for all ranks (a barrier), calls run_evaluation(request, rank, n) and sends rank_payload();
+// rank 0 calls merge_rank_payloads() and write_eval_outputs() with the grid's runs.
 #include <string>
 #include <vector>
 

@@ -131,7 +131,9 @@ TEST(Evaluation, RowsCarryTheUpdateAgentsReturn) {
       huber_sum += huber(v[12], delta_l);
     }
     EXPECT_NEAR(row.return_update, sum, 1e-4 * std::abs(sum)) << row.scheme;
-    if (row.scheme == "case1") EXPECT_NEAR(row.return_update, -huber_sum, 1e-3 * huber_sum);
+    if (row.scheme == "case1") {
+      EXPECT_NEAR(row.return_update, -huber_sum, 1e-3 * huber_sum);
+    }
     EXPECT_LT(row.return_update, 0);
   }
   // Round trip, and a file without the column reads with 0.

@@ -104,8 +104,8 @@ void flatten_settings(const std::string& path, const toml::table& t, const std::
 
 TrainGrid read_train_table(const std::string& path, const toml::table& t, const std::function<std::string(const std::string&)>& rel) {
   const TableReader r{path, t, "train."};
-  r.reject_unknown({"schemes", "seeds", "trajectories", "out", "episodes", "checkpoint_every", "variants"},
-                   "schemes, seeds, trajectories, out, episodes, checkpoint_every, [train.variants.NAME]");
+  r.reject_unknown({"schemes", "seeds", "seeds_of", "trajectories", "out", "episodes", "checkpoint_every", "variants"},
+                   "schemes, seeds, [train.seeds_of], trajectories, out, episodes, checkpoint_every, [train.variants.NAME]");
   TrainGrid g;
   for (const auto& name : r.strings("schemes")) {
     try {
@@ -115,18 +115,40 @@ TrainGrid read_train_table(const std::string& path, const toml::table& t, const 
     }
   }
   if (g.schemes.empty()) throw Error(path + ": [train] needs schemes = [...] (hr-madrl, case3, case5, case6, case7)");
-  if (const auto* a = t["seeds"].as_array()) {
-    for (const auto& e : *a) {
-      const auto v = e.is_integer() ? e.value<int64_t>() : std::nullopt;
-      if (!v || *v < 0) throw Error(r.where("seeds") + " must be a list of integers >= 0");
-      if (std::find(g.seeds.begin(), g.seeds.end(), uint64_t(*v)) != g.seeds.end())
-        throw Error(r.where("seeds") + ": seed " + std::to_string(*v) + " is given twice");
-      g.seeds.push_back(uint64_t(*v));
-    }
-  } else if (t.contains("seeds")) {
-    throw Error(r.where("seeds") + " must be a list of integers, e.g. [1, 2, 3]");
-  }
+  const auto seed_list = [&](const toml::node* node, const std::string& where) {
+    std::vector<uint64_t> seeds;
+    const auto* a = node ? node->as_array() : nullptr;
+    if (node && !a) throw Error(where + " must be a list of integers, e.g. [1, 2, 3]");
+    if (a)
+      for (const auto& e : *a) {
+        const auto v = e.is_integer() ? e.value<int64_t>() : std::nullopt;
+        if (!v || *v < 0) throw Error(where + " must be a list of integers >= 0");
+        if (std::find(seeds.begin(), seeds.end(), uint64_t(*v)) != seeds.end())
+          throw Error(where + ": seed " + std::to_string(*v) + " is given twice");
+        seeds.push_back(uint64_t(*v));
+      }
+    return seeds;
+  };
+  g.seeds = seed_list(t.get("seeds"), r.where("seeds"));
   if (g.seeds.empty()) throw Error(path + ": [train] needs seeds = [...] (training seeds)");
+  if (t.contains("seeds_of")) {
+    const auto* tab = t["seeds_of"].as_table();
+    if (!tab) throw Error(r.where("seeds_of") + " must be a table [train.seeds_of] of scheme = [seeds]");
+    for (const auto& [k, v] : *tab) {
+      const std::string where = r.line_of(&v) + ": train.seeds_of." + std::string(k.str());
+      Scheme sc;
+      try {
+        sc = parse_scheme(std::string(k.str()));
+      } catch (const Error& e) {
+        throw Error(where + ": " + e.what());
+      }
+      if (std::find(g.schemes.begin(), g.schemes.end(), sc) == g.schemes.end())
+        throw Error(where + ": the scheme is not in [train] schemes");
+      std::vector<uint64_t> seeds = seed_list(&v, where);
+      if (seeds.empty()) throw Error(where + ": no seeds");
+      g.seeds_of.emplace_back(sc, std::move(seeds));
+    }
+  }
   g.trajectories = r.string("trajectories");
   if (g.trajectories.empty()) throw Error(path + ": [train] needs trajectories = \"DIR\" (training trajectories, or \"synthetic\")");
   if (g.trajectories != "synthetic") g.trajectories = rel(g.trajectories);
@@ -241,12 +263,18 @@ SweepSpec read_sweep_file(const std::string& path) {
 std::string TrainRun::group() const { return (variant.empty() ? "" : variant + "/") + scheme_name(scheme); }
 std::string TrainRun::label() const { return group() + "/seed" + std::to_string(seed); }
 
+const std::vector<uint64_t>& TrainGrid::seeds_for(Scheme s) const {
+  for (const auto& [sc, list] : seeds_of)
+    if (sc == s) return list;
+  return seeds;
+}
+
 std::vector<TrainRun> TrainGrid::runs() const {
   std::vector<TrainRun> list;
   const std::vector<TrainVariant> none{TrainVariant{}};
   for (const TrainVariant& v : variants.empty() ? none : variants)
     for (Scheme sc : schemes)
-      for (uint64_t seed : seeds) {
+      for (uint64_t seed : seeds_for(sc)) {
         TrainRun r;
         r.variant = v.name;
         r.scheme = sc;

@@ -11,6 +11,7 @@
 //   seed = 1    traces = "traces"   trace_psnr = 20
 //   [tune]  scheme = "deadband_hold"  param = "k"  values = [0.01, 0.02]
 //   [train] schemes = ["hr-madrl", "case3"]  seeds = [1, 2, 3]  trajectories = "data/train"
+//   [train.seeds_of] hr-madrl = [1, 2, 3, 4, 5]   (a scheme's own seeds)
 //           out = "runs"  episodes = 2000  checkpoint_every = 10
 //   [train.variants.slow]  "agents.eps_decay" = 0.001
 // Relative paths are relative to the sweep file.
@@ -53,6 +54,8 @@ struct TrainRun {
 struct TrainGrid {
   std::vector<Scheme> schemes;
   std::vector<uint64_t> seeds;
+  std::vector<std::pair<Scheme, std::vector<uint64_t>>> seeds_of;  // [train.seeds_of]: a scheme's own seeds
+  const std::vector<uint64_t>& seeds_for(Scheme s) const;          // seeds_of's, else seeds
   std::string trajectories;  // env.trajectories of every run ("synthetic", a CSV file or a directory)
   std::string out;           // the runs directory
   int64_t episodes = -1;     // <0: [agents] episodes

@@ -214,6 +214,26 @@ TEST(Sweep, TrainingGridLayoutAndVariantsOverTheConfig) {
   EXPECT_EQ(t.train.runs()[0].dir, "/abs/seeds/case7/seed5");
   EXPECT_EQ(t.train.trajectories, "synthetic");
   EXPECT_EQ(t.request.schemes, std::vector<std::string>{"case7"});
+  // [train.seeds_of]: a scheme's own seeds, the others the grid's.
+  write_file_atomic(dir + "/u.toml", "psnr_db = [10]\ntrajectories = \"x.csv\"\n[train]\nschemes = [\"hr-madrl\", \"case5\"]\n"
+                                     "seeds = [1, 2]\ntrajectories = \"synthetic\"\nout = \"r\"\n[train.seeds_of]\nhr-madrl = [1, 2, 3]\n");
+  std::vector<std::string> labels;
+  for (const TrainRun& run : read_sweep_file(dir + "/u.toml").train.runs()) labels.push_back(run.label());
+  EXPECT_EQ(labels, (std::vector<std::string>{"hr-madrl/seed1", "hr-madrl/seed2", "hr-madrl/seed3", "case5/seed1", "case5/seed2"}));
+  const auto seeds_of_error = [&](const std::string& table) {
+    write_file_atomic(dir + "/v.toml", "psnr_db = [10]\ntrajectories = \"x.csv\"\n[train]\nschemes = [\"case5\"]\nseeds = [1]\n"
+                                       "trajectories = \"synthetic\"\nout = \"r\"\n[train.seeds_of]\n" + table);
+    try {
+      read_sweep_file(dir + "/v.toml");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(seeds_of_error("case3 = [1]\n").find("v.toml:9: train.seeds_of.case3: the scheme is not in [train] schemes"),
+            std::string::npos) << seeds_of_error("case3 = [1]\n");
+  EXPECT_NE(seeds_of_error("case5 = [2, 2]\n").find("seed 2 is given twice"), std::string::npos);
+  EXPECT_NE(seeds_of_error("case5 = 2\n").find("v.toml:9: train.seeds_of.case5 must be a list"), std::string::npos);
   fs::remove_all(dir);
 }
 

@@ -1,26 +1,33 @@
 #!/usr/bin/env bash
-# docs/results.md's tables and figures: every scheme (the learned ones with the committed models in
-# assets/models), PSNR 10-50 dB, on the test split of out/evaldata; the effect-of-T/delta_l rows of
-# scripts/effect_T_delta.sh when they exist; then `isc3 report`.
-#   scripts/make_results.sh [OUT_DIR]     (default out/results)
-# Environment: ISC3_BIN (build/bin/isc3), SEEDS (2), SLOTS (1200), EFFECT (out/effect/effect.csv).
+# docs/results.md's tables and figures, and docs/rl.md's results over training seeds:
+#  1. the learned schemes over training seeds (scripts/train_rl_seeds.sh: 5 HR-MADRL seeds, 3 of each
+#     other learned scheme, in out/seeds/; finished runs are skipped, unfinished ones resumed: on a
+#     fresh machine this step is about 17 trainings of 5-15 min, two at a time);
+#  2. every scheme on the held-out test split, each training run as <scheme>/seed<S>
+#     (scripts/sweeps/results.toml), the effect-of-T/delta_l rows of scripts/effect_T_delta.sh when
+#     they exist, then `isc3 report` into OUT/report;
+#  3. the same runs on an unseen kind of path, fast handwriting (scripts/sweeps/unseen.toml), then
+#     `isc3 report` into OUT/unseen/report.
+#   scripts/make_results.sh            (writes out/results/)
+# Environment: ISC3_BIN (build/bin/isc3), EFFECT (out/effect/effect.csv).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${ISC3_BIN:-build/bin/isc3}
-OUT=${1:-out/results}
-SEEDS=${SEEDS:-2}
-SLOTS=${SLOTS:-1200}
+OUT=out/results
 EFFECT=${EFFECT:-out/effect/effect.csv}
 mkdir -p "$OUT"
-# seed 1: 5 train and 2 test files of 50 s at 120 Hz (the SCPC and SemCCC models were fitted on train/)
-[ -f out/evaldata/manifest.json ] || "$BIN" data generate --out out/evaldata --samples 48000 --test-fraction 0.25
-"$BIN" --progress eval --schemes all --psnr 10,20,30,40,50 --trajectories out/evaldata/test --seeds "$SEEDS" \
-  --slots "$SLOTS" --threads 2 --traces "$OUT/traces" --out "$OUT/results.csv"
+ISC3_BIN="$BIN" scripts/train_rl_seeds.sh
+[ -f out/unseen/fast-text/manifest.json ] ||
+  "$BIN" --config scripts/sweeps/fast_text.toml data generate --kind text --out out/unseen/fast-text --seed 77 \
+    --samples 48000 --test-fraction 0.5
+"$BIN" --progress sweep scripts/sweeps/results.toml
+"$BIN" --progress sweep scripts/sweeps/unseen.toml
+results="$OUT/results.csv"
 if [ -f "$EFFECT" ]; then
   { cat "$OUT/results.csv"; tail -n +2 "$EFFECT"; } > "$OUT/results_with_effect.csv.tmp"
   mv "$OUT/results_with_effect.csv.tmp" "$OUT/results_with_effect.csv"
-  "$BIN" report --results "$OUT/results_with_effect.csv" --traces "$OUT/traces" --out "$OUT/report"
-else
-  "$BIN" report --results "$OUT/results.csv" --traces "$OUT/traces" --out "$OUT/report"
+  results="$OUT/results_with_effect.csv"
 fi
-echo "wrote $OUT/results.csv and $OUT/report/"
+"$BIN" report --results "$results" --traces "$OUT/traces" --tuning "$OUT/results.tuning.csv" --out "$OUT/report"
+"$BIN" report --results "$OUT/unseen/results.csv" --tuning "$OUT/unseen/results.tuning.csv" --out "$OUT/unseen/report"
+echo "wrote $OUT/results.csv, $OUT/unseen/results.csv and their reports"

@@ -54,7 +54,8 @@ def read_results(path):
             try:
                 rows.append({"scheme": r["scheme"], "psnr": float(r["psnr_db"]), "dc": float(r["dc"]),
                              "se": float(r["se_mm"]), "p95": float(r["p95_mm"]), "max": float(r["max_mm"]),
-                             "dcw": float(r.get("dc_after_warmup", "nan") or "nan")})
+                             "dcw": float(r.get("dc_after_warmup", "nan") or "nan"),
+                             "ret": float(r.get("return_update", "nan") or "nan")})
             except (KeyError, ValueError) as e:
                 sys.exit(f"{path}:{i}: bad row ({e})")
     if not rows:
@@ -81,7 +82,7 @@ def group(rows):
     for name, seeds in per_seed.items():
         for seed, per in seeds.items():
             for p, rs in per.items():
-                mean = {k: float(np.mean([x[k] for x in rs])) for k in ("dc", "se", "p95", "max", "dcw")}
+                mean = {k: float(np.mean([x[k] for x in rs])) for k in ("dc", "se", "p95", "max", "dcw", "ret")}
                 g[name][p].append(dict(mean, scheme=name, psnr=p, seed=seed, episodes=len(rs)))
     return g
 
@@ -297,6 +298,41 @@ def table(g, key, fmt):
     return "\n".join(out)
 
 
+def return_table(g):
+    """The update agents' return (the hybrid reward they are trained on, summed over the episode) against
+    the best fixed schedule every_s_sfr:s=k at each PSNR, as the fraction best / scheme (1 = as good as
+    the best fixed schedule; returns are negative). None without return_update or without the schedules."""
+    fixed = {n: per for n, per in g.items() if re.match(r"^every_s_sfr:s=\d+$", n)}
+    if not fixed:
+        return None
+    psnrs = sorted({p for per in fixed.values() for p in per})
+    best = {}
+    for p in psnrs:
+        vals = [(float(np.mean([r["ret"] for r in per[p]])), n) for n, per in fixed.items() if p in per]
+        if not vals or any(math.isnan(v) for v, _ in vals):
+            return None
+        best[p] = max(vals)
+    out = ["| scheme | " + " | ".join(f"{p:g} dB" for p in psnrs) + " |", "|---|" + "---|" * len(psnrs),
+           "| best fixed schedule: s, return (k mm²) | " + " | ".join(
+               f"s = {best[p][1].split('=')[1]}, {best[p][0] / 1000:.0f}" for p in psnrs) + " |"]
+    for name, per in g.items():
+        if name in fixed or not seeds_of(per) and name not in ("case1", "case4", "hr-madrl_ff"):
+            continue
+        cells = []
+        for p in psnrs:
+            if p not in per:
+                cells.append("")
+                continue
+            if seeds_of(per):  # one ratio per training seed (its mean return), then over seeds
+                m, c = mean_ci([best[p][0] / r["ret"] for r in per[p] if r["ret"] < 0])
+                cells.append(f"{m:.2f} ± {c:.2f}")
+            else:
+                cells.append(f"{best[p][0] / np.mean([r['ret'] for r in per[p]]):.2f}")
+        seeds = seeds_of(per)
+        out.append(f"| {name}{f' ({len(seeds)} seeds)' if seeds else ''} | " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--results", required=True)
@@ -331,6 +367,15 @@ def main():
            "## Error versus duty cycle", "", "![error vs DC](error_vs_dc.png)", ""]
     if tuning:
         md += ["Lines: tuning sweeps of " + ", ".join(tuning) + f" (`{a.tuning}`).", ""]
+    rt = return_table(g)
+    if rt:
+        md += ["## The update agents' return against the best fixed schedule", "",
+               "The hybrid reward r_i summed over an episode (what the update agents are trained to maximise), "
+               "for the best of the fixed schedules every_s_sfr:s=1..8 (every s-th sample, the SFR at the receiver, "
+               "fixed gain) at each PSNR, and for each scheme the ratio best / scheme (returns are negative: "
+               "1.00 is as good as the best fixed schedule, 0.50 twice its cost); over training seeds where "
+               "there are several. The fixed schedules keep Case 1's gain, so for a scheme with a learned gain "
+               "the ratio mixes both agents.", "", rt, ""]
 
     md += ["## Training curves (Cases 6, 7 and the proposed method)", ""]
     tr = plot_training(a.models, os.path.join(a.out, "training_curves.png"))

@@ -1,6 +1,7 @@
 #include "agents/hr_madrl_trainer.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -245,16 +246,25 @@ struct HrMadrlTrainer::Impl {
     return opt.out_dir + "/" + scheme_name(opt.scheme) + "_" + role + ".isc3nn";
   }
 
-  void save_policies() const {
+  // Returns the bytes written.
+  int64_t save_policies() const {
     const std::string note = "trained by isc3 train " + scheme_name(opt.scheme) + ", seed " + std::to_string(cfg.seed) +
                              ", episodes " + std::to_string(episode);
-    for (const PolicyOut& p : loop->policies()) save_policy(policy_path(p.role), p.kind, *p.net, obs_scale_of(cfg), note);
+    int64_t bytes = 0;
+    for (const PolicyOut& p : loop->policies()) {
+      save_policy(policy_path(p.role), p.kind, *p.net, obs_scale_of(cfg), note);
+      bytes += int64_t(std::filesystem::file_size(policy_path(p.role)));
+    }
+    return bytes;
   }
 
   // Policies and curve first, checkpoint last: the checkpoint never points past files that exist.
   void save_checkpoint() {
-    save_policies();
-    write_file_atomic(opt.out_dir + "/curve.csv", curve_csv(curve));
+    const auto t0 = std::chrono::steady_clock::now();
+    int64_t bytes = save_policies();
+    const std::string csv = curve_csv(curve);
+    write_file_atomic(opt.out_dir + "/curve.csv", csv);
+    bytes += int64_t(csv.size());
     run_file.write([&](nn::TensorFileWriter& out) {
       put_values(out, "episode", {double(episode)});
       loop->save_into(out);
@@ -262,6 +272,10 @@ struct HrMadrlTrainer::Impl {
       for (size_t i = 0; i < curve.size(); ++i) record_to(curve[i], c.data() + i * kCurveCols);
       if (!curve.empty()) out.add("curve", c.data(), kCurveCols, int(curve.size()));
     });
+    bytes += int64_t(std::filesystem::file_size(run_file.path()));
+    ++result.checkpoints;
+    result.checkpoint_bytes += bytes;
+    result.checkpoint_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 
   bool load_checkpoint() {

@@ -75,6 +75,10 @@ struct TrainResult {
   std::string update_policy_path, gain_policy_path;  // empty when the scheme has no learned agent there
   double collect_s = 0, update_s = 0;                // wall time in this process
   int64_t collected_slots = 0, gradient_updates = 0; // in this process
+  // Checkpoints written in this process: how many, the bytes of every file they wrote (policy files,
+  // curve, checkpoint) and their wall time (the time outside episodes).
+  int64_t checkpoints = 0, checkpoint_bytes = 0;
+  double checkpoint_s = 0;
   bool finished = false;
 };
 

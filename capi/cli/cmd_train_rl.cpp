@@ -33,6 +33,8 @@ int train_rl(const Global& g, const TrainRlArgs& a) {
               scheme_name(o.scheme).c_str(), r.curve.size(), (long long)r.collected_slots, r.collect_s,
               r.collect_s > 0 ? double(r.collected_slots) / r.collect_s : 0.0, (long long)r.gradient_updates, r.update_s,
               r.update_s > 0 ? double(r.gradient_updates) / r.update_s : 0.0);
+  std::printf("train %s: %lld checkpoints wrote %.1f MB in %.2f s\n", scheme_name(o.scheme).c_str(),
+              (long long)r.checkpoints, double(r.checkpoint_bytes) / 1e6, r.checkpoint_s);
   std::printf("wrote %s/curve.csv%s%s%s%s\n", o.out_dir.c_str(), r.update_policy_path.empty() ? "" : ", ",
               r.update_policy_path.c_str(), r.gain_policy_path.empty() ? "" : ", ", r.gain_policy_path.c_str());
   if (a.eval_episodes <= 0 || !r.finished) return 0;

@@ -235,7 +235,7 @@ struct HrMadrlTrainer::Impl {
   Impl(const Config& c, TrainerOptions o)
       : cfg(c),
         opt(std::move(o)),
-        run_file(opt.out_dir + "/checkpoint.isc3nn", "isc3 rl checkpoint " + scheme_name(opt.scheme),
+        run_file(opt.out_dir + "/checkpoint.isc3nn", "isc3 rl checkpoint v2 " + scheme_name(opt.scheme),
                  {{"seed", double(c.seed)}}) {
     if (opt.out_dir.empty()) throw Error("train " + scheme_name(opt.scheme) + ": no output directory");
     if (opt.episodes < 0) opt.episodes = c.agents.episodes;
@@ -267,7 +267,7 @@ struct HrMadrlTrainer::Impl {
     bytes += int64_t(csv.size());
     run_file.write([&](nn::TensorFileWriter& out) {
       put_values(out, "episode", {double(episode)});
-      loop->save_into(out);
+      bytes += loop->save_into(out);
       std::vector<double> c(curve.size() * kCurveCols);
       for (size_t i = 0; i < curve.size(); ++i) record_to(curve[i], c.data() + i * kCurveCols);
       if (!curve.empty()) out.add("curve", c.data(), kCurveCols, int(curve.size()));
@@ -342,5 +342,6 @@ HrMadrlTrainer::~HrMadrlTrainer() = default;
 TrainResult HrMadrlTrainer::run() { return impl_->run(); }
 
 std::string card_path_of(const TrainerOptions& opt) { return opt.out_dir + "/" + scheme_name(opt.scheme) + ".md"; }
+std::string replay_log_path(const TrainerOptions& opt) { return opt.out_dir + "/replay.log"; }
 
 }  // namespace isc3

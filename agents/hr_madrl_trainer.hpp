@@ -14,9 +14,11 @@
 // makes it a true terminal (d_o = 1: the paper's "end of an epoch"). Physics faults drop the slot.
 //
 // Checkpoints (out_dir/checkpoint.isc3nn, atomic, agents/resumable_run.hpp) hold every network,
-// target, Adam moment, the replay buffer, every RNG state, ε, the noise variance, the counters and
-// the curve so far; a run killed at any moment resumes from the last checkpoint and ends exactly as
-// an uninterrupted run.
+// target, Adam moment, every RNG state, ε, the noise variance, the counters and the curve so far;
+// the replay buffer's transitions are in an append-only log next to it (out_dir/replay.log, each
+// checkpoint appends the new ones and records the log's length and checksum). A run killed at any
+// moment resumes from the last checkpoint and ends exactly as an uninterrupted run (docs/rl.md
+// "Checkpoints and resume").
 #include <memory>
 #include <string>
 #include <vector>
@@ -100,6 +102,8 @@ class HrMadrlTrainer {
 std::string rl_model_card(const Config& cfg, const TrainerOptions& opt, const std::vector<EpisodeRecord>& curve,
                           const std::string& evaluation);
 std::string card_path_of(const TrainerOptions& opt);  // out_dir/<scheme>.md
+// The off-policy loop's replay log next to the checkpoint (agents/replay_buffer.hpp): out_dir/replay.log.
+std::string replay_log_path(const TrainerOptions& opt);
 
 // The env for training and evaluation: the config's trajectory source, and learned SFE/SFR models
 // when env.sfe_model / env.sfr_model name files (agents/semantic_models.hpp).

@@ -84,7 +84,7 @@ class OffPolicyLoop final : public RlLoop {
     return p;
   }
 
-  void save_into(nn::TensorFileWriter& out) const override {
+  int64_t save_into(nn::TensorFileWriter& out) override {
     put_values(out, "off_policy.schedule", {eps_, noise_var_, double(updates_)});
     put_rng(out, "rng.init", init_rng_);
     put_rng(out, "rng.explore", explore_rng_);
@@ -93,7 +93,7 @@ class OffPolicyLoop final : public RlLoop {
     if (d3qn_) d3qn_->save_into(out, "d3qn.");
     if (td3_) td3_->save_into(out, "td3.");
     if (sac_) sac_->save_into(out, "sac.");
-    replay_.save_into(out, "replay.");
+    return replay_.save_into(out, replay_log_path(opt_), "replay.");
   }
 
   void load_from(const nn::TensorFileReader& in) override {
@@ -108,7 +108,7 @@ class OffPolicyLoop final : public RlLoop {
     if (d3qn_) d3qn_->load_from(in, "d3qn.");
     if (td3_) td3_->load_from(in, "td3.");
     if (sac_) sac_->load_from(in, "sac.");
-    replay_.load_from(in, "replay.");
+    replay_.load_from(in, replay_log_path(opt_), "replay.");
   }
 
  private:

@@ -60,12 +60,13 @@ class OnPolicyLoop final : public RlLoop {
     return {{"update", PolicyKind::PpoUpdate, &ppo_.update_logits()}, {"gain", PolicyKind::PpoGain, &ppo_.gain_mean()}};
   }
 
-  void save_into(nn::TensorFileWriter& out) const override {
+  int64_t save_into(nn::TensorFileWriter& out) override {
     put_values(out, "on_policy.counters", {double(updates_)});
     put_rng(out, "rng.init", init_rng_);
     put_rng(out, "rng.explore", explore_rng_);
     put_rng(out, "rng.update", update_rng_);
     ppo_.save_into(out, "ppo.");
+    return 0;
   }
 
   void load_from(const nn::TensorFileReader& in) override {

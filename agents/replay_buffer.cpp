@@ -1,7 +1,16 @@
 #include "agents/replay_buffer.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <bit>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
 
 #include "core/error.hpp"
 #include "core/nn/tensor_file.hpp"
@@ -103,23 +112,166 @@ Transition ReplayBuffer::at(int64_t i) const {
   return t;
 }
 
-void ReplayBuffer::save_into(nn::TensorFileWriter& out, const std::string& prefix) const {
-  const double counters[4] = {double(capacity_), double(size_), double(next_), double(added_)};
-  out.add(prefix + "counters", counters, 4, 1);
-  if (size_ > 0) out.add(prefix + "data", data_.data(), kCols, int(size_));
+namespace {
+
+constexpr char kLogMagic[8] = {'I', 'S', 'C', '3', 'R', 'L', 'O', 'G'};
+constexpr int64_t kLogHeaderBytes = 16, kSegmentHeaderBytes = 16;
+constexpr int64_t kRowBytes = ReplayBuffer::kCols * int64_t(sizeof(float));
+static_assert(std::endian::native == std::endian::little, "the replay log is little-endian, written as the host stores it");
+
+template <typename T>
+void put(std::string& s, T v) {
+  s.append(reinterpret_cast<const char*>(&v), sizeof v);
 }
 
-void ReplayBuffer::load_from(const nn::TensorFileReader& in, const std::string& prefix) {
-  double counters[4];
-  in.read(prefix + "counters", 4, 1, counters);
-  if (int64_t(counters[0]) != capacity_)
-    throw Error(in.origin() + ": replay capacity " + std::to_string(int64_t(counters[0])) +
-                " in the checkpoint, " + std::to_string(capacity_) + " configured ([agents] replay)");
-  size_ = int64_t(counters[1]);
-  next_ = int64_t(counters[2]);
-  added_ = int64_t(counters[3]);
-  data_.assign(size_t(size_ * kCols), 0.f);
-  if (size_ > 0) in.read(prefix + "data", kCols, int(size_), data_.data());
+std::string hex(uint64_t v) {
+  char b[24];
+  std::snprintf(b, sizeof b, "%016llx", (unsigned long long)v);
+  return b;
+}
+
+// Cuts `path` to `at` bytes, writes `bytes` there and fsyncs (creates the file when missing).
+void write_at(const std::string& path, int64_t at, std::string_view bytes) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw Error(path + ": cannot open the replay log for writing (" + std::strerror(errno) + ")");
+  auto fail = [&](const char* what) {
+    const std::string why = std::strerror(errno);
+    ::close(fd);
+    throw Error(path + ": " + what + " (" + why + ")");
+  };
+  if (::ftruncate(fd, off_t(at)) != 0) fail("cannot cut the replay log to its last checkpointed length");
+  size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::pwrite(fd, bytes.data() + done, bytes.size() - done, off_t(at + int64_t(done)));
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail("append to the replay log failed");
+    }
+    done += size_t(n);
+  }
+  if (::fsync(fd) != 0) fail("append to the replay log failed");
+  if (::close(fd) != 0) throw Error(path + ": append to the replay log failed (" + std::strerror(errno) + ")");
+}
+
+// The first `length` bytes of a log, read in order and hashed as they are read.
+class LogPrefix {
+ public:
+  LogPrefix(const std::string& path, int64_t length) : path_(path), left_(length), in_(path, std::ios::binary) {}
+  int64_t offset(int64_t length) const { return length - left_; }
+  int64_t left() const { return left_; }
+  uint64_t hash() const { return hash_; }
+  // Reads n bytes into out; false when fewer than n of the prefix remain.
+  bool take(void* out, int64_t n) {
+    if (n > left_) return false;
+    in_.read(static_cast<char*>(out), std::streamsize(n));
+    if (!in_) throw IoError(path_ + ": read failed");
+    hash_ = hash_name(std::string_view(static_cast<const char*>(out), size_t(n)), hash_);
+    left_ -= n;
+    return true;
+  }
+
+ private:
+  std::string path_;
+  int64_t left_;
+  std::ifstream in_;
+  uint64_t hash_ = kFnv1aBasis;
+};
+
+}  // namespace
+
+int64_t ReplayBuffer::save_into(nn::TensorFileWriter& out, const std::string& log_path, const std::string& prefix) {
+  std::string bytes;
+  if (log_bytes_ == 0) {
+    log_hash_ = kFnv1aBasis;
+    bytes.append(kLogMagic, sizeof kLogMagic);
+    put(bytes, kLogVersion);
+    put(bytes, uint32_t(kCols));
+  }
+  const int64_t first = std::max(logged_, added_ - capacity_);  // the older ones are overwritten
+  if (added_ > first) {
+    bytes.reserve(bytes.size() + size_t(kSegmentHeaderBytes + (added_ - first) * kRowBytes));
+    put(bytes, uint64_t(first));
+    put(bytes, uint64_t(added_ - first));
+    for (int64_t i = first; i < added_; ++i)
+      bytes.append(reinterpret_cast<const char*>(data_.data() + (i % capacity_) * kCols), size_t(kRowBytes));
+  }
+  write_at(log_path, log_bytes_, bytes);
+  log_bytes_ += int64_t(bytes.size());
+  log_hash_ = hash_name(bytes, log_hash_);
+  logged_ = added_;
+  const double mark[5] = {double(capacity_), double(added_), double(log_bytes_), double(log_hash_ >> 32),
+                          double(log_hash_ & 0xffffffffu)};
+  out.add(prefix + "log", mark, 5, 1);
+  return int64_t(bytes.size());
+}
+
+void ReplayBuffer::load_from(const nn::TensorFileReader& in, const std::string& log_path, const std::string& prefix) {
+  double mark[5];
+  in.read(prefix + "log", 5, 1, mark);
+  if (int64_t(mark[0]) != capacity_)
+    throw Error(in.origin() + ": replay capacity " + std::to_string(int64_t(mark[0])) + " in the checkpoint, " +
+                std::to_string(capacity_) + " configured ([agents] replay)");
+  const int64_t added = int64_t(mark[1]), length = int64_t(mark[2]);
+  const uint64_t hash = (uint64_t(mark[3]) << 32) | uint64_t(mark[4]);
+  if (!(mark[1] >= 0) || !(mark[2] >= double(kLogHeaderBytes)) || mark[2] > 9e15)
+    throw Error(in.origin() + ": tensor '" + prefix + "log' is out of range");
+  const std::string needs = in.origin() + " expects " + std::to_string(length) + " bytes holding " +
+                            std::to_string(added) + " transitions";
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(log_path, ec);
+  if (ec) throw Error(log_path + ": cannot read the replay log (" + ec.message() + "); " + needs);
+  if (int64_t(size) < length)
+    throw Error(log_path + ": replay log of " + std::to_string(size) + " bytes, too short: " + needs +
+                " (a torn or replaced log; delete the checkpoint to start over)");
+
+  LogPrefix log(log_path, length);
+  auto mismatch = [&](const std::string& what) {
+    return Error(log_path + ": does not match " + in.origin() + ": " + what + "; " + needs +
+                 " (a log of another run; delete the checkpoint to start over)");
+  };
+  char header[kLogHeaderBytes];
+  log.take(header, kLogHeaderBytes);
+  uint32_t version = 0, cols = 0;
+  std::memcpy(&version, header + 8, 4);
+  std::memcpy(&cols, header + 12, 4);
+  if (std::memcmp(header, kLogMagic, sizeof kLogMagic) != 0) throw mismatch("not a replay log (no ISC3RLOG header)");
+  if (version != kLogVersion || cols != uint32_t(kCols))
+    throw mismatch("log version " + std::to_string(version) + " with " + std::to_string(cols) +
+                   " floats per transition, expected version " + std::to_string(kLogVersion) + " with " +
+                   std::to_string(kCols));
+  // Transition i goes to ring slot i mod capacity; only the last min(added, capacity) are kept.
+  const int64_t kept = std::min(added, capacity_), keep_from = added - kept;
+  std::vector<float> data(size_t(kept * kCols));
+  std::vector<float> scratch(kCols);
+  int64_t end = 0, contiguous_from = 0;  // transitions read so far: [.., end); no gap after contiguous_from
+  while (log.left() > 0) {
+    const int64_t at = log.offset(length);
+    uint64_t seg[2];
+    if (!log.take(seg, kSegmentHeaderBytes))
+      throw mismatch("a segment header cut at byte " + std::to_string(at));
+    const int64_t first = int64_t(seg[0]), n = int64_t(seg[1]);
+    if (seg[0] < uint64_t(end) || n < 1 || seg[1] > uint64_t(added) || first > added - n)
+      throw mismatch("the segment at byte " + std::to_string(at) + " holds transitions " + std::to_string(first) +
+                     " + " + std::to_string(n) + " after " + std::to_string(end));
+    if (first > end) contiguous_from = first;
+    for (int64_t i = first; i < first + n; ++i) {
+      float* row = i >= keep_from ? data.data() + (i % capacity_) * kCols : scratch.data();
+      if (!log.take(row, kRowBytes)) throw mismatch("the segment at byte " + std::to_string(at) + " is cut");
+    }
+    end = first + n;
+  }
+  if (log.hash() != hash)
+    throw mismatch("FNV-1a 64 of its first " + std::to_string(length) + " bytes " + hex(log.hash()) +
+                   ", the checkpoint's " + hex(hash));
+  if (end != added || contiguous_from > keep_from)
+    throw mismatch("it holds transitions up to " + std::to_string(end) + ", contiguous from " +
+                   std::to_string(contiguous_from));
+  data_ = std::move(data);
+  size_ = kept;
+  next_ = added % capacity_;
+  added_ = logged_ = added;
+  log_bytes_ = length;
+  log_hash_ = hash;
 }
 
 }  // namespace isc3

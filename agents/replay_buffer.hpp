@@ -75,14 +75,31 @@ class ReplayBuffer {
   void sample(int batch, Rng& rng, Batch& out) const;
   Transition at(int64_t i) const;  // i in [0, size), storage order
 
-  // Whole contents (only the filled part) under prefix, for checkpoints.
-  void save_into(nn::TensorFileWriter& out, const std::string& prefix = "replay.") const;
-  void load_from(const nn::TensorFileReader& in, const std::string& prefix = "replay.");
+  // Checkpoints. The transitions go to an append-only log file, `log_path`; the checkpoint holds the
+  // counters and the length and checksum of the log they belong to (docs/rl.md "Checkpoints and
+  // resume"). save_into appends the transitions added since the last save (fsynced; any tail past
+  // the last saved length is cut first) and returns the bytes it appended. load_from rebuilds the
+  // ring from the log's first `length` bytes, refusing, with the file and what was expected, a log
+  // that is missing, shorter, or differs in those bytes; a tail past them (a crash between the
+  // append and the checkpoint) is ignored and cut by the next save.
+  int64_t save_into(nn::TensorFileWriter& out, const std::string& log_path, const std::string& prefix = "replay.");
+  void load_from(const nn::TensorFileReader& in, const std::string& log_path, const std::string& prefix = "replay.");
+
+  // The log's layout (all little-endian):
+  //   header   8 bytes "ISC3RLOG", u32 version (1), u32 floats per transition (kCols)
+  //   segments u64 index of its first transition (0-based, over the run), u64 count n, then n
+  //            transitions of kCols float32 (su sg a k r_u r_g su' sg' done), oldest first
+  // A save appends one segment: the transitions since the last save, or only the last `capacity`
+  // of them when more were added (the older ones are overwritten in the ring and never sampled).
+  static constexpr int kCols = 2 * (kUpdateObsDim + kGainObsDim) + 5;  // floats per transition
+  static constexpr uint32_t kLogVersion = 1;
 
  private:
-  static constexpr int kCols = 2 * (kUpdateObsDim + kGainObsDim) + 5;  // floats per transition: su sg a k r_u r_g su' sg' done
   int64_t capacity_ = 0, size_ = 0, next_ = 0, added_ = 0;
   std::vector<float> data_;  // row-major: transition i at data_[i * kCols]
+  // The log as of the last save or load: transitions in it, its length and FNV-1a 64 checksum.
+  int64_t logged_ = 0, log_bytes_ = 0;
+  uint64_t log_hash_ = 0;
 };
 
 }  // namespace isc3

@@ -22,7 +22,9 @@ std::unique_ptr<nn::TensorFileReader> ResumableRun::open(bool resume) const {
   if (!resume || !std::filesystem::exists(path_)) return nullptr;
   auto in = std::make_unique<nn::TensorFileReader>(path_);
   if (in->description() != kind_)
-    throw Error(path_ + ": \"" + in->description() + "\", expected \"" + kind_ + "\" (delete it or use another output)");
+    throw Error(path_ + ": \"" + in->description() + "\", expected \"" + kind_ +
+                "\" (another kind of run, or a checkpoint format this version does not resume: delete it or use "
+                "another output)");
   const std::vector<double> theirs = get_values(*in, "fingerprint", int(fingerprint_.size()));
   std::string diff;
   for (size_t i = 0; i < fingerprint_.size(); ++i)

@@ -3,7 +3,10 @@
 // run, an isc3 tensor file written atomically (a temporary renamed into place, so a kill at any
 // moment leaves the previous checkpoint or the new one, never a torn file). It carries the run's
 // fingerprint: the settings that shape the result, by name; a checkpoint of a run with other
-// settings is refused, naming each setting that differs.
+// settings is refused, naming each setting that differs. What does not fit a rewrite at every
+// checkpoint can live in an append-only side file that `fill` appends to before the checkpoint is
+// renamed into place and that the checkpoint records the length and checksum of (the RL replay
+// log, agents/replay_buffer.hpp).
 //
 //   ResumableRun run(path, "isc3 sfe checkpoint", {{"seed", 1}, {"batch", 256}});
 //   if (auto in = run.open(resume)) { net.params().load_from(*in, "net."); get_rng(*in, "data_rng", rng); }

@@ -38,8 +38,10 @@ class RlLoop {
   virtual EpisodeOutcome run_episode(int64_t episode) = 0;
   virtual std::vector<PolicyOut> policies() const = 0;
   // Everything the next episodes depend on (networks, optimiser moments, buffers, RNG states,
-  // schedules), under names of the loop's choosing; load_from restores it exactly.
-  virtual void save_into(nn::TensorFileWriter& out) const = 0;
+  // schedules), under names of the loop's choosing, and in side files of its own in the output
+  // directory that the checkpoint points to (the off-policy loop's replay log); returns the bytes
+  // written to those side files. load_from restores it exactly.
+  virtual int64_t save_into(nn::TensorFileWriter& out) = 0;
   virtual void load_from(const nn::TensorFileReader& in) = 0;
 };
 

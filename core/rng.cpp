@@ -13,8 +13,8 @@ uint64_t splitmix64(uint64_t& x) {
   return z ^ (z >> 31);
 }
 
-uint64_t hash_name(std::string_view name) {
-  uint64_t h = 0xcbf29ce484222325ULL;
+uint64_t hash_name(std::string_view name, uint64_t from) {
+  uint64_t h = from;
   for (unsigned char c : name) {
     h ^= c;
     h *= 0x100000001b3ULL;

@@ -47,8 +47,10 @@ class Rng {
   double spare_ = 0.0;
 };
 
-// 64-bit FNV-1a of a name, used to key streams. Stable across platforms.
-uint64_t hash_name(std::string_view name);
+// 64-bit FNV-1a of a name, used to key streams (and as a checksum of files). Stable across platforms.
+// `from` continues the hash of earlier bytes: hash_name(b, hash_name(a)) == hash_name(a + b).
+inline constexpr uint64_t kFnv1aBasis = 0xcbf29ce484222325ULL;
+uint64_t hash_name(std::string_view name, uint64_t from = kFnv1aBasis);
 uint64_t splitmix64(uint64_t& x);
 
 }  // namespace isc3

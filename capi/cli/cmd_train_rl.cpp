@@ -26,7 +26,7 @@ int train_rl(const Global& g, const TrainRlArgs& a) {
   if (a.episodes) o.episodes = *a.episodes;
   o.checkpoint_every = a.checkpoint_every;
   o.resume = !a.fresh;
-  if (a.fresh) std::filesystem::remove(o.out_dir + "/checkpoint.isc3nn");
+  if (a.fresh) std::filesystem::remove(o.out_dir + "/checkpoint.isc3nn");  // the replay log restarts with the first checkpoint
   HrMadrlTrainer trainer(cfg, o);
   const TrainResult r = trainer.run();
   std::printf("train %s: %zu episodes, %lld slots collected (%.1f s, %.0f slots/s), %lld updates (%.1f s, %.1f updates/s)\n",

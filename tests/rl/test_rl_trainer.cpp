@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <sstream>
 
@@ -90,18 +91,131 @@ TEST(ReplayBuffer, StoresJointTransitionsAndWrapsAround) {
     EXPECT_FLOAT_EQ(b1.su_next(0, j), 2.f * id);
   }
 
-  // Round trip through a tensor file.
+  // Round trip through a checkpoint and its replay log.
+  const fs::path dir = fs::temp_directory_path() / "isc3_test_replay_roundtrip";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string log = (dir / "replay.log").string();
   nn::TensorFileWriter w("replay");
-  rb.save_into(w);
+  rb.save_into(w, log);
   nn::TensorFileReader in(w.bytes(), "mem");
   ReplayBuffer back(5);
-  back.load_from(in);
+  back.load_from(in, log);
   EXPECT_EQ(back.size(), 5);
+  EXPECT_EQ(back.total_added(), 7);
   for (int i = 0; i < 5; ++i) EXPECT_FLOAT_EQ(back.at(i).su[0], rb.at(i).su[0]);
   back.add(numbered(7));  // continues at the same write position
   EXPECT_FLOAT_EQ(back.at(2).su[0], 7.f);
   ReplayBuffer wrong(6);
-  EXPECT_THROW(wrong.load_from(in), Error);
+  EXPECT_THROW(wrong.load_from(in, log), Error);
+  fs::remove_all(dir);
+}
+
+namespace {
+// The ring's contents (transition ids in storage order) and counters.
+std::vector<float> ring_of(const ReplayBuffer& rb) {
+  std::vector<float> ids{float(rb.size()), float(rb.total_added())};
+  for (int64_t i = 0; i < rb.size(); ++i) ids.push_back(rb.at(i).su[0]);
+  return ids;
+}
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+}  // namespace
+
+// The log grows by the transitions since the last save: one segment per save, all of them while they
+// fit the ring, else the last `capacity` (the ring wrapped between two saves). Each checkpoint
+// restores its own ring from the first bytes of the log, whatever was appended after it.
+TEST(ReplayLog, EachCheckpointRestoresItsRingFromTheLog) {
+  const fs::path dir = fs::temp_directory_path() / "isc3_test_replay_log";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string log = (dir / "replay.log").string();
+  constexpr int64_t kRow = ReplayBuffer::kCols * 4;
+  ReplayBuffer rb(5);
+  std::vector<std::string> checkpoints;
+  std::vector<std::vector<float>> rings;
+  std::vector<int64_t> appended;
+  int id = 0;
+  for (int n : {3, 1, 2, 9, 0, 4}) {  // 3 + 1 + 2 = 6 wraps; the 9 overwrite themselves
+    for (int i = 0; i < n; ++i) rb.add(numbered(id++));
+    nn::TensorFileWriter w("replay");
+    appended.push_back(rb.save_into(w, log));
+    checkpoints.push_back(w.bytes());
+    rings.push_back(ring_of(rb));
+  }
+  // Header 16 bytes, then per save a 16-byte segment header and its transitions (none: no segment).
+  EXPECT_EQ(appended, (std::vector<int64_t>{16 + 16 + 3 * kRow, 16 + kRow, 16 + 2 * kRow, 16 + 5 * kRow, 0, 16 + 4 * kRow}));
+  int64_t total = 0;
+  for (int64_t a : appended) total += a;
+  EXPECT_EQ(int64_t(fs::file_size(log)), total);
+  for (size_t c = 0; c < checkpoints.size(); ++c) {
+    ReplayBuffer back(5);
+    back.load_from(nn::TensorFileReader(checkpoints[c], "checkpoint " + std::to_string(c)), log);
+    EXPECT_EQ(ring_of(back), rings[c]) << "checkpoint " << c;
+  }
+  // Resumed from checkpoint 2 (the later appends are a tail past its length, as after a crash
+  // between an append and its checkpoint), the next save cuts that tail and goes on from there.
+  ReplayBuffer resumed(5);
+  resumed.load_from(nn::TensorFileReader(checkpoints[2], "checkpoint 2"), log);
+  ReplayBuffer straight(5);
+  for (int i = 0; i < 6; ++i) straight.add(numbered(i));
+  for (int i = 100; i < 103; ++i) resumed.add(numbered(i)), straight.add(numbered(i));
+  nn::TensorFileWriter w("replay");
+  EXPECT_EQ(resumed.save_into(w, log), 16 + 3 * kRow);
+  EXPECT_EQ(int64_t(fs::file_size(log)), appended[0] + appended[1] + appended[2] + 16 + 3 * kRow);
+  ReplayBuffer again(5);
+  again.load_from(nn::TensorFileReader(w.bytes(), "checkpoint 2b"), log);
+  EXPECT_EQ(ring_of(again), ring_of(straight));
+  fs::remove_all(dir);
+}
+
+// A missing, short or other log is refused naming the log, the checkpoint and what it expects.
+TEST(ReplayLog, RefusesAMissingShortOrOtherLog) {
+  const fs::path dir = fs::temp_directory_path() / "isc3_test_replay_log_bad";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string log = (dir / "replay.log").string(), other = (dir / "other.log").string();
+  ReplayBuffer rb(8), rb_other(8);
+  for (int i = 0; i < 6; ++i) rb.add(numbered(i)), rb_other.add(numbered(i + (i == 4)));  // one transition differs
+  nn::TensorFileWriter w("replay"), w_other("replay");
+  rb.save_into(w, log);
+  rb_other.save_into(w_other, other);
+  const nn::TensorFileReader ckpt(w.bytes(), "ckpt.isc3nn");
+  const int64_t length = int64_t(fs::file_size(log));
+  const std::string expects = "ckpt.isc3nn expects " + std::to_string(length) + " bytes holding 6 transitions";
+  ReplayBuffer back(8);
+
+  fs::copy_file(log, dir / "saved.log");
+  fs::resize_file(log, uintmax_t(length - 1));  // torn
+  std::string e = error_of([&] { back.load_from(ckpt, log); });
+  EXPECT_NE(e.find(log + ": replay log of " + std::to_string(length - 1) + " bytes, too short: " + expects), std::string::npos) << e;
+
+  fs::remove(log);
+  e = error_of([&] { back.load_from(ckpt, log); });
+  EXPECT_NE(e.find(log + ": cannot read the replay log"), std::string::npos) << e;
+  EXPECT_NE(e.find(expects), std::string::npos) << e;
+
+  fs::copy_file(other, log);  // same length, another transition
+  e = error_of([&] { back.load_from(ckpt, log); });
+  EXPECT_NE(e.find(log + ": does not match ckpt.isc3nn: FNV-1a 64 of its first " + std::to_string(length) + " bytes"),
+            std::string::npos) << e;
+
+  fs::remove(log);
+  fs::copy_file(dir / "saved.log", log);
+  {
+    std::ofstream f(log, std::ios::binary | std::ios::app);
+    f << "torn tail";
+  }
+  back.load_from(ckpt, log);  // a tail past the checkpoint's length is not part of it
+  EXPECT_EQ(ring_of(back), ring_of(rb));
+  EXPECT_EQ(back.size(), 6);
+  fs::remove_all(dir);
 }
 
 TEST(Observations, NormalisationMapsTheRawScalesToOrderOne) {
@@ -191,6 +305,100 @@ TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
     EXPECT_GT(straight.gradient_updates, 0);
     fs::remove_all(base);
   }
+}
+
+// Several checkpoints and two interruptions with the replay ring wrapping: 139 transitions per
+// episode into a ring of 300 with a checkpoint every episode, and into a ring of 200 with a
+// checkpoint every 3 episodes (more transitions between two checkpoints than the ring holds). The
+// first interruption leaves a torn append past its last checkpoint (a crash between the append and
+// the checkpoint). The resumed run ends bit-identical, its replay log byte-identical.
+TEST(Trainer, ResumeAfterSeveralCompactCheckpointsEqualsUninterruptedRun) {
+  struct Case {
+    int64_t replay, every;
+  };
+  for (const Case c : {Case{300, 1}, Case{200, 3}}) {
+    Config cfg = small_config();
+    cfg.agents.replay = c.replay;
+    cfg.agents.episodes = 9;
+    const std::string what = "replay " + std::to_string(c.replay) + ", checkpoint every " + std::to_string(c.every);
+    const fs::path base = fs::temp_directory_path() / "isc3_test_rl_resume_compact";
+    fs::remove_all(base);
+    TrainerOptions o;
+    o.checkpoint_every = c.every;
+    o.progress = false;
+
+    o.out_dir = (base / "straight").string();
+    const TrainResult straight = HrMadrlTrainer(cfg, o).run();
+    ASSERT_TRUE(straight.finished) << what;
+    EXPECT_EQ(straight.checkpoints, 9 / c.every) << what;
+    EXPECT_GT(straight.checkpoint_bytes, int64_t(fs::file_size(base / "straight" / "replay.log") +
+                                                 fs::file_size(base / "straight" / "checkpoint.isc3nn")));
+
+    o.out_dir = (base / "interrupted").string();
+    o.stop_after_episodes = 5;  // checkpoint at 5 (every 1) or 3 (every 3)
+    EXPECT_FALSE(HrMadrlTrainer(cfg, o).run().finished);
+    {
+      std::ofstream f(base / "interrupted" / "replay.log", std::ios::binary | std::ios::app);
+      f << std::string(1000, 'x');
+    }
+    o.stop_after_episodes = 3;  // to 8 (every 1) or 6 (every 3)
+    EXPECT_FALSE(HrMadrlTrainer(cfg, o).run().finished);
+    o.stop_after_episodes = -1;
+    const TrainResult resumed = HrMadrlTrainer(cfg, o).run();
+    ASSERT_TRUE(resumed.finished) << what;
+    EXPECT_EQ(resumed.collected_slots, (c.every == 1 ? 1 : 3) * 140) << what;
+
+    EXPECT_EQ(curve_without_wall(straight.curve), curve_without_wall(resumed.curve)) << what;
+    for (const std::string name : {"hr-madrl_update.isc3nn", "hr-madrl_gain.isc3nn", "replay.log"})
+      EXPECT_TRUE(slurp((base / "straight" / name).string()) == slurp((base / "interrupted" / name).string()))
+          << what << ": " << name << " differs";
+    fs::remove_all(base);
+  }
+}
+
+// A replay log that is short (torn) or of another run, and a checkpoint of the earlier format (the
+// whole replay buffer inside), are refused naming the file and what was expected; nothing is touched.
+TEST(Trainer, RefusesATornOrOtherReplayLogAndAnOldCheckpoint) {
+  Config cfg = small_config();
+  cfg.agents.episodes = 3;
+  const fs::path base = fs::temp_directory_path() / "isc3_test_rl_bad_log";
+  fs::remove_all(base);
+  TrainerOptions o;
+  o.progress = false;
+  o.checkpoint_every = 1;
+  o.stop_after_episodes = 2;
+  o.out_dir = (base / "other").string();
+  Config other = cfg;
+  other.agents.reward_norm = "none";  // the same transitions but their rewards
+  HrMadrlTrainer(other, o).run();
+  o.out_dir = (base / "run").string();
+  HrMadrlTrainer(cfg, o).run();
+  const fs::path log = base / "run" / "replay.log", ckpt = base / "run" / "checkpoint.isc3nn";
+  const std::string good = slurp(log.string());
+  ASSERT_EQ(fs::file_size(log), fs::file_size(base / "other" / "replay.log"));
+  const std::string expects = ckpt.string() + " expects " + std::to_string(good.size()) + " bytes holding " +
+                              std::to_string(2 * 139) + " transitions";
+  o.stop_after_episodes = -1;
+
+  fs::resize_file(log, good.size() / 2);
+  std::string e = error_of([&] { HrMadrlTrainer(cfg, o).run(); });
+  EXPECT_NE(e.find(log.string() + ": replay log of " + std::to_string(good.size() / 2) + " bytes, too short: " + expects),
+            std::string::npos) << e;
+  EXPECT_EQ(fs::file_size(log), good.size() / 2) << "the refused log is left as it is";
+
+  fs::copy_file(base / "other" / "replay.log", log, fs::copy_options::overwrite_existing);
+  e = error_of([&] { HrMadrlTrainer(cfg, o).run(); });
+  EXPECT_NE(e.find(log.string() + ": does not match " + ckpt.string() + ": FNV-1a 64"), std::string::npos) << e;
+  EXPECT_NE(e.find(expects), std::string::npos) << e;
+
+  nn::TensorFileWriter old("isc3 rl checkpoint hr-madrl");
+  put_values(old, "fingerprint", {double(cfg.seed)});
+  old.write(ckpt.string());
+  e = error_of([&] { HrMadrlTrainer(cfg, o).run(); });
+  EXPECT_NE(e.find(ckpt.string() + ": \"isc3 rl checkpoint hr-madrl\", expected \"isc3 rl checkpoint v2 hr-madrl\""),
+            std::string::npos) << e;
+  EXPECT_NE(e.find("a checkpoint format this version does not resume"), std::string::npos) << e;
+  fs::remove_all(base);
 }
 
 TEST(Trainer, RefusesACheckpointOfAnotherRun) {

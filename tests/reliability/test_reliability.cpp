@@ -240,6 +240,8 @@ TEST(KillDuringTraining, RlTrainerResumesToTheSamePolicies) {
           const std::string name = fs::path(f).filename().string();
           EXPECT_EQ(bytes_of(o.out_dir + "/" + name), bytes_of(f)) << "kill " << i << " " << name;
         }
+        // The replay log too: a tail appended after the last checkpoint before the kill is cut.
+        EXPECT_TRUE(bytes_of(o.out_dir + "/replay.log") == bytes_of(dir + "/straight/replay.log")) << "kill " << i;
       });
   fs::remove_all(dir);
 }

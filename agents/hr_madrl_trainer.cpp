@@ -302,9 +302,11 @@ struct HrMadrlTrainer::Impl {
   TrainResult run() {
     make_dirs(opt.out_dir);
     copy_si_models();
+    const auto t0 = std::chrono::steady_clock::now();
     if (load_checkpoint() && opt.progress)
-      std::fprintf(stderr, "train %s: resumed from %s at episode %lld\n", scheme_name(opt.scheme).c_str(),
-                   run_file.path().c_str(), (long long)episode);
+      std::fprintf(stderr, "train %s: resumed from %s at episode %lld (read in %.2f s)\n", scheme_name(opt.scheme).c_str(),
+                   run_file.path().c_str(), (long long)episode,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     Progress progress("train " + scheme_name(opt.scheme), opt.episodes);
     int64_t done_here = 0;
     while (episode < opt.episodes) {

@@ -29,6 +29,9 @@ TEST(Rng, ReferenceValuesArePlatformIndependent) {
   EXPECT_EQ(splitmix64(x), 0xe220a8397b1dcdafULL);
   // FNV-1a reference: "a" -> 0xaf63dc4c8601ec8c.
   EXPECT_EQ(hash_name("a"), 0xaf63dc4c8601ec8cULL);
+  // Continued over pieces it is the hash of the whole ("foobar" -> 0x85944171f73967e8).
+  EXPECT_EQ(hash_name("bar", hash_name("foo")), 0x85944171f73967e8ULL);
+  EXPECT_EQ(hash_name("foobar"), 0x85944171f73967e8ULL);
 }
 
 TEST(Rng, NamedStreamsAreIndependent) {

@@ -208,13 +208,15 @@ int64_t ReplayBuffer::save_into(nn::TensorFileWriter& out, const std::string& lo
 void ReplayBuffer::load_from(const nn::TensorFileReader& in, const std::string& log_path, const std::string& prefix) {
   double mark[5];
   in.read(prefix + "log", 5, 1, mark);
-  if (int64_t(mark[0]) != capacity_)
-    throw Error(in.origin() + ": replay capacity " + std::to_string(int64_t(mark[0])) + " in the checkpoint, " +
+  if (mark[0] != double(capacity_))
+    throw Error(in.origin() + ": replay capacity " + std::to_string(std::llround(mark[0])) + " in the checkpoint, " +
                 std::to_string(capacity_) + " configured ([agents] replay)");
+  auto in_range = [](double v, double lo, double hi) { return v >= lo && v <= hi; };
+  if (!in_range(mark[1], 0, 9e15) || !in_range(mark[2], double(kLogHeaderBytes), 9e15) ||
+      !in_range(mark[3], 0, 4294967295.0) || !in_range(mark[4], 0, 4294967295.0))
+    throw Error(in.origin() + ": tensor '" + prefix + "log' is out of range");
   const int64_t added = int64_t(mark[1]), length = int64_t(mark[2]);
   const uint64_t hash = (uint64_t(mark[3]) << 32) | uint64_t(mark[4]);
-  if (!(mark[1] >= 0) || !(mark[2] >= double(kLogHeaderBytes)) || mark[2] > 9e15)
-    throw Error(in.origin() + ": tensor '" + prefix + "log' is out of range");
   const std::string needs = in.origin() + " expects " + std::to_string(length) + " bytes holding " +
                             std::to_string(added) + " transitions";
   std::error_code ec;

@@ -1,6 +1,7 @@
 #include "agents/hr_madrl_trainer.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -238,7 +239,7 @@ struct HrMadrlTrainer::Impl {
   Impl(const Config& c, TrainerOptions o)
       : cfg(c),
         opt(std::move(o)),
-        run_file(opt.out_dir + "/checkpoint.isc3nn", "isc3 rl checkpoint " + scheme_name(opt.scheme),
+        run_file(opt.out_dir + "/checkpoint.isc3nn", "isc3 rl checkpoint v2 " + scheme_name(opt.scheme),
                  {{"seed", double(c.seed)}}) {
     if (opt.out_dir.empty()) throw Error("train " + scheme_name(opt.scheme) + ": no output directory");
     if (opt.episodes < 0) opt.episodes = c.agents.episodes;
@@ -249,23 +250,36 @@ struct HrMadrlTrainer::Impl {
     return opt.out_dir + "/" + scheme_name(opt.scheme) + "_" + role + ".isc3nn";
   }
 
-  void save_policies() const {
+  // Returns the bytes written.
+  int64_t save_policies() const {
     const std::string note = "trained by isc3 train " + scheme_name(opt.scheme) + ", seed " + std::to_string(cfg.seed) +
                              ", episodes " + std::to_string(episode);
-    for (const PolicyOut& p : loop->policies()) save_policy(policy_path(p.role), p.kind, *p.net, obs_scale_of(cfg), note);
+    int64_t bytes = 0;
+    for (const PolicyOut& p : loop->policies()) {
+      save_policy(policy_path(p.role), p.kind, *p.net, obs_scale_of(cfg), note);
+      bytes += int64_t(std::filesystem::file_size(policy_path(p.role)));
+    }
+    return bytes;
   }
 
   // Policies and curve first, checkpoint last: the checkpoint never points past files that exist.
   void save_checkpoint() {
-    save_policies();
-    write_file_atomic(opt.out_dir + "/curve.csv", curve_csv(curve));
+    const auto t0 = std::chrono::steady_clock::now();
+    int64_t bytes = save_policies();
+    const std::string csv = curve_csv(curve);
+    write_file_atomic(opt.out_dir + "/curve.csv", csv);
+    bytes += int64_t(csv.size());
     run_file.write([&](nn::TensorFileWriter& out) {
       put_values(out, "episode", {double(episode)});
-      loop->save_into(out);
+      bytes += loop->save_into(out);
       std::vector<double> c(curve.size() * kCurveCols);
       for (size_t i = 0; i < curve.size(); ++i) record_to(curve[i], c.data() + i * kCurveCols);
       if (!curve.empty()) out.add("curve", c.data(), kCurveCols, int(curve.size()));
     });
+    bytes += int64_t(std::filesystem::file_size(run_file.path()));
+    ++result.checkpoints;
+    result.checkpoint_bytes += bytes;
+    result.checkpoint_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 
   bool load_checkpoint() {
@@ -292,9 +306,11 @@ struct HrMadrlTrainer::Impl {
   TrainResult run() {
     make_dirs(opt.out_dir);
     copy_si_models();
+    const auto t0 = std::chrono::steady_clock::now();
     if (load_checkpoint() && opt.progress)
-      std::fprintf(stderr, "train %s: resumed from %s at episode %lld\n", scheme_name(opt.scheme).c_str(),
-                   run_file.path().c_str(), (long long)episode);
+      std::fprintf(stderr, "train %s: resumed from %s at episode %lld (read in %.2f s)\n", scheme_name(opt.scheme).c_str(),
+                   run_file.path().c_str(), (long long)episode,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     Progress progress("train " + scheme_name(opt.scheme), opt.episodes);
     int64_t done_here = 0;
     while (episode < opt.episodes) {
@@ -332,6 +348,7 @@ HrMadrlTrainer::~HrMadrlTrainer() = default;
 TrainResult HrMadrlTrainer::run() { return impl_->run(); }
 
 std::string card_path_of(const TrainerOptions& opt) { return opt.out_dir + "/" + scheme_name(opt.scheme) + ".md"; }
+std::string replay_log_path(const TrainerOptions& opt) { return opt.out_dir + "/replay.log"; }
 
 bool run_finished(const TrainerOptions& opt) { return std::filesystem::is_regular_file(card_path_of(opt)); }
 

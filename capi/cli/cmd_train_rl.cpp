@@ -26,13 +26,15 @@ int train_rl(const Global& g, const TrainRlArgs& a) {
   if (a.episodes) o.episodes = *a.episodes;
   o.checkpoint_every = a.checkpoint_every;
   o.resume = !a.fresh;
-  if (a.fresh) std::filesystem::remove(o.out_dir + "/checkpoint.isc3nn");
+  if (a.fresh) std::filesystem::remove(o.out_dir + "/checkpoint.isc3nn");  // the replay log restarts with the first checkpoint
   HrMadrlTrainer trainer(cfg, o);
   const TrainResult r = trainer.run();
   std::printf("train %s: %zu episodes, %lld slots collected (%.1f s, %.0f slots/s), %lld updates (%.1f s, %.1f updates/s)\n",
               scheme_name(o.scheme).c_str(), r.curve.size(), (long long)r.collected_slots, r.collect_s,
               r.collect_s > 0 ? double(r.collected_slots) / r.collect_s : 0.0, (long long)r.gradient_updates, r.update_s,
               r.update_s > 0 ? double(r.gradient_updates) / r.update_s : 0.0);
+  std::printf("train %s: %lld checkpoints wrote %.1f MB in %.2f s\n", scheme_name(o.scheme).c_str(),
+              (long long)r.checkpoints, double(r.checkpoint_bytes) / 1e6, r.checkpoint_s);
   std::printf("wrote %s/curve.csv%s%s%s%s\n", o.out_dir.c_str(), r.update_policy_path.empty() ? "" : ", ",
               r.update_policy_path.c_str(), r.gain_policy_path.empty() ? "" : ", ", r.gain_policy_path.c_str());
   if (a.eval_episodes <= 0 || !r.finished) return 0;

@@ -227,6 +227,21 @@ EpisodeRecord record_from(const double* v) {
 
 }  // namespace
 
+// The run's fingerprint: the seed and a hash of every config key that shapes training, i.e. all but
+// the episode count (a run may be extended) and the file paths (the same files are named differently
+// from another working directory or a sweep file), as two exact 32-bit halves.
+ResumableRun::Fingerprint fingerprint_of(const Config& c) {
+  Config k = c;
+  k.agents.episodes = 1;
+  k.env.trajectories.clear();
+  k.env.sfe_model.clear();
+  k.env.sfr_model.clear();
+  const uint64_t h = hash_name(k.to_toml(false));
+  return {{"seed", double(c.seed)},
+          {"config keys (hash, high half)", double(h >> 32)},
+          {"config keys (hash, low half)", double(h & 0xffffffffu)}};
+}
+
 struct HrMadrlTrainer::Impl {
   Config cfg;
   TrainerOptions opt;
@@ -240,7 +255,7 @@ struct HrMadrlTrainer::Impl {
       : cfg(c),
         opt(std::move(o)),
         run_file(opt.out_dir + "/checkpoint.isc3nn", "isc3 rl checkpoint v2 " + scheme_name(opt.scheme),
-                 {{"seed", double(c.seed)}}) {
+                 fingerprint_of(c)) {
     if (opt.out_dir.empty()) throw Error("train " + scheme_name(opt.scheme) + ": no output directory");
     if (opt.episodes < 0) opt.episodes = c.agents.episodes;
     loop = opt.scheme == Scheme::Case7 ? make_on_policy_loop(c, opt) : make_off_policy_loop(c, opt);

@@ -418,6 +418,20 @@ TEST(Trainer, RefusesACheckpointOfAnotherRun) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("seed 42"), std::string::npos) << e.what();
   }
+  // Another config key that shapes training is refused; more episodes are not.
+  cfg.seed = 42;
+  Config other = cfg;
+  other.agents.lr = 5e-4;
+  try {
+    HrMadrlTrainer(other, o).run();
+    FAIL() << "resumed a checkpoint of another learning rate";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("config keys (hash"), std::string::npos) << e.what();
+  }
+  Config longer = cfg;
+  longer.agents.episodes = 3;
+  o.episodes = 3;
+  EXPECT_EQ(HrMadrlTrainer(longer, o).run().collected_slots, 140) << "resumed at episode 2 of 3";
   fs::remove_all(base);
 }
 

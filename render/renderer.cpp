@@ -252,6 +252,22 @@ Mat4f perspective(double fov_y_deg, double aspect, double near_m, double far_m) 
   return m.cast<float>();
 }
 
+Mat4f orthographic(double height_m, double aspect, double near_m, double far_m) {
+  Eigen::Matrix4d m = Eigen::Matrix4d::Zero();
+  m(0, 0) = 2 / (height_m * aspect);
+  m(1, 1) = 2 / height_m;
+  m(2, 2) = -2 / (far_m - near_m);
+  m(2, 3) = -(far_m + near_m) / (far_m - near_m);
+  m(3, 3) = 1;
+  return m.cast<float>();
+}
+
+Mat4f view_projection_of(const Camera& c, double aspect) {
+  const Mat4f projection = c.ortho_height_m > 0 ? orthographic(c.ortho_height_m, aspect, c.near_m, c.far_m)
+                                                : perspective(c.fov_y_deg, aspect, c.near_m, c.far_m);
+  return projection * look_at(c.eye_m, c.target_m, c.up);
+}
+
 // A mesh in GL buffers: its triangles in clusters of one colour and one normal direction (mesh.hpp),
 // consecutive in the index buffer; parts are the runs of clusters of one colour.
 struct GpuMesh {
@@ -604,10 +620,9 @@ void Renderer::set_robot(const RobotModel& robot) {
 }
 
 bool Renderer::project(const Camera& camera, const Eigen::Vector3d& point_m, Eigen::Vector3d& pixel) const {
-  const Mat4f view_projection = perspective(camera.fov_y_deg, double(width_) / height_, camera.near_m, camera.far_m) *
-                                look_at(camera.eye_m, camera.target_m, camera.up);
-  const Eigen::Vector4f clip = view_projection * Eigen::Vector4f(float(point_m.x()), float(point_m.y()), float(point_m.z()), 1.0f);
-  if (clip.w() <= 0) return false;
+  const Eigen::Vector4f p(float(point_m.x()), float(point_m.y()), float(point_m.z()), 1.0f);
+  if ((look_at(camera.eye_m, camera.target_m, camera.up) * p).z() >= 0) return false;  // behind the eye
+  const Eigen::Vector4f clip = view_projection_of(camera, double(width_) / height_) * p;
   const Eigen::Vector3f ndc = clip.head<3>() / clip.w();
   pixel = Eigen::Vector3d((ndc.x() + 1) * 0.5 * width_, (1 - ndc.y()) * 0.5 * height_, ndc.z());
   return true;
@@ -622,8 +637,7 @@ void Renderer::draw(const FrameState& state) {
   m.make_current();
   const Camera& cam = state.camera;
   if ((cam.eye_m - cam.target_m).norm() < 1e-9) throw Error("render: camera eye and target coincide");
-  const Mat4f view_projection = perspective(cam.fov_y_deg, double(m.width) / m.height, cam.near_m, cam.far_m) *
-                                look_at(cam.eye_m, cam.target_m, cam.up);
+  const Mat4f view_projection = view_projection_of(cam, double(m.width) / m.height);
 
   glBindFramebuffer(GL_FRAMEBUFFER, m.msaa_fbo);  // 0 without MSAA: the OSMesa buffer
   glViewport(0, 0, m.width, m.height);
@@ -652,6 +666,8 @@ void Renderer::draw(const FrameState& state) {
     const Eigen::Vector3f eye = cam.eye_m.cast<float>();
     const Eigen::Vector3f key = Eigen::Vector3f(0.35f, -0.45f, 1.0f).normalized();
     const Eigen::Vector3f fill = (cam.eye_m - cam.target_m).normalized().cast<float>();
+    // Clusters are culled against the eye; an orthographic view looks along parallel rays, as from afar.
+    const Eigen::Vector3f cull_eye = cam.ortho_height_m > 0 ? Eigen::Vector3f(cam.target_m.cast<float>() + 1e4f * fill) : eye;
     if (o.cull_back_faces) glEnable(GL_CULL_FACE);  // halves triangle setup, which llvmpipe does on this thread
     for (const bool faceted : {true, false}) {
       const MeshProgram& program = faceted ? m.faceted_program : m.smooth_program;
@@ -665,7 +681,7 @@ void Renderer::draw(const FrameState& state) {
         const Mat4f model = state.link_poses[size_t(item.link)].matrix().cast<float>() * item.local;
         // A mirroring transform (negative scale) turns the winding inside out.
         glFrontFace(model.topLeftCorner<3, 3>().determinant() < 0 ? GL_CW : GL_CCW);
-        const Eigen::Vector3f eye_local = (model.inverse() * eye.homogeneous()).head<3>();
+        const Eigen::Vector3f eye_local = (model.inverse() * cull_eye.homogeneous()).head<3>();
         m.draw_mesh(*item.mesh, model, item.rgba, eye_local, o.cull_back_faces);
       }
     }
@@ -698,12 +714,18 @@ void Renderer::draw(const FrameState& state) {
     m.draw_lines(lines, view_projection, 1.5f);
     lines.clear();
   }
+  if (!state.guide_segments_m.empty()) {
+    for (size_t k = 0; k + 1 < state.guide_segments_m.size(); k += 2)
+      push_line(lines, state.guide_segments_m[k], state.guide_segments_m[k + 1], o.guide_rgba);
+    m.draw_lines(lines, view_projection, 1.5f);
+    lines.clear();
+  }
   // Trails and transmitted markers: visible parts first, then the parts hidden behind the arm (the hand
   // sits right above the path it follows) blended at 45 % so the path never disappears.
   glEnable(GL_PROGRAM_POINT_SIZE);
   std::vector<LineVertex> points;
   for (const auto& p : state.sent_markers_m) push_vertex(points, p, o.sent_rgba);
-  for (int pass = 0; pass < 2; ++pass) {
+  for (int pass = 0; pass < (o.blend_hidden_trails ? 2 : 1); ++pass) {
     if (pass == 1) {
       glDepthFunc(GL_GREATER);
       glDepthMask(GL_FALSE);

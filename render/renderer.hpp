@@ -21,6 +21,9 @@ struct Camera {
   Eigen::Vector3d up{0, 0, 1};
   double fov_y_deg = 38.0;                     // vertical field of view
   double near_m = 0.05, far_m = 20.0;
+  // > 0: an orthographic view whose image is this many metres high (fov_y_deg is then unused): a map
+  // of the scene at one scale, e.g. the writing seen from straight above. 0: a perspective view.
+  double ortho_height_m = 0;
   // A view of the whole Panda and the workspace box from the front-right, slightly above.
   static Camera default_view() { return Camera{}; }
 };
@@ -38,6 +41,7 @@ struct FrameState {
   Trail pen_trail;                               // the operator's pen mapped to Panda space (target)
   Trail hand_trail;                              // the hand's path (actual)
   std::vector<Eigen::Vector3d> sent_markers_m;   // pen samples that were transmitted
+  std::vector<Eigen::Vector3d> guide_segments_m; // pairs of points: thin lines (e.g. a noise circle)
   std::vector<std::string> overlay_lines;        // text at the top left (e.g. PSNR, DC, error)
   Camera camera = Camera::default_view();
 };
@@ -50,6 +54,7 @@ struct RenderOptions {
   Eigen::Vector3d workspace_hi_mm{200, 200, 400};
   bool draw_floor = true, draw_grid = true, draw_workspace = true;
   double grid_half_extent_m = 1.0, grid_step_m = 0.1;
+  bool blend_hidden_trails = true;                        // trails behind the arm blended in at 45 %
   bool use_mesh_colours = true;                           // file materials over the URDF rgba
   // Mesh simplification by vertex clustering (cell size, m): 0 (the default) draws meshes as loaded;
   // < 0 uses 1.4 pixels at the default view's distance (3.9 mm at 480 rows, 2.6 mm at 720), at most 5 mm.
@@ -61,6 +66,7 @@ struct RenderOptions {
   std::array<float, 4> predicted_rgba{0.75f, 0.10f, 0.75f, 1.0f};  // segments the receiver predicted
   std::array<float, 4> sent_rgba{0.05f, 0.65f, 0.25f, 1.0f};
   std::array<float, 4> text_rgba{0.08f, 0.08f, 0.10f, 1.0f};
+  std::array<float, 4> guide_rgba{0.35f, 0.35f, 0.40f, 1.0f};
   float trail_width_px = 2.5f, predicted_width_px = 4.0f, marker_px = 4.5f;
   float text_cap_px = 0;                                  // letter height; 0: 14 px per 480 rows (at least 8)
 };

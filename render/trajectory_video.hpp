@@ -25,6 +25,8 @@ struct SlotSeries {
   std::vector<uint8_t> predicted;        // 1: the receiver used its prediction (no packet arrived)
   std::vector<double> psnr_db;           // per slot, or one value for the whole run
   std::vector<double> error_mm;          // e_i = |x̄_i - x̂_b,i|; may be empty
+  std::vector<double> noise_sigma_mm;    // the channel noise's std per axis (mm), per slot or one; may be empty
+  int64_t warmup_slots = 0;              // the first slots are warm-up: S_e counts the slots after them
   size_t size() const { return pen_mm.size(); }
   // Throws isc3::Error naming the first field whose length does not match pen_mm.
   void validate(int num_q) const;
@@ -41,18 +43,52 @@ struct TrajectoryVideoOptions {
   RenderOptions render;             // workspace box, colours, anti-aliasing
   VideoOptions video;               // ffmpeg, preset, quality
   Camera camera = Camera::default_view();
+  // The writing seen from straight above (orthographic, one scale), a height x height square to the right
+  // of the arm view: the pen's and the hand's paths over the last top_trail_s seconds flattened onto the
+  // x-y plane of Panda space, the transmitted samples, a circle of the channel noise's std around the pen,
+  // a grid of top_grid_mm, smaller sent markers, and the labels (scheme, PSNR, time, DC and S_e so far) instead of the arm view's.
+  bool top_view = false;
+  double top_trail_s = 4.0;
+  double top_grid_mm = 10;
   std::function<void(int64_t frame, int64_t frames)> progress;  // called after each frame, may be empty
 };
 
 // The scene at one slot (trails up to and including it).
 FrameState trajectory_frame(const RobotModel& robot, const SlotSeries& series, int64_t slot,
                             const TrajectoryVideoOptions& options);
+
+// The square of Panda space (x and y, mm) a top view shows.
+struct TopViewWindow {
+  Eigen::Vector2d centre_mm{0, 0};
+  double side_mm = 200;
+};
+// Frames the pen's paths of the runs: the x-y bounding box of all their pen samples plus a 12.5 % margin
+// on each side, at least min_side_mm. Throws on an empty list or an empty series.
+TopViewWindow frame_writing(const std::vector<const SlotSeries*>& runs, double min_side_mm = 40);
+// The top view's scene at one slot (a size x size picture): window at the bottom, labels above it.
+FrameState top_view_frame(const SlotSeries& series, int64_t slot, const TopViewWindow& window, int size_px,
+                          const TrajectoryVideoOptions& options);
+
+// One panel of a grid: a run and the scheme shown in its labels (overrides options.scheme when not empty).
+struct PanelRun {
+  const SlotSeries* series = nullptr;
+  std::string scheme;
+};
+// The grid frame's size: columns x rows panels, each width (+ height with top_view) x height pixels.
+Eigen::Vector2i grid_frame_size(size_t panels, int columns, const TrajectoryVideoOptions& options);
 // Number of video frames for a series (at least 1).
 int64_t trajectory_frame_count(const SlotSeries& series, const TrajectoryVideoOptions& options);
-// Renders the whole series to an MP4 (atomic: the file appears only when complete). Returns the frames.
+// Renders panels row by row, `columns` per row, all at the same slot (a run shorter than the longest
+// holds its last slot) and all top views in one window (frame_writing of every run), to an MP4 (atomic:
+// the file appears only when complete). Returns the frames (those of the longest run).
+int64_t render_grid_video(const RobotModel& robot, const std::vector<PanelRun>& panels, int columns,
+                          const std::string& mp4_path, const TrajectoryVideoOptions& options);
+// The grid at one slot as a PNG (atomic).
+void render_grid_png(const RobotModel& robot, const std::vector<PanelRun>& panels, int columns, int64_t slot,
+                     const std::string& png_path, const TrajectoryVideoOptions& options);
+// One run: a grid of one panel.
 int64_t render_trajectory_video(const RobotModel& robot, const SlotSeries& series, const std::string& mp4_path,
                                 const TrajectoryVideoOptions& options);
-// Renders one slot to a PNG (atomic).
 void render_trajectory_png(const RobotModel& robot, const SlotSeries& series, int64_t slot,
                            const std::string& png_path, const TrajectoryVideoOptions& options);
 

@@ -1,15 +1,20 @@
 #!/usr/bin/python3
 """Plot an operator trajectory (CSV t,x,y,z in s and Touch mm): the path in 3-D coloured by pen speed,
-and the speed profile over time. Writes a PNG (matplotlib Agg, no display needed).
+and the speed profile over time. Or, with --runs, simulated runs (`isc3 demo` writes them: runs/NAME_PdB.csv
+with slot,t,pen_x..z,hand_x..z,sent,predicted,e_mm,sigma_mm,warmup in Panda-space mm): the pen's and the
+hand's paths from above, one panel per run (a row per PSNR, a column per scheme), each with the channel
+noise's std as a circle. Writes a PNG (matplotlib Agg, no display needed).
 
 Usage: /usr/bin/python3 scripts/plot_trajectory.py FILE.csv [--out FILE.png] [--start S] [--seconds N]
                                                     [--title TEXT] [--dpi N]
+       /usr/bin/python3 scripts/plot_trajectory.py --runs RUN.csv... --out FILE.png [--dpi N]
 Defaults: the first 20 s of the file, PNG next to the CSV (same name, .png).
 Exit code 0 on success, 1 on a bad or unreadable file (one-line message), 2 on bad usage.
 """
 import argparse
 import math
 import os
+import re
 import sys
 
 import matplotlib
@@ -40,7 +45,96 @@ def speeds(t, p):
     return v
 
 
+RUN_COLUMNS = ["slot", "t", "pen_x", "pen_y", "pen_z", "hand_x", "hand_y", "hand_z", "sent", "predicted", "e_mm",
+               "sigma_mm", "warmup"]
+
+
+def load_run(path):
+    m = re.match(r"(.+)_([0-9.]+)dB\.csv$", os.path.basename(path))
+    if not m:
+        raise ValueError(f"{path}: run files are named SCHEME_PSNRdB.csv")
+    with open(path, "r", encoding="utf-8") as f:
+        header = f.readline().strip().split(",")
+    if header != RUN_COLUMNS:
+        raise ValueError(f"{path}:1: expected the columns {','.join(RUN_COLUMNS)}, got {','.join(header)}")
+    d = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    if d.shape[0] < 3 or not np.all(np.isfinite(d)):
+        raise ValueError(f"{path}: needs at least 3 finite rows")
+    col = {k: d[:, i] for i, k in enumerate(RUN_COLUMNS)}
+    after = col["warmup"] < 0.5
+    return {"scheme": m.group(1), "psnr": float(m.group(2)), "pen": d[:, 2:4], "hand": d[:, 5:7],
+            "sent": col["sent"] > 0.5, "sigma": float(col["sigma_mm"][0]), "t": col["t"],
+            "dc": float(np.mean(col["sent"])), "se": float(np.mean(col["e_mm"][after])) if after.any() else float("nan")}
+
+
+def per_second_extent(r):
+    """Median over 1 s windows (half overlapping) of the larger side of the pen's x-y box."""
+    n = len(r["t"])
+    w = max(2, int(round(1.0 / max(1e-9, r["t"][1] - r["t"][0]))))
+    sides = [float(np.ptp(r["pen"][i:i + w], axis=0).max()) for i in range(0, n - w + 1, max(1, w // 2))]
+    return float(np.median(sides)) if sides else float(np.ptp(r["pen"], axis=0).max())
+
+
+def plot_runs(paths, out, dpi):
+    runs = [load_run(p) for p in paths]
+    schemes = list(dict.fromkeys(r["scheme"] for r in runs))
+    psnrs = sorted(set(r["psnr"] for r in runs))
+    lo, hi = np.min([r["pen"].min(axis=0) for r in runs], axis=0), np.max([r["pen"].max(axis=0) for r in runs], axis=0)
+    # One scale per row (PSNR), large enough for the noise circle: at low PSNR it dwarfs the letters.
+    mid, half_pen = 0.5 * (lo + hi), 0.5 * float((hi - lo).max()) * 1.35 + 5
+    half_of = {p: max(half_pen, 1.15 * max(r["sigma"] for r in runs if r["psnr"] == p)) for p in psnrs}
+    fig, axes = plt.subplots(len(psnrs), len(schemes), figsize=(4.8 * len(schemes), 4.8 * len(psnrs) + 1.3),
+                             squeeze=False)
+    for ax in axes.flat:
+        ax.set_visible(False)
+    for r in runs:
+        ax = axes[psnrs.index(r["psnr"])][schemes.index(r["scheme"])]
+        ax.set_visible(True)
+        half = half_of[r["psnr"]]
+        ax.plot(r["hand"][:, 0], r["hand"][:, 1], "-", lw=0.9, color="tab:orange", label="hand (Panda TCP)")
+        ax.plot(r["pen"][:, 0], r["pen"][:, 1], "-", lw=1.1, color="tab:blue", label="pen (sensed, Panda space)")
+        ax.plot(r["pen"][r["sent"], 0], r["pen"][r["sent"], 1], ".", ms=2.5, color="tab:green", alpha=0.6,
+                label="sent samples")
+        c = plt.Circle((mid[0], mid[1]), r["sigma"], fill=False, ls="--", color="0.3",
+                       label=f"channel noise σ = {r['sigma']:.1f} mm")
+        ax.add_patch(c)
+        ax.set_xlim(mid[0] - half, mid[0] + half)
+        ax.set_ylim(mid[1] - half, mid[1] + half)
+        ax.set_aspect("equal")
+        ax.set_title(f"{r['scheme']} at {r['psnr']:g} dB: DC {r['dc']:.2f}, S_e {r['se']:.1f} mm", fontsize=10)
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left")
+    low = min(runs, key=lambda r: r["psnr"])
+    extent, whole = per_second_extent(low), np.ptp(low["pen"], axis=0)
+    verdict = ("larger than what the pen writes in a second" if low["sigma"] > extent
+               else "smaller than what the pen writes in a second")
+    fig.suptitle(f"The pen's and the hand's paths from above, first {low['t'][-1]:.1f} s of one test trajectory", fontsize=12)
+    fig.text(0.5, 0.01, f"At {low['psnr']:g} dB the channel noise on every received sample (σ = {low['sigma']:.1f} mm per axis) "
+             f"is {verdict}\n({extent:.0f} mm, the median over 1 s windows; the whole path spans {whole[0]:.0f} x "
+             f"{whole[1]:.0f} mm): the hand's path cannot be the pen's there.\nThe dashed circle, of radius σ, is centred "
+             "on the path; each row has its own scale.", ha="center", va="bottom", fontsize=9)
+    fig.tight_layout(rect=(0, 0.07, 1, 0.97))
+    tmp = out + ".tmp.png"
+    fig.savefig(tmp, dpi=dpi)
+    os.replace(tmp, out)
+    print(out)
+    return 0
+
+
 def main():
+    if "--runs" in sys.argv[1:]:
+        ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+        ap.add_argument("--runs", nargs="+", required=True)
+        ap.add_argument("--out", required=True)
+        ap.add_argument("--dpi", type=int, default=110)
+        a = ap.parse_args()
+        try:
+            return plot_runs(a.runs, a.out, a.dpi)
+        except (OSError, ValueError) as e:
+            print(f"plot_trajectory: {e}", file=sys.stderr)
+            return 1
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("csv")
     ap.add_argument("--out", help="PNG to write (default: CSV name with .png)")

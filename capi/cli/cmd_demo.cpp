@@ -3,8 +3,12 @@
 //   2. load the trained models shipped in assets/models (learned schemes without files are listed);
 //   3. evaluate every scheme over a PSNR grid on held-out test trajectories (results.csv, summary);
 //   4. write the report (figures + report.md);
-//   5. render a video of the proposed scheme (or Case 1 when its models are missing) at 20 dB.
+//   5. the operating points: the proposed scheme (when its models load) and Case 1 at 20 and 40 dB on one
+//      test trajectory, as a video of four panels (docs/render.md), a path figure and a note with the
+//      numbers (what the channel noise allows at 20 dB).
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -24,6 +28,76 @@ namespace {
 
 double since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string fmt(const char* f, double a, double b = 0, double c = 0, double d = 0) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf, f, a, b, c, d);
+  return buf;
+}
+
+// The pen's extent: over the whole run (x and y) and the median over 1 s windows of the larger side
+// (about the size of what is written in a second: a letter or two).
+void pen_extent(const SlotSeries& s, double slot_hz, Eigen::Vector2d& whole, double& per_second) {
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
+  for (const auto& p : s.pen_mm) lo = lo.cwiseMin(p.head<2>()), hi = hi.cwiseMax(p.head<2>());
+  whole = hi - lo;
+  std::vector<double> sides;
+  const size_t w = std::max<size_t>(2, size_t(std::lround(slot_hz)));
+  for (size_t i = 0; i + w <= s.size(); i += w / 2) {
+    Eigen::Vector2d l = Eigen::Vector2d::Constant(1e300), h = -l;
+    for (size_t j = i; j < i + w; ++j) l = l.cwiseMin(s.pen_mm[j].head<2>()), h = h.cwiseMax(s.pen_mm[j].head<2>());
+    sides.push_back((h - l).maxCoeff());
+  }
+  std::sort(sides.begin(), sides.end());
+  per_second = sides.empty() ? whole.maxCoeff() : sides[sides.size() / 2];
+}
+
+// operating_points.md: the demo's runs and, from the evaluation, the rows that bound them.
+std::string operating_points_note(const std::vector<SimulatedRun>& runs, const std::vector<std::string>& names,
+                                  const std::vector<double>& points_db, const std::vector<SummaryRow>& summary,
+                                  double slot_hz, size_t trajectories) {
+  const size_t per_db = runs.size() / points_db.size();
+  Eigen::Vector2d whole;
+  double per_second = 0;
+  pen_extent(runs.front().series, slot_hz, whole, per_second);
+  const double sigma20 = runs.front().series.noise_sigma_mm.front();
+  std::string md = "# Operating points of the demo\n\n";
+  md += fmt("One test trajectory, the first %.1f s, one seed; the video `demo.mp4` and the figure `paths.png` show "
+            "these runs.\n\n", double(runs.front().series.size()) / slot_hz);
+  md += "| scheme | PSNR (dB) | channel noise σ per axis (mm) | DC | S_e (mm) | p95 (mm) |\n|---|---|---|---|---|---|\n";
+  for (size_t k = 0; k < runs.size(); ++k)
+    md += "| " + names[k] + fmt(" | %.0f | %.1f | %.3f | %.1f", points_db[k / per_db], runs[k].series.noise_sigma_mm.front(),
+                                runs[k].summary.dc, runs[k].summary.error.mean) +
+          fmt(" | %.1f |\n", runs[k].summary.error.p95);
+  md += fmt("\nThe pen's path spans %.0f x %.0f mm (x by y) in these seconds; what it writes in one second spans "
+            "%.0f mm (median over 1 s windows).", whole.x(), whole.y(), per_second);
+  md += fmt(" At 20 dB every received sample carries noise of σ = %.1f mm per axis, %.0f mm from the pen on average "
+            "(√3 σ in 3-D): ", sigma20, std::sqrt(3.0) * sigma20);
+  md += sigma20 > per_second ? "**the noise is larger than the letters**, so no receiver can draw them from a few samples, and "
+                               "the hand's path is not the pen's at any duty cycle: it wanders around the pen by about S_e.\n"
+                             : "the noise is smaller than the letters.\n";
+  md += "\nFrom the evaluation (`results.csv`, " + std::to_string(trajectories) +
+        " test trajectories): what a scheme gets when every sample arrives without noise (`noise_free`), and every "
+        "sample with noise through the best simple receiver (`kalman`, a constant-velocity Kalman filter):\n\n";
+  md += "| scheme | PSNR (dB) | DC | S_e (mm) |\n|---|---|---|---|\n";
+  for (const char* want : {"noise_free", "kalman", "case1", "hr-madrl"})
+    for (const double db : points_db)
+      for (const SummaryRow& r : summary)
+        if (r.scheme == want && std::abs(r.psnr_db - db) < 1e-9)
+          md += "| " + r.scheme + fmt(" | %.0f | %.3f | %.1f ± %.1f |\n", db, r.dc.mean, r.se_mm.mean, r.se_mm.ci95);
+  const auto se_of = [&](const char* scheme, double db) {
+    for (const SummaryRow& r : summary)
+      if (r.scheme == scheme && std::abs(r.psnr_db - db) < 1e-9) return r.se_mm.mean;
+    return -1.0;
+  };
+  const double kalman20 = se_of("kalman", points_db.front()), free20 = se_of("noise_free", points_db.front());
+  if (kalman20 >= 0 && free20 >= 0)
+    md += fmt("\nSo at %.0f dB a receiver given every sample still leaves the hand %.1f mm from the pen on average, against "
+              "%.1f mm without noise: the error is the channel's, not the robot's.", points_db.front(), kalman20, free20);
+  md += " docs/rl.md (\"What the channel allows\") gives the bound for a receiver that gets only a fraction of the "
+        "samples.\n";
+  return md;
 }
 
 }  // namespace
@@ -69,7 +143,7 @@ int demo(const Global& g, const DemoArgs& a) {
 
   // 2. Models.
   const std::string models = default_models_dir();
-  std::vector<std::string> schemes = a.quick ? std::vector<std::string>{"case1", "case2:s=3", "deadband_hold", "kalman", "hr-madrl"}
+  std::vector<std::string> schemes = a.quick ? std::vector<std::string>{"case1", "case2:s=3", "deadband_hold", "kalman", "noise_free", "hr-madrl"}
                                              : all_scheme_names();
   std::printf("\n[2/5] models from %s:\n", models.c_str());
   std::vector<std::string> runnable;
@@ -123,35 +197,61 @@ int demo(const Global& g, const DemoArgs& a) {
     std::printf("\n[4/5] report failed: %s\n", e.what());
   }
 
-  // 5. Video of the proposed scheme at 20 dB on the first test trajectory.
-  std::string scheme = "hr-madrl";
-  bool have = false;
-  for (const auto& s : runnable) have |= (s == scheme);
-  if (!have) scheme = "case1";
+  // 5. The operating points: the proposed scheme and Case 1 at 20 and 40 dB on the first test trajectory,
+  //    a video of the four runs (arm views and top views of the writing), their path figure and a note.
+  std::vector<std::string> shown = {"case1"};
+  for (const auto& s : runnable)
+    if (s == "hr-madrl") shown.push_back(s);
+  const std::vector<double> points_db = {20, 40};
   Trajectory traj = read_trajectory_csv(er.trajectory_paths.front());
-  const size_t keep = a.quick ? 240 : 1200;  // 2 s or 10 s of motion
+  const size_t keep = a.quick ? 360 : 1200;  // 3 s or 10 s of motion
   if (traj.size() > keep) {
     traj.t_s.resize(keep);
     traj.pos_mm.resize(keep);
   }
-  const SimulatedRun run = simulate_scheme(cfg, scheme, 20.0, traj, cfg.seed, models);
+  std::vector<SimulatedRun> runs;
+  std::vector<std::string> names;
+  make_dirs(out + "/runs");
+  std::vector<std::string> plot_args = {"--runs"};
+  for (const double db : points_db)
+    for (const auto& s : shown) {
+      runs.push_back(simulate_scheme(cfg, s, db, traj, cfg.seed, models));
+      names.push_back(s);
+      char file[96];
+      std::snprintf(file, sizeof file, "%s/runs/%s_%gdB.csv", out.c_str(), s.c_str(), db);
+      write_run_csv(file, runs.back().series, cfg.time.slot_hz);
+      plot_args.push_back(file);
+    }
+  std::vector<PanelRun> panels;
+  for (size_t k = 0; k < runs.size(); ++k) panels.push_back({&runs[k].series, names[k]});
+  std::printf("\n[5/5] operating points on %s, first %.1f s:\n", er.trajectory_paths.front().c_str(),
+              double(runs.front().series.size()) / cfg.time.slot_hz);
+  for (size_t k = 0; k < runs.size(); ++k)
+    std::printf("      %-10s %4.0f dB  noise sigma %5.1f mm  DC %.3f  S_e %6.2f mm\n", names[k].c_str(),
+                points_db[k / shown.size()], runs[k].series.noise_sigma_mm.front(), runs[k].summary.dc,
+                runs[k].summary.error.mean);
+  const std::string note = out + "/operating_points.md";
+  write_file_atomic(note, operating_points_note(runs, names, points_db, summary, cfg.time.slot_hz, er.trajectory_paths.size()));
+  std::printf("      note -> %s\n", note.c_str());
+  try {
+    plot_args.insert(plot_args.end(), {"--out", out + "/paths.png"});
+    const ScriptRun r = run_python_script("plot_trajectory.py", plot_args);
+    if (r.status != 0) throw Error(r.output);
+    std::printf("      path figure -> %s/paths.png\n", out.c_str());
+  } catch (const Error& e) {
+    std::printf("      path figure failed: %s\n", e.what());
+  }
   RenderArgs ra;
   ra.out = out + "/demo.mp4";
-  ra.scheme = scheme;
-  if (a.quick) {
-    ra.width = 320;
-    ra.height = 240;
-    ra.fps = 15;
-  }
-  std::printf("\n[5/5] video of %s at 20 dB (DC %.3f, S_e %.2f mm):\n", scheme.c_str(), run.summary.dc,
-              run.summary.error.mean);
-  render_slots(g, ra, run.series);
+  ra.width = ra.height = a.quick ? 240 : 360;  // per panel: an arm view and a top view, each square
+  ra.fps = a.quick ? 15 : 30;
+  render_panels(g, ra, panels, int(shown.size()));
   RenderArgs still = ra;
   still.out = out + "/demo_last_frame.png";
-  render_slots(g, still, run.series);
+  render_panels(g, still, panels, int(shown.size()));
 
-  std::printf("\nisc3 demo: done in %.1f s. Look at %s/report/report.md, %s/demo.mp4, %s/trajectory.png\n", since(t0),
-              out.c_str(), out.c_str(), out.c_str());
+  std::printf("\nisc3 demo: done in %.1f s. Look at %s/report/report.md, %s/demo.mp4, %s/paths.png, %s/operating_points.md\n",
+              since(t0), out.c_str(), out.c_str(), out.c_str(), out.c_str());
   return 0;
 }
 

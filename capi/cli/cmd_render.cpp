@@ -1,6 +1,8 @@
 // `isc3 render` drawing half: robot loading, options from the configuration, progress, output kind.
 #include "capi/cli/cmd_render.hpp"
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
@@ -29,6 +31,10 @@ void parse_render_size(const std::string& text, RenderArgs& args) {
 }
 
 int render_slots(const Global& g, const RenderArgs& args, const SlotSeries& slots) {
+  return render_panels(g, args, {PanelRun{&slots, ""}}, 1);
+}
+
+int render_panels(const Global& g, const RenderArgs& args, const std::vector<PanelRun>& panels, int columns) {
   const bool video = ends_with(args.out, ".mp4");
   if (!video && !ends_with(args.out, ".png")) throw Error("--out: expected a .mp4 or .png file name, got '" + args.out + "'");
   if (video && (args.width % 2 || args.height % 2))
@@ -50,20 +56,29 @@ int render_slots(const Global& g, const RenderArgs& args, const SlotSeries& slot
   o.render.workspace_lo_mm = Eigen::Vector3d(cfg.spaces.panda_lo_mm[0], cfg.spaces.panda_lo_mm[1], cfg.spaces.panda_lo_mm[2]);
   o.render.workspace_hi_mm = Eigen::Vector3d(cfg.spaces.panda_hi_mm[0], cfg.spaces.panda_hi_mm[1], cfg.spaces.panda_hi_mm[2]);
   o.render.msaa_samples = args.anti_alias ? 4 : 0;
+  o.top_view = args.top_view;
+  o.top_trail_s = args.top_trail_s;
+  const Eigen::Vector2i size = grid_frame_size(panels.size(), columns, o);
+  int64_t last = 0;
+  for (const PanelRun& p : panels) last = std::max<int64_t>(last, int64_t(p.series->size()) - 1);
 
   const std::filesystem::path parent = std::filesystem::path(args.out).parent_path();
   if (!parent.empty()) make_dirs(parent.string());
   if (!video) {
-    render_trajectory_png(robot, slots, int64_t(slots.size()) - 1, args.out, o);
-    std::printf("wrote %s: slot %zu, %dx%d\n", args.out.c_str(), slots.size() - 1, args.width, args.height);
+    render_grid_png(robot, panels, columns, last, args.out, o);
+    std::printf("wrote %s: slot %lld, %dx%d\n", args.out.c_str(), static_cast<long long>(last), size.x(), size.y());
     return 0;
   }
-  Progress progress("render", trajectory_frame_count(slots, o), "frames");
+  SlotSeries longest;
+  longest.pen_mm.resize(size_t(last + 1));
+  Progress progress("render", trajectory_frame_count(longest, o), "frames");
   o.progress = [&](int64_t frame, int64_t) { progress.update(frame); };
-  const int64_t frames = render_trajectory_video(robot, slots, args.out, o);
+  const auto t0 = std::chrono::steady_clock::now();
+  const int64_t frames = render_grid_video(robot, panels, columns, args.out, o);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   progress.finish();
-  std::printf("wrote %s: %lld frames, %dx%d at %g fps\n", args.out.c_str(), static_cast<long long>(frames), args.width,
-              args.height, args.fps);
+  std::printf("wrote %s: %lld frames, %dx%d at %g fps (%.1f s, %.1f ms per frame)\n", args.out.c_str(),
+              static_cast<long long>(frames), size.x(), size.y(), args.fps, seconds, 1e3 * seconds / double(frames));
   return 0;
 }
 

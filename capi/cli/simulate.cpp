@@ -6,6 +6,7 @@
 #include "agents/schemes.hpp"
 #include "capi/cli/cmd_render.hpp"
 #include "core/error.hpp"
+#include "core/fsutil.hpp"
 
 namespace isc3::cli {
 
@@ -31,10 +32,27 @@ SimulatedRun simulate_scheme(const Config& cfg_in, const std::string& scheme, do
     s.sent.push_back(static_cast<uint8_t>(info.a));
     s.predicted.push_back(static_cast<uint8_t>(!info.delivered));
     s.error_mm.push_back(info.e_mm);
+    s.noise_sigma_mm.push_back(std::sqrt(info.sigma2_mm2));
+    s.warmup_slots += info.warmup;
     if (info.fault) throw Error("simulate: the physics faulted at slot " + std::to_string(info.slot));
   }
   run.summary = env.summary();
   return run;
+}
+
+void write_run_csv(const std::string& path, const SlotSeries& s, double slot_hz) {
+  s.validate(s.q.empty() ? 0 : int(s.q.front().size()));
+  std::string text = "slot,t,pen_x,pen_y,pen_z,hand_x,hand_y,hand_z,sent,predicted,e_mm,sigma_mm,warmup\n";
+  char line[320];
+  for (size_t i = 0; i < s.size(); ++i) {
+    const double sigma = s.noise_sigma_mm.empty() ? 0 : s.noise_sigma_mm[s.noise_sigma_mm.size() == 1 ? 0 : i];
+    std::snprintf(line, sizeof line, "%zu,%.6f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%.4f,%.4f,%d\n", i, double(i) / slot_hz,
+                  s.pen_mm[i].x(), s.pen_mm[i].y(), s.pen_mm[i].z(), s.hand_mm[i].x(), s.hand_mm[i].y(), s.hand_mm[i].z(),
+                  s.sent.empty() ? 0 : int(s.sent[i]), s.predicted.empty() ? 0 : int(s.predicted[i]),
+                  s.error_mm.empty() ? 0.0 : s.error_mm[i], sigma, int(int64_t(i) < s.warmup_slots));
+    text += line;
+  }
+  write_file_atomic(path, text);
 }
 
 int render_command(const Global& g, const RenderCommandArgs& a) {

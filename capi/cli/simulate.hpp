@@ -24,6 +24,10 @@ struct SimulatedRun {
 SimulatedRun simulate_scheme(const Config& cfg, const std::string& scheme, double psnr_db, const Trajectory& traj,
                              uint64_t seed, const std::string& models_dir = "");
 
+// One run's slots as CSV (slot, t in s, pen and hand in Panda-space mm, sent, predicted, e_mm, the
+// channel noise's std per axis sigma_mm, warmup), for plot_trajectory.py --runs. Atomic.
+void write_run_csv(const std::string& path, const SlotSeries& series, double slot_hz);
+
 // `isc3 render --trajectory FILE --scheme NAME --psnr DB --out video.mp4 [--size WxH] [--fps N]`.
 struct RenderCommandArgs {
   std::string trajectory;   // CSV (t,x,y,z in s and Touch mm)

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -212,6 +213,114 @@ TEST(PandaRender, TrajectoryVideoHasOneFramePerFrameInterval) {
   EXPECT_EQ(last_progress, 24);
   ASSERT_TRUE(fs::exists(path));
   EXPECT_GT(fs::file_size(path), 1000u);
+}
+
+TEST(PandaRender, TopViewFramesTheWritingAtOneScale) {
+  if (!fs::exists(kUrdf)) GTEST_SKIP() << "no Panda URDF";
+  const RobotModel robot = RobotModel::load_urdf(kUrdf);
+  SlotSeries series = circle_series(robot, 240);
+  series.noise_sigma_mm = {12.0};
+  series.warmup_slots = 100;
+  for (size_t i = 0; i < series.size(); ++i) series.error_mm[i] = i < 100 ? 50.0 : 10.0;
+  const TopViewWindow w = frame_writing({&series});
+  double lo_x = 1e9, hi_x = -1e9, lo_y = 1e9, hi_y = -1e9;
+  for (const auto& p : series.pen_mm)
+    lo_x = std::min(lo_x, p.x()), hi_x = std::max(hi_x, p.x()), lo_y = std::min(lo_y, p.y()), hi_y = std::max(hi_y, p.y());
+  EXPECT_NEAR(w.centre_mm.x(), 0.5 * (lo_x + hi_x), 1e-9);
+  EXPECT_NEAR(w.centre_mm.y(), 0.5 * (lo_y + hi_y), 1e-9);
+  EXPECT_NEAR(w.side_mm, std::max(40.0, 1.25 * std::max(hi_x - lo_x, hi_y - lo_y)), 1e-9);
+
+  TrajectoryVideoOptions o;
+  o.top_view = true;
+  o.scheme = "test";
+  const int size = 360;
+  const FrameState s = top_view_frame(series, 200, w, size, o);
+  ASSERT_EQ(s.pen_trail.points_m.size(), 201u);  // 4 s of trail: all 201 slots so far
+  EXPECT_GT(s.camera.ortho_height_m, w.side_mm * 1e-3);
+  ASSERT_EQ(s.guide_segments_m.size(), 144u);  // the noise circle: 72 segments of radius 12 mm
+  const Eigen::Vector3d pen = s.pen_trail.points_m.back();
+  for (const auto& g : s.guide_segments_m) EXPECT_NEAR((g - pen).head<2>().norm(), 0.012, 1e-12);
+  ASSERT_EQ(s.overlay_lines.size(), 3u);
+  EXPECT_EQ(s.overlay_lines[0], "test   30 dB   t 1.7 s");
+  EXPECT_EQ(s.overlay_lines[1], "DC 0.17   S_e 10.0 mm");  // warm-up slots not counted
+  EXPECT_EQ(s.overlay_lines[2], "sigma 12 mm: circle, grid 10 mm");
+  EXPECT_NE(top_view_frame(series, 50, w, size, o).overlay_lines[1].find("S_e (warm-up)"), std::string::npos);
+
+  // Every pen point lands in the window's square (below the label band) at one scale, the same
+  // in x and y; the window's corners land on the picture's bottom corners.
+  Renderer probe(size, size);
+  const double px_per_mm = size / (s.camera.ortho_height_m * 1e3);
+  Eigen::Vector3d a, b;
+  ASSERT_TRUE(probe.project(s.camera, s.pen_trail.points_m[0], a));
+  for (const auto& p : s.pen_trail.points_m) {
+    ASSERT_TRUE(probe.project(s.camera, p, b));
+    EXPECT_GT(b.y(), size - w.side_mm * px_per_mm - 0.5);
+    EXPECT_NEAR(b.x() - a.x(), (p.x() - s.pen_trail.points_m[0].x()) * 1e3 * px_per_mm, 1e-2);
+    EXPECT_NEAR(a.y() - b.y(), (p.y() - s.pen_trail.points_m[0].y()) * 1e3 * px_per_mm, 1e-2);
+  }
+  const Eigen::Vector3d corner = o.workspace_origin_m + 1e-3 * Eigen::Vector3d(w.centre_mm.x() - w.side_mm / 2, w.centre_mm.y() - w.side_mm / 2, 0);
+  ASSERT_TRUE(probe.project(s.camera, corner, b));
+  EXPECT_NEAR(b.x(), 0.5 * size - 0.5 * w.side_mm * px_per_mm, 1e-2);
+  EXPECT_NEAR(b.y(), size, 1e-2);
+}
+
+TEST(PandaRender, GridOfPanelsIsDeterministicAndShowsEachRun) {
+  if (!fs::exists(kUrdf)) GTEST_SKIP() << "no Panda URDF";
+  const RobotModel robot = RobotModel::load_urdf(kUrdf);
+  std::vector<SlotSeries> runs(4, circle_series(robot, 180));
+  for (int k = 0; k < 4; ++k) {
+    runs[size_t(k)].noise_sigma_mm = {k < 2 ? 69.3 : 6.9};
+    for (auto& p : runs[size_t(k)].hand_mm) p.y() += 5.0 * k;  // each hand somewhere else
+  }
+  std::vector<PanelRun> panels;
+  for (int k = 0; k < 4; ++k) panels.push_back({&runs[size_t(k)], k % 2 ? "hr-madrl" : "case1"});
+  TrajectoryVideoOptions o;
+  o.width = o.height = 160;
+  o.top_view = true;
+  const Eigen::Vector2i size = grid_frame_size(panels.size(), 2, o);
+  EXPECT_EQ(size, Eigen::Vector2i(640, 320));
+  const std::string a = out_dir() + "/grid_a.png", b = out_dir() + "/grid_b.png";
+  render_grid_png(robot, panels, 2, 179, a, o);
+  render_grid_png(robot, panels, 2, 179, b, o);  // other renderers, same state: the same bytes
+  const RgbImage ia = read_png_rgb(a), ib = read_png_rgb(b);
+  ASSERT_EQ(ia.width, 640);
+  ASSERT_EQ(ia.height, 320);
+  EXPECT_EQ(ia.rgb, ib.rgb);
+  // Each panel's top view shows its own pen trail where the top view projects it.
+  const TopViewWindow w = frame_writing({&runs[0], &runs[1], &runs[2], &runs[3]});
+  Renderer probe(o.height, o.height);
+  for (int k = 0; k < 4; ++k) {
+    const FrameState s = top_view_frame(runs[size_t(k)], 179, w, o.height, o);
+    const int x0 = (k % 2) * 320 + 160, y0 = (k / 2) * 160;
+    int hits = 0, checked = 0;
+    for (size_t i = 0; i < s.pen_trail.points_m.size(); i += 15) {
+      Eigen::Vector3d px;
+      ASSERT_TRUE(probe.project(s.camera, s.pen_trail.points_m[i], px));
+      ++checked;
+      bool hit = false;
+      for (int dy = -2; dy <= 2 && !hit; ++dy)
+        for (int dx = -2; dx <= 2 && !hit; ++dx) {
+          const uint8_t* p = ia.pixel(x0 + int(px.x()) + dx, y0 + int(px.y()) + dy);
+          hit = (p[2] > 150 && p[0] < 90 && p[1] < 140) || (p[1] > 120 && p[0] < 60 && p[2] < 110);  // pen or sent
+        }
+      hits += hit;
+    }
+    EXPECT_GE(hits, checked - 1) << "panel " << k << ": " << hits << " of " << checked;
+  }
+  // A changed run changes its panel only (the hand: the window frames the pens).
+  runs[3].hand_mm.back().y() += 30;
+  render_grid_png(robot, panels, 2, 179, b, o);
+  const RgbImage ic = read_png_rgb(b);
+  size_t changed_outside = 0, changed_inside = 0;
+  for (int y = 0; y < 320; ++y)
+    for (int x = 0; x < 640; ++x) {
+      const bool differs = std::memcmp(ia.pixel(x, y), ic.pixel(x, y), 3) != 0;
+      (x >= 321 && y >= 161 ? changed_inside : changed_outside) += differs;
+    }
+  EXPECT_GT(changed_inside, 20u);
+  EXPECT_EQ(changed_outside, 0u);
+  EXPECT_THROW(grid_frame_size(0, 2, o), Error);
+  EXPECT_THROW(render_grid_png(robot, panels, 0, 10, b, o), Error);
 }
 
 TEST(PandaRender, InconsistentSeriesIsRejectedWithTheField) {

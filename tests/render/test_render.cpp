@@ -152,6 +152,38 @@ TEST(Render, ProjectionMatchesCameraGeometry) {
   EXPECT_NEAR(kHeight / 2.0 - px_y.y(), 0.5 / 1.4559 * kHeight, 1.5);
 }
 
+TEST(Render, OrthographicViewHasOneScale) {
+  Renderer r(kWidth, kHeight);
+  Camera cam = top_view();
+  cam.eye_m = {0, 0, 2.0};  // straight down
+  cam.ortho_height_m = 0.6;  // 240 px: 400 px per metre at any depth
+  Eigen::Vector3d c, px;
+  ASSERT_TRUE(r.project(cam, cam.target_m, c));
+  EXPECT_NEAR(c.x(), kWidth / 2.0, 0.5);
+  EXPECT_NEAR(c.y(), kHeight / 2.0, 0.5);
+  for (const double z : {0.0, 0.5, 1.5}) {
+    ASSERT_TRUE(r.project(cam, {0.15, 0.1, z}, px));
+    EXPECT_NEAR(px.x() - c.x(), 0.15 * 400, 0.5) << z;
+    EXPECT_NEAR(c.y() - px.y(), 0.1 * 400, 0.5) << z;
+  }
+  EXPECT_FALSE(r.project(cam, cam.eye_m + Eigen::Vector3d(0, 0, 0.5), px));
+  // A red box seen from above covers its footprint: 0.1 m = 40 px wide wherever it stands.
+  const RobotModel robot = make_bar_robot();
+  r.set_robot(robot);
+  FrameState s;
+  s.camera = cam;
+  s.link_poses = robot.link_poses(Eigen::VectorXd::Zero(1));
+  r.draw(s);
+  std::vector<uint8_t> rgb(kWidth * kHeight * 3);
+  r.read_rgb(rgb.data());
+  ASSERT_TRUE(r.project(cam, {0.2, 0, 0.1}, px));  // the bar's middle
+  const uint8_t* p = &rgb[(size_t(px.y()) * kWidth + size_t(px.x())) * 3];
+  EXPECT_GT(p[0], 2 * p[1]);
+  ASSERT_TRUE(r.project(cam, {0.2, 0.06, 0.1}, px));  // 0.03 m beyond the bar's side: not red
+  p = &rgb[(size_t(px.y()) * kWidth + size_t(px.x())) * 3];
+  EXPECT_FALSE(p[0] > 2 * p[1] && p[0] > 100);
+}
+
 TEST(Render, ArmIsWhereTheModelSays) {
   Renderer r(kWidth, kHeight);
   r.set_robot(make_bar_robot());

@@ -77,8 +77,8 @@ std::string operating_points_note(const std::vector<SimulatedRun>& runs, const s
   md += sigma20 > per_second ? "**the noise is larger than the letters**, so no receiver can draw them from a few samples, and "
                                "the hand's path is not the pen's at any duty cycle: it wanders around the pen by about S_e.\n"
                              : "the noise is smaller than the letters.\n";
-  md += "\nFrom the evaluation (`results.csv`, " + std::to_string(trajectories) +
-        " test trajectories): what a scheme gets when every sample arrives without noise (`noise_free`), and every "
+  md += "\nFrom the evaluation (`results.csv`, test trajectories: " + std::to_string(trajectories) +
+        "): what a scheme gets when every sample arrives without noise (`noise_free`), and every "
         "sample with noise through the best simple receiver (`kalman`, a constant-velocity Kalman filter):\n\n";
   md += "| scheme | PSNR (dB) | DC | S_e (mm) |\n|---|---|---|---|\n";
   for (const char* want : {"noise_free", "kalman", "case1", "hr-madrl"})

@@ -40,6 +40,8 @@ std::string scheme_name(Scheme s) {
   return "?";
 }
 
+constexpr int kCurveFields = 13;  // the columns of curve_csv
+
 std::string curve_csv(const std::vector<EpisodeRecord>& rows) {
   std::ostringstream o;
   o << "episode,psnr_db,return_r,mean_v_mm2,dc,se_mm,eps,noise_var,loss_update,loss_gain,slots,updates,wall_s\n";
@@ -51,6 +53,33 @@ std::string curve_csv(const std::vector<EpisodeRecord>& rows) {
     o << line;
   }
   return o.str();
+}
+
+std::vector<EpisodeRecord> read_curve_csv(const std::string& path) {
+  std::istringstream in(read_file(path, size_t(1) << 30));
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("episode,psnr_db,return_r", 0) != 0)
+    throw Error(path + ":1: not a training curve (expected the header of curve_csv)");
+  std::vector<EpisodeRecord> rows;
+  for (int lineno = 2; std::getline(in, line); ++lineno) {
+    if (line.empty()) continue;
+    double v[kCurveFields];
+    std::istringstream ls(line);
+    std::string f;
+    int n = 0;
+    for (; n < kCurveFields && std::getline(ls, f, ','); ++n) {
+      char* end = nullptr;
+      v[n] = std::strtod(f.c_str(), &end);
+      if (f.empty() || *end) throw Error(path + ":" + std::to_string(lineno) + ": field " + std::to_string(n + 1) + " \"" + f + "\" is not a number");
+    }
+    if (n != kCurveFields) throw Error(path + ":" + std::to_string(lineno) + ": " + std::to_string(n) + " fields, expected " + std::to_string(kCurveFields));
+    EpisodeRecord r;
+    r.episode = int64_t(v[0]); r.psnr_db = v[1]; r.return_r = v[2]; r.mean_v = v[3]; r.dc = v[4]; r.se_mm = v[5];
+    r.eps = v[6]; r.noise_var = v[7]; r.loss_update = v[8]; r.loss_gain = v[9]; r.slots = int64_t(v[10]);
+    r.updates = int64_t(v[11]); r.wall_s = v[12];
+    rows.push_back(r);
+  }
+  return rows;
 }
 
 std::unique_ptr<TeleopEnv> make_rl_env(const Config& cfg) { return EnvBuilder::for_training(cfg).make(); }
@@ -184,7 +213,7 @@ std::string rl_model_card(const Config& cfg, const TrainerOptions& opt, const st
     for (const auto& c : changed) o << "  - `" << c << "`\n";
   }
   o << "- Wall time: " << std::lround(wall) << " s of episodes and updates on " << std::thread::hardware_concurrency()
-    << " hardware threads, finished " << when << "\n";
+    << " hardware threads; card written " << when << "\n";
   o << "- Files:";
   if (opt.scheme != Scheme::Case3) o << " " << name << "_update.isc3nn";
   if (opt.scheme != Scheme::Case5) o << " " << name << "_gain.isc3nn";

@@ -71,6 +71,8 @@ struct EpisodeRecord {
   double wall_s = 0;        // wall time of the episode with its updates (not part of the result)
 };
 std::string curve_csv(const std::vector<EpisodeRecord>& rows);
+// A curve.csv back (numbers as printed); throws isc3::Error naming the file and line.
+std::vector<EpisodeRecord> read_curve_csv(const std::string& path);
 
 struct TrainResult {
   std::vector<EpisodeRecord> curve;

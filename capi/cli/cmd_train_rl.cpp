@@ -1,11 +1,12 @@
 // `isc3 train hr-madrl|case3|case5|case6|case7`: paper Algorithm 3 (agents/hr_madrl_trainer.hpp), then
 // the evaluation harness (agents/evaluation.hpp) on the trained scheme, from the run's output directory
-// as models directory, and Case 1 on held-out trajectories.
+// as models directory, and Case 1 on held-out trajectories. `isc3 curve`: a curve.csv per PSNR band.
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <string>
 
+#include "agents/curve_bands.hpp"
 #include "agents/evaluation.hpp"
 #include "agents/hr_madrl_trainer.hpp"
 #include "capi/cli/commands.hpp"
@@ -64,6 +65,15 @@ int train_rl(const Global& g, const TrainRlArgs& a) {
   write_summary_csv(o.out_dir + "/eval.summary.csv", summary);
   write_file_atomic(card_path_of(o), rl_model_card(cfg, o, r.curve, summary_table(summary)));
   std::printf("wrote %s/eval.csv, %s/eval.summary.csv, %s\n", o.out_dir.c_str(), o.out_dir.c_str(), card_path_of(o).c_str());
+  return 0;
+}
+
+int curve_bands(const std::vector<std::string>& curve_files) {
+  for (const std::string& f : curve_files) {
+    if (curve_files.size() > 1) std::printf("%s\n\n", f.c_str());
+    std::fputs(band_progress_table(band_progress(read_curve_csv(f))).c_str(), stdout);
+    if (curve_files.size() > 1) std::printf("\n");
+  }
   return 0;
 }
 

@@ -110,5 +110,6 @@ struct TrainBaselineArgs {
 };
 int train_baseline(const Global& g, const TrainBaselineArgs& a);
 int baselines_list();
+int curve_bands(const std::vector<std::string>& curve_files);  // `isc3 curve`: agents/curve_bands.hpp
 
 }  // namespace isc3::cli

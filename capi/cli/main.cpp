@@ -137,6 +137,9 @@ int main(int argc, char** argv) {
     train_baseline_cmds.push_back(t);
   }
   auto* baselines = app.add_subcommand("baselines", "list the schemes that eval knows");
+  auto* curve = app.add_subcommand("curve", "training curves (curve.csv) per PSNR band: the first and last 20 % of the episodes");
+  std::vector<std::string> curve_files;
+  curve->add_option("files", curve_files, "curve.csv files of isc3 train")->required()->check(CLI::ExistingFile);
 
   // render: simulate a scheme on a trajectory and draw it
   auto* render = app.add_subcommand("render", "simulate a scheme on a trajectory and render it (MP4 video or PNG)");
@@ -188,6 +191,7 @@ int main(int argc, char** argv) {
     for (auto* t : train_baseline_cmds)
       if (t->parsed()) return cli::train_baseline(g, tb);
     if (baselines->parsed()) return cli::baselines_list();
+    if (curve->parsed()) return cli::curve_bands(curve_files);
   } catch (const Error& e) {
     std::fprintf(stderr, "isc3: %s\n", e.what());
     return 1;

@@ -4,11 +4,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 #include "agents/curve_bands.hpp"
 #include "agents/hr_madrl_trainer.hpp"
 #include "agents/rl_loop.hpp"
 #include "core/error.hpp"
+#include "core/fsutil.hpp"
 
 using namespace isc3;
 
@@ -116,4 +118,17 @@ TEST(CurveBands, MeansOfTheFirstAndLastShareByBand) {
   const std::string table = band_progress_table(band_progress(curve, 0.2));
   EXPECT_NE(table.find("| 40-50 dB | 1 / 1 | -9 → -20 | -122.2 % (worse) |"), std::string::npos) << table;
   EXPECT_THROW(band_progress(curve, 0.0), Error);
+  // A curve.csv reads back as written (`isc3 curve` reads it), and a damaged one names the line.
+  const std::string dir = (std::filesystem::temp_directory_path() / "isc3_test_curve_bands").string();
+  std::filesystem::create_directories(dir);
+  write_file_atomic(dir + "/curve.csv", curve_csv(curve));
+  EXPECT_EQ(curve_csv(read_curve_csv(dir + "/curve.csv")), curve_csv(curve));
+  write_file_atomic(dir + "/bad.csv", curve_csv(curve) + "10,15,x,0,0,0,0,0,0,0,0,0,0\n");
+  try {
+    read_curve_csv(dir + "/bad.csv");
+    FAIL() << "a damaged curve was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.csv:12: field 3"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
 }

@@ -9,6 +9,7 @@
 #include <memory>
 #include <mutex>
 #include <sstream>
+#include <tuple>
 
 #include "agents/schemes.hpp"
 #include "core/error.hpp"
@@ -74,6 +75,24 @@ void write_trace(const std::string& path, const std::vector<SlotInfo>& slots) {
   write_file_atomic(path, o.str());
 }
 
+// The DC of a Tx whose decisions depend on the slot alone (always, every S), over an episode of n
+// slots with its warm-up: known before the episode. nullopt for any other Tx.
+std::optional<double> schedule_dc(const TeleopEnv& env, int64_t n) {
+  const UpdatePolicy* p = env.update_policy();
+  if (!p || !(dynamic_cast<const AlwaysSend*>(p) || dynamic_cast<const EverySSend*>(p))) return std::nullopt;
+  const int64_t max_steps = env.config().episode.max_steps;
+  if (max_steps > 0) n = std::min(n, max_steps);
+  const std::unique_ptr<UpdatePolicy> q = p->clone();
+  int64_t sent = 0;
+  TxView tx;
+  for (int64_t i = 0; i < n; ++i) {
+    tx.slot = long(i);
+    tx.warmup = i < env.config().episode.warmup_slots;
+    sent += tx.warmup ? 1 : q->act(UpdateObs::Zero(), tx);
+  }
+  return n > 0 ? double(sent) / double(n) : 0.0;
+}
+
 std::string safe_name(std::string s) {
   for (char& c : s)
     if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') c = '_';
@@ -104,7 +123,15 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
     if (!per->empty() && per->size() != req.schemes.size())
       throw Error("eval: " + std::to_string(per->size()) + " per-scheme models dirs or labels for " +
                   std::to_string(req.schemes.size()) + " schemes");
-  req.cfg.validate();
+  Config cfg = req.cfg;
+  if (!req.power.empty()) {
+    if (req.power != "per_packet" && req.power != "average")
+      throw Error("eval: power = \"" + req.power + "\" is not one of: per_packet, average");
+    cfg.channel.power_model = req.power;
+  }
+  cfg.validate();
+  if (req.commit != "previous" && req.commit != "fixed")
+    throw Error("eval: commit = \"" + req.commit + "\" is not one of: previous, fixed");
 
   EvalResult res;
   // Build every scheme once; each episode's env shares its loaded modules.
@@ -115,7 +142,7 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
     auto given = [&](const std::vector<std::string>& v) { return v.empty() || v[i].empty() ? std::string() : v[i]; };
     const std::string dir = given(req.scheme_models_dirs), label = given(req.scheme_labels);
     try {
-      builds.push_back(std::make_shared<const EnvBuilder>(EnvBuilder::for_scheme(name, req.cfg, dir.empty() ? req.models_dir : dir)));
+      builds.push_back(std::make_shared<const EnvBuilder>(EnvBuilder::for_scheme(name, cfg, dir.empty() ? req.models_dir : dir)));
       labels.push_back(label.empty() ? builds.back()->name() : label);
       res.schemes_run.push_back(label.empty() ? name : label);
     } catch (const SchemeUnavailable& e) {
@@ -126,10 +153,10 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
   std::vector<Trajectory> trajs;
   std::vector<std::string> names;
   for (const auto& p : req.trajectory_paths) {
-    trajs.push_back(read_trajectory_at_rate(p, req.cfg.time.slot_hz));
+    trajs.push_back(read_trajectory_at_rate(p, cfg.time.slot_hz));
     names.push_back(stem_of(p));
   }
-  const int64_t slots = req.slots < 0 ? req.cfg.episode.length_slots : req.slots;
+  const int64_t slots = req.slots < 0 ? cfg.episode.length_slots : req.slots;
   if (!req.trace_dir.empty()) make_dirs(req.trace_dir);
 
   const std::vector<EvalTask> all = make_tasks(req, builds.size());
@@ -139,56 +166,117 @@ EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress, 
   std::vector<std::string> errors(mine.size());
   std::atomic<int64_t> done{0};
   std::mutex progress_mutex;
+  const bool energy = cfg.channel.power_model == "average";
+  const bool chained = energy && req.commit == "previous";
 
-  // One task; errors are kept per task (the pool's items must not throw).
-  auto run_task = [&](size_t k) {
-    const EvalTask& t = all[mine[k]];
+  // One episode of a scheme: seed index k (-1: the chain's preliminary episode), committed to d in the
+  // energy view (nullopt: the schedule's DC for a fixed schedule, else channel.committed_dc).
+  auto run_episode = [&](const EvalTask& t, int64_t k, std::optional<double> d) {
     const EnvBuilder& b = *builds[t.scheme];
     const std::string& label = labels[t.scheme];
-    EvalRow& row = rows[k];
-    try {
-      const uint64_t seed = req.cfg.seed + t.seed;
-      const uint64_t env_seed = episode_seed(seed, names[t.trajectory]);
-      const double psnr = req.psnr_db[t.psnr];
-      const std::unique_ptr<TeleopEnv> envp = b.make();
-      TeleopEnv& env = *envp;
-      env.reset(env_seed, b.episode_psnr_db(psnr), segment_of(trajs[t.trajectory], slots, env_seed));
-      const bool trace = !req.trace_dir.empty() && t.seed == 0 && t.trajectory == 0 && std::abs(psnr - req.trace_psnr_db) < 1e-9;
-      std::vector<SlotInfo> trace_slots;
-      SlotInfo info;
-      do {
-        info = env.step_auto();
-        if (trace) trace_slots.push_back(info);
-      } while (!info.terminated && !info.truncated);
-      const EpisodeSummary s = env.summary();
-      row.scheme = label;
-      row.psnr_db = psnr;
-      row.seed = seed;
-      row.trajectory = names[t.trajectory];
-      row.slots = s.slots;
-      row.dc = s.dc;
-      row.dc_after_warmup = s.dc_after_warmup;
-      row.se_mm = s.error.mean;
-      row.p95_mm = s.error.p95;
-      row.max_mm = s.error.max;
-      row.fault = info.fault;
-      row.return_update = s.return_update;
-      if (trace)
-        write_trace(req.trace_dir + "/" + safe_name(label) + "_" + psnr_text(psnr) + "dB.csv", trace_slots);
-    } catch (const std::exception& e) {
-      errors[k] = label + " at " + psnr_text(req.psnr_db[t.psnr]) + " dB on " + names[t.trajectory] + ": " + e.what();
+    const uint64_t seed = cfg.seed + uint64_t(k);
+    uint64_t preliminary = episode_seed(cfg.seed, names[t.trajectory]) ^ hash_name("preliminary");
+    const uint64_t env_seed = k < 0 ? splitmix64(preliminary) : episode_seed(seed, names[t.trajectory]);
+    const double psnr = req.psnr_db[t.psnr];
+    const std::unique_ptr<TeleopEnv> envp = b.make();
+    TeleopEnv& env = *envp;
+    Trajectory seg = segment_of(trajs[t.trajectory], slots, env_seed);
+    EvalRow row;
+    if (energy) {
+      const auto sched = schedule_dc(env, int64_t(seg.size()));
+      row.energy = true;
+      row.committed_dc = sched ? *sched : d ? *d : cfg.channel.committed_dc;
+      env.set_committed_dc(row.committed_dc);
     }
-    const int64_t d = ++done;
-    if (progress) {
-      std::lock_guard<std::mutex> lock(progress_mutex);
-      progress(d, int64_t(mine.size()));
+    env.reset(env_seed, b.episode_psnr_db(psnr), std::move(seg));
+    const bool trace = !req.trace_dir.empty() && k == 0 && t.trajectory == 0 && std::abs(psnr - req.trace_psnr_db) < 1e-9;
+    std::vector<SlotInfo> trace_slots;
+    SlotInfo info;
+    do {
+      info = env.step_auto();
+      if (trace) trace_slots.push_back(info);
+    } while (!info.terminated && !info.truncated);
+    const EpisodeSummary s = env.summary();
+    row.scheme = label;
+    row.psnr_db = psnr;
+    row.seed = seed;
+    row.trajectory = names[t.trajectory];
+    row.slots = s.slots;
+    row.dc = s.dc;
+    row.dc_after_warmup = s.dc_after_warmup;
+    row.se_mm = s.error.mean;
+    row.p95_mm = s.error.p95;
+    row.max_mm = s.error.max;
+    row.fault = info.fault;
+    row.return_update = s.return_update;
+    if (energy) {
+      const ChannelConfig& ch = env.config().channel;
+      row.snr_gain_db = snr_gain_db(packet_noise_factor(ch, row.committed_dc));
+      row.budget_excess = budget_excess(ch, row.committed_dc, row.dc);
+    }
+    if (trace) write_trace(req.trace_dir + "/" + safe_name(label) + "_" + psnr_text(psnr) + "dB.csv", trace_slots);
+    return row;
+  };
+
+  // Work items: one task each; in a chained energy view, the tasks of one (scheme, PSNR, trajectory)
+  // of a scheme without a fixed schedule, whose episodes run in seed order from the preliminary one up
+  // to the last seed needed here.
+  std::vector<bool> chain_scheme(builds.size(), false);
+  if (chained)
+    for (size_t i = 0; i < builds.size(); ++i) chain_scheme[i] = !schedule_dc(*builds[i]->make(), 1);
+  std::vector<std::vector<size_t>> items;
+  {
+    std::map<std::tuple<size_t, size_t, size_t>, size_t> chain_of;
+    for (size_t k = 0; k < mine.size(); ++k) {
+      const EvalTask& t = all[mine[k]];
+      if (!chain_scheme[t.scheme]) {
+        items.push_back({k});
+        continue;
+      }
+      const auto key = std::make_tuple(t.scheme, t.psnr, t.trajectory);
+      const auto [it, fresh] = chain_of.emplace(key, items.size());
+      if (fresh) items.emplace_back();
+      items[it->second].push_back(k);  // mine is in task order: seeds ascend
+    }
+  }
+
+  // One item; errors are kept per task (the pool's items must not throw).
+  auto run_item = [&](size_t i) {
+    const std::vector<size_t>& ks = items[i];
+    size_t next = 0;  // the first of ks not yet run
+    try {
+      if (!chain_scheme[all[mine[ks[0]]].scheme]) {
+        rows[ks[0]] = run_episode(all[mine[ks[0]]], int64_t(all[mine[ks[0]]].seed), std::nullopt);
+        next = 1;
+      } else {
+        const EvalTask& first = all[mine[ks[0]]];
+        double d = run_episode(first, -1, std::nullopt).dc;
+        for (size_t seed = 0; next < ks.size(); ++seed) {
+          const bool wanted = all[mine[ks[next]]].seed == seed;
+          EvalTask t = first;
+          t.seed = seed;
+          const EvalRow row = run_episode(t, int64_t(seed), d);
+          d = row.dc;
+          if (wanted) rows[ks[next++]] = row;
+        }
+      }
+    } catch (const std::exception& e) {
+      const EvalTask& t = all[mine[ks[next]]];
+      errors[ks[next]] = labels[t.scheme] + " at " + psnr_text(req.psnr_db[t.psnr]) + " dB on " + names[t.trajectory] + ": " + e.what();
+    }
+    for (size_t j = 0; j < ks.size(); ++j) {
+      const int64_t n = ++done;
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(n, int64_t(mine.size()));
+      }
     }
   };
   ThreadPool pool(std::clamp(req.threads, 1, 64));
   constexpr size_t kChunk = 65536;  // the pool runs up to 131071 items per job
-  for (size_t first = 0; first < mine.size(); first += kChunk) {
-    auto item = [&](int i) { run_task(first + size_t(i)); };
-    pool.run(int(std::min(kChunk, mine.size() - first)), item);
+  for (size_t first = 0; first < items.size(); first += kChunk) {
+    auto item = [&](int i) { run_item(first + size_t(i)); };
+    pool.run(int(std::min(kChunk, items.size() - first)), item);
   }
   for (const auto& e : errors)
     if (!e.empty()) throw Error("eval: " + e);
@@ -234,8 +322,9 @@ std::vector<std::string> csv_split(const std::string& line, const std::string& w
 
 }  // namespace
 
-std::string results_csv_header() {
-  return "scheme,psnr_db,seed,trajectory,slots,dc,se_mm,p95_mm,max_mm,dc_after_warmup,fault,return_update";
+std::string results_csv_header(bool energy) {
+  return std::string("scheme,psnr_db,seed,trajectory,slots,dc,se_mm,p95_mm,max_mm,dc_after_warmup,fault,return_update") +
+         (energy ? ",committed_dc,snr_gain_db,budget_excess" : "");
 }
 
 std::string format_row(const EvalRow& r) {
@@ -243,11 +332,13 @@ std::string format_row(const EvalRow& r) {
   o << csv_field(r.scheme) << ',' << psnr_text(r.psnr_db) << ',' << r.seed << ',' << csv_field(r.trajectory) << ',' << r.slots << ','
     << fmt("%.6f", r.dc) << ',' << fmt("%.6f", r.se_mm) << ',' << fmt("%.6f", r.p95_mm) << ',' << fmt("%.6f", r.max_mm)
     << ',' << fmt("%.6f", r.dc_after_warmup) << ',' << int(r.fault) << ',' << fmt("%.6g", r.return_update);
+  if (r.energy) o << ',' << fmt("%.6f", r.committed_dc) << ',' << fmt("%.4f", r.snr_gain_db) << ',' << fmt("%.6f", r.budget_excess);
   return o.str();
 }
 
 std::string results_csv(const std::vector<EvalRow>& rows) {
-  std::string s = results_csv_header() + "\n";
+  const bool energy = std::any_of(rows.begin(), rows.end(), [](const EvalRow& r) { return r.energy; });
+  std::string s = results_csv_header(energy) + "\n";
   for (const auto& r : rows) s += format_row(r) + "\n";
   return s;
 }
@@ -305,6 +396,12 @@ std::vector<EvalRow> parse_results_csv(const std::string& text, const std::strin
     if (col.count("dc_after_warmup")) r.dc_after_warmup = num("dc_after_warmup");
     if (col.count("fault")) r.fault = num("fault") != 0;
     if (col.count("return_update")) r.return_update = num("return_update");
+    if (col.count("committed_dc")) {
+      r.energy = true;
+      r.committed_dc = num("committed_dc");
+      if (col.count("snr_gain_db")) r.snr_gain_db = num("snr_gain_db");
+      if (col.count("budget_excess")) r.budget_excess = num("budget_excess");
+    }
     rows.push_back(std::move(r));
   }
   return rows;
@@ -352,6 +449,11 @@ std::vector<SummaryRow> summarize(const std::vector<EvalRow>& rows) {
     s.se_mm = col(&EvalRow::se_mm);
     s.p95_mm = col(&EvalRow::p95_mm);
     s.max_mm = col(&EvalRow::max_mm);
+    s.energy = std::any_of(g.begin(), g.end(), [](const EvalRow* r) { return r->energy; });
+    if (s.energy) {
+      s.committed_dc = col(&EvalRow::committed_dc);
+      s.budget_excess = col(&EvalRow::budget_excess);
+    }
     out.push_back(s);
   }
   return out;
@@ -359,11 +461,15 @@ std::vector<SummaryRow> summarize(const std::vector<EvalRow>& rows) {
 
 std::string summary_csv(const std::vector<SummaryRow>& s) {
   std::ostringstream o;
-  o << "scheme,psnr_db,episodes,dc,dc_ci95,dc_after_warmup,dc_after_warmup_ci95,se_mm,se_ci95,p95_mm,p95_ci95,max_mm,max_ci95\n";
+  const bool energy = std::any_of(s.begin(), s.end(), [](const SummaryRow& r) { return r.energy; });
+  o << "scheme,psnr_db,episodes,dc,dc_ci95,dc_after_warmup,dc_after_warmup_ci95,se_mm,se_ci95,p95_mm,p95_ci95,max_mm,max_ci95"
+    << (energy ? ",committed_dc,committed_dc_ci95,budget_excess,budget_excess_ci95" : "") << "\n";
   for (const auto& r : s) {
     o << csv_field(r.scheme) << ',' << psnr_text(r.psnr_db) << ',' << r.episodes;
     for (const MeanCi* m : {&r.dc, &r.dc_after_warmup, &r.se_mm, &r.p95_mm, &r.max_mm})
       o << ',' << fmt("%.6f", m->mean) << ',' << fmt("%.6f", m->ci95);
+    if (energy)
+      for (const MeanCi* m : {&r.committed_dc, &r.budget_excess}) o << ',' << fmt("%.6f", m->mean) << ',' << fmt("%.6f", m->ci95);
     o << '\n';
   }
   return o.str();
@@ -374,14 +480,21 @@ void write_summary_csv(const std::string& path, const std::vector<SummaryRow>& s
 std::string summary_table(const std::vector<SummaryRow>& s) {
   std::ostringstream o;
   char b[256];
-  std::snprintf(b, sizeof b, "%-24s %6s %4s %16s %16s %18s %10s\n", "scheme", "PSNR", "n", "DC (95% CI)", "DC no warm-up",
+  const bool energy = std::any_of(s.begin(), s.end(), [](const SummaryRow& r) { return r.energy; });
+  if (energy) o << "energy view (average transmit power): d = the committed DC, excess = energy beyond the budget\n";
+  std::snprintf(b, sizeof b, "%-24s %6s %4s %16s %16s %18s %10s", "scheme", "PSNR", "n", "DC (95% CI)", "DC no warm-up",
                 "S_e mm (95% CI)", "p95 mm");
-  o << b;
+  o << b << (energy ? "        d   excess" : "") << "\n";
   for (const auto& r : s) {
-    std::snprintf(b, sizeof b, "%-24s %6g %4lld %8.3f ± %-5.3f %8.3f ± %-5.3f %9.2f ± %-6.2f %10.2f\n", r.scheme.c_str(),
+    std::snprintf(b, sizeof b, "%-24s %6g %4lld %8.3f ± %-5.3f %8.3f ± %-5.3f %9.2f ± %-6.2f %10.2f", r.scheme.c_str(),
                   r.psnr_db, static_cast<long long>(r.episodes), r.dc.mean, r.dc.ci95, r.dc_after_warmup.mean,
                   r.dc_after_warmup.ci95, r.se_mm.mean, r.se_mm.ci95, r.p95_mm.mean);
     o << b;
+    if (energy) {
+      std::snprintf(b, sizeof b, " %8.3f %8.3f", r.committed_dc.mean, r.budget_excess.mean);
+      o << b;
+    }
+    o << "\n";
   }
   return o.str();
 }

@@ -9,6 +9,16 @@
 //   auto res = run_evaluation(req);                   // rows in task order, unavailable schemes listed
 //   write_results_csv("results.csv", res.rows);       // atomic
 //   write_summary_csv("results.summary.csv", summarize(res.rows));
+//
+// The energy view (docs/env.md "The energy view"): with power (or cfg.channel.power_model) = "average" every
+// episode runs with the average power model and commits to a duty cycle d before it starts. A Tx whose
+// schedule depends on the slot alone (always, every S) commits to the DC of its schedule. Any other,
+// with commit = "previous": for each (scheme, PSNR, trajectory) the seeds run in order, each episode
+// committing to the DC of the one before it, the first to the DC of a preliminary episode (not a row:
+// its own env seed, so its own segment and noise) that commits to cfg.channel.committed_dc; with
+// commit = "fixed" every episode commits to cfg.channel.committed_dc. A row still depends only on the
+// request and its own keys: the task that computes it runs the episodes before it (a process running
+// several seeds of a chain runs the chain once).
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -37,6 +47,8 @@ struct EvalRequest {
   bool skip_unavailable = true;               // learned schemes without files: listed, not run
   std::string trace_dir;                      // if set: per-slot traces of seed 0, trajectory 0 at trace_psnr_db
   double trace_psnr_db = 20;
+  std::string power;                          // channel.power_model for every scheme; empty: cfg's
+  std::string commit = "previous";            // the energy view's commitment: previous | fixed (above)
 };
 
 struct EvalRow {
@@ -50,6 +62,11 @@ struct EvalRow {
   double dc_after_warmup = 0;
   bool fault = false;          // the physics faulted: the episode was cut
   double return_update = 0;    // Σ r_i, the update agent's hybrid reward over the episode (mm²)
+  // The energy view only (energy = true; the last three columns of results.csv then):
+  bool energy = false;
+  double committed_dc = 0;     // d the episode's packets were powered for
+  double snr_gain_db = 0;      // 10 lg(1 / max(d, floor)): a packet's SNR over the per-packet view
+  double budget_excess = 0;    // max(0, dc / max(d, floor) - 1): energy spent beyond the budget, per budget
 };
 
 struct EvalTask {
@@ -73,8 +90,9 @@ std::vector<EvalTask> make_tasks(const EvalRequest& req, size_t num_schemes);
 EvalResult run_evaluation(const EvalRequest& req, const EvalProgress& progress = {}, size_t offset = 0, size_t stride = 1);
 
 // results.csv: scheme,psnr_db,seed,trajectory,slots,dc,se_mm,p95_mm,max_mm,dc_after_warmup,fault,return_update
-// (a file without the last three columns reads with them 0)
-std::string results_csv_header();
+// (a file without the last three columns reads with them 0), and in the energy view (rows with energy)
+// committed_dc,snr_gain_db,budget_excess after them.
+std::string results_csv_header(bool energy = false);
 std::string format_row(const EvalRow& r);
 std::string results_csv(const std::vector<EvalRow>& rows);
 void write_results_csv(const std::string& path, const std::vector<EvalRow>& rows);
@@ -94,6 +112,8 @@ struct SummaryRow {
   double psnr_db = 0;
   int64_t episodes = 0;
   MeanCi dc, dc_after_warmup, se_mm, p95_mm, max_mm;
+  bool energy = false;         // the rows are of the energy view: then also
+  MeanCi committed_dc, budget_excess;
 };
 // Grouped by (scheme, PSNR), in the rows' first-appearance order.
 std::vector<SummaryRow> summarize(const std::vector<EvalRow>& rows);

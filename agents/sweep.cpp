@@ -69,6 +69,15 @@ struct TableReader {
     if (!v) throw Error(where(key) + " must be a string");
     return *v;
   }
+  // A string from a fixed set; "" when the key is absent.
+  std::string one_of(const char* key, const std::vector<std::string>& allowed) const {
+    const std::string v = string(key);
+    if (v.empty() && !t.contains(key)) return v;
+    if (std::find(allowed.begin(), allowed.end(), v) != allowed.end()) return v;
+    std::string list;
+    for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+    throw Error(where(key) + " = \"" + v + "\" is not one of: " + list);
+  }
   int64_t integer(const char* key, int64_t def, int64_t lo, int64_t hi) const {
     if (!t.contains(key)) return def;
     const auto v = t[key].value<int64_t>();
@@ -172,9 +181,9 @@ SweepSpec read_sweep_file(const std::string& path) {
   }
   const TableReader top{path, t, ""};
   top.reject_unknown({"config", "schemes", "psnr_db", "trajectories", "seeds", "slots", "models", "out", "threads", "seed",
-                      "traces", "trace_psnr", "tune", "train"},
+                      "traces", "trace_psnr", "power", "commit", "tune", "train"},
                      "config, schemes, psnr_db, trajectories, seeds, slots, models, out, threads, seed, traces, trace_psnr, "
-                     "[tune], [train]");
+                     "power, commit, [tune], [train]");
   SweepSpec s;
   EvalRequest& r = s.request;
   const fs::path base = fs::path(path).parent_path();
@@ -208,6 +217,8 @@ SweepSpec read_sweep_file(const std::string& path) {
   }
   r.trace_dir = rel(t["traces"].value_or(std::string()));
   r.trace_psnr_db = t["trace_psnr"].value_or(20.0);
+  r.power = top.one_of("power", {"per_packet", "average"});
+  if (const std::string c = top.one_of("commit", {"previous", "fixed"}); !c.empty()) r.commit = c;
   if (auto* tune = t["tune"].as_table()) {
     s.tune = (*tune)["scheme"].value_or(std::string());
     s.tune_param = (*tune)["param"].value_or(std::string());
@@ -389,7 +400,8 @@ std::string rank_payload(const std::vector<EvalRow>& rows, const std::string& er
     std::replace(e.begin(), e.end(), '\n', ' ');
     return "!" + e + "\n";
   }
-  std::string out;
+  const bool energy = std::any_of(rows.begin(), rows.end(), [](const EvalRow& r) { return r.energy; });
+  std::string out = results_csv_header(energy) + "\n";
   for (const auto& r : rows) out += format_row(r) + "\n";
   return out;
 }
@@ -398,19 +410,25 @@ std::vector<EvalRow> merge_rank_payloads(const std::vector<std::string>& payload
   const size_t n_ranks = payloads.size();
   if (n_ranks == 0) throw Error("sweep: no ranks");
   std::vector<std::vector<std::string>> per(n_ranks);
+  bool energy = false;  // a rank's header names the energy view's columns
   for (size_t i = 0; i < n_ranks; ++i) {
     std::istringstream in(payloads[i]);
     std::string line;
     while (std::getline(in, line)) {
       if (line.empty()) continue;
       if (line[0] == '!') throw Error("sweep: rank " + std::to_string(i) + ": " + line.substr(1));
+      if (line == results_csv_header(false)) continue;
+      if (line == results_csv_header(true)) {
+        energy = true;
+        continue;
+      }
       per[i].push_back(line);
     }
   }
   // Rank r ran tasks r, r + n, ...: interleave back into task order.
   size_t total = 0;
   for (const auto& p : per) total += p.size();
-  std::string csv = results_csv_header() + "\n";
+  std::string csv = results_csv_header(energy) + "\n";
   for (size_t i = 0; i < total; ++i) {
     const size_t r = i % n_ranks, k = i / n_ranks;
     if (k >= per[r].size()) throw Error("sweep: rank " + std::to_string(r) + " returned too few rows");

@@ -9,6 +9,7 @@
 //   trajectories = ["data/test"]
 //   seeds = 2   slots = 1200   models = "assets/models"   out = "results.csv"   threads = 1
 //   seed = 1    traces = "traces"   trace_psnr = 20
+//   power = "average"   commit = "previous"   # the energy view (agents/evaluation.hpp); default: the config's
 //   [tune]  scheme = "deadband_hold"  param = "k"  values = [0.01, 0.02]
 //   [train] schemes = ["hr-madrl", "case3"]  seeds = [1, 2, 3]  trajectories = "data/train"
 //           out = "runs"  episodes = 2000  checkpoint_every = 10

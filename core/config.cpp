@@ -47,6 +47,12 @@ void visit(Config& c, V& v) {
   v.field("channel", "delay_slots", ch.delay_slots, 0, 1000, "constant delivery delay (slots)");
   v.field("channel", "disturbance", ch.disturbance, "random force on the hand, std scaled with sigma");
   v.field("channel", "disturbance_n_per_mm", ch.disturbance_n_per_mm, 0.0, 100.0, "force std (N) per mm of sigma");
+  v.choice("channel", "power_model", ch.power_model, {"per_packet", "average"},
+           "transmit power: per_packet (every packet at psnr_db) or average (the energy view: the average power of sending every slot, spent on the packets sent)");
+  v.field("channel", "committed_dc", ch.committed_dc, 0.0, 1.0,
+          "average power model: the duty cycle d committed to before an episode; a packet's channel noise variance is sigma_c^2 * max(d, 10^(-peak_to_average_db/10))");
+  v.field("channel", "peak_to_average_db", ch.peak_to_average_db, 0.0, 30.0,
+          "average power model: cap of a packet's power over the average power (dB)");
 
   v.field("reward", "delta_l_mm", c.reward.delta_l_mm, 1e-6, 1e4, "Huber threshold delta_l (mm)");
   v.field("reward", "delta_u_mm", c.reward.delta_u_mm, 1e-6, 1e4, "control-error bound delta_u (mm), > delta_l");

@@ -44,6 +44,13 @@ struct ChannelConfig {
   int64_t delay_slots = 0;          // constant delivery delay d
   bool disturbance = false;         // random force on the hand scaled with sigma
   double disturbance_n_per_mm = 0.05;  // force std (N) per mm of channel sigma
+  // Transmit power (docs/env.md "The energy view"). per_packet: every packet gets the PSNR's noise (the
+  // paper). average: the Tx has the average power of sending every slot and spends it on the packets it
+  // sends; with a committed duty cycle d a packet's channel noise variance is sigma_c^2 * max(d, floor),
+  // floor = 10^(-peak_to_average_db / 10).
+  std::string power_model = "per_packet";  // per_packet | average
+  double committed_dc = 1.0;               // d: the duty cycle committed to before the episode (average)
+  double peak_to_average_db = 10.0;        // a packet's power is at most this much above the average
 };
 
 struct RewardConfig {

@@ -23,6 +23,25 @@ double sigma2_from_psnr(double psnr_db, double range_sq) { return range_sq / std
 double psnr_from_sigma2(double sigma2, double range_sq) { return 10.0 * std::log10(range_sq / sigma2); }
 double channel_sigma2(double total, double sigma_s) { return std::max(0.0, total - sigma_s * sigma_s); }
 
+double packet_noise_factor(const ChannelConfig& cfg, double d) {
+  if (!(d >= 0.0 && d <= 1.0)) throw Error("channel: committed duty cycle " + std::to_string(d) + " outside [0, 1]");
+  if (cfg.power_model == "per_packet") return 1.0;
+  if (cfg.power_model != "average")
+    throw Error("channel.power_model = \"" + cfg.power_model + "\" is not one of: per_packet, average");
+  return std::max(d, std::pow(10.0, -cfg.peak_to_average_db / 10.0));
+}
+
+double delivered_sigma2(double total, double sigma_s, double f) {
+  return f == 1.0 ? total : total - (1.0 - f) * channel_sigma2(total, sigma_s);
+}
+
+double budget_excess(const ChannelConfig& cfg, double d, double dc) {
+  if (cfg.power_model == "per_packet") return 0.0;
+  return std::max(0.0, dc / packet_noise_factor(cfg, d) - 1.0);
+}
+
+double snr_gain_db(double f) { return 10.0 * std::log10(1.0 / f); }
+
 double huber(double e, double dl) { return e < dl ? 0.5 * e * e : dl * e - 0.5 * dl * dl; }
 
 UpdateReward::UpdateReward(double dl, double du)
@@ -35,7 +54,8 @@ double UpdateReward::operator()(int a, double e) const {
   return a ? -v : c2 * (c1 - v);
 }
 
-Channel::Channel(const ChannelConfig& cfg, double sigma_mm, Rng rng) : cfg_(cfg), sigma_mm_(sigma_mm), rng_(rng) {}
+Channel::Channel(const ChannelConfig& cfg, double sigma_mm, Rng rng, double committed_dc)
+    : cfg_(cfg), sigma_mm_(sigma_mm * std::sqrt(packet_noise_factor(cfg, committed_dc))), rng_(rng) {}
 
 bool Channel::drop() {
   if (cfg_.loss_model == "bernoulli") return rng_.bernoulli(cfg_.loss_p);

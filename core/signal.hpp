@@ -41,6 +41,20 @@ double psnr_from_sigma2(double sigma2_mm2, double range_sq_mm2 = 480000.0);
 // The channel's share: sigma_c^2 = sigma^2 - sigma_s^2 (never negative).
 double channel_sigma2(double total_sigma2_mm2, double sigma_s_mm);
 
+// The transmit-power model of [channel] (docs/env.md "The energy view"). A packet's channel noise
+// variance is sigma_c^2 times packet_noise_factor: 1 under per_packet; under average, with the duty
+// cycle d committed to before the episode, max(d, 10^(-peak_to_average_db/10)) (the packet is sent with
+// the power P/d, at most the peak). d outside [0, 1] is an Error.
+double packet_noise_factor(const ChannelConfig& cfg, double committed_dc);
+// The per-axis noise variance of a delivered packet, sensing included: sigma^2 - (1 - f) sigma_c^2
+// (exactly sigma^2 when f = 1).
+double delivered_sigma2(double total_sigma2_mm2, double sigma_s_mm, double noise_factor);
+// The energy the Tx spends beyond its budget over an episode with duty cycle dc after committing to d,
+// as a fraction of the budget: max(0, dc / max(d, floor) - 1) (0 under per_packet).
+double budget_excess(const ChannelConfig& cfg, double committed_dc, double dc);
+// 10 lg(1 / f): how much a packet's channel SNR rises over the per-packet view (dB).
+double snr_gain_db(double noise_factor);
+
 // Huber error v(e) with threshold delta_l (paper eq. error).
 double huber(double e, double delta_l);
 // Update-agent reward (paper eq. reward): -v if sent, c2 (c1 - v) if not.
@@ -59,9 +73,13 @@ class Channel {
     Vec3 value_mm;     // x_r = x̂_b + ε_c
     int64_t sent_slot; // slot the Tx sent it in
   };
-  Channel(const ChannelConfig& cfg, double channel_sigma_mm, Rng rng);
+  // channel_sigma_mm: sigma_c of the PSNR; a packet's noise std is sigma_c * sqrt(packet_noise_factor(cfg,
+  // committed_dc)), so under the average power model a duty cycle d committed to buys every packet sent
+  // a lower noise.
+  Channel(const ChannelConfig& cfg, double channel_sigma_mm, Rng rng, double committed_dc = 1.0);
   std::optional<Packet> step(bool send, const Vec3& x_hat_b_mm);
   int64_t lost() const { return lost_; }  // packets dropped so far
+  double sigma_mm() const { return sigma_mm_; }  // the noise std per axis of a packet sent
 
  private:
   bool drop();

@@ -58,7 +58,8 @@ TeleopEnv::TeleopEnv(const Config& cfg, std::shared_ptr<const TrajectorySource> 
       sfe_(std::make_unique<DistanceExtractor>(cfg.sfe.velocity_scale_mm)),
       rx_(std::make_unique<SelectorReceiver>(std::make_unique<HoldReconstructor>())),
       map_(cfg.spaces),
-      reward_(cfg.reward) {
+      reward_(cfg.reward),
+      committed_dc_(cfg.channel.committed_dc) {
   cfg_.validate();
   if (cfg.env.update_policy == "always") update_policy_ = std::make_unique<AlwaysSend>();
   else if (cfg.env.update_policy == "every_s") update_policy_ = std::make_unique<EverySSend>(cfg.env.every_s);
@@ -67,6 +68,11 @@ TeleopEnv::TeleopEnv(const Config& cfg, std::shared_ptr<const TrajectorySource> 
 }
 
 TeleopEnv::~TeleopEnv() = default;
+
+void TeleopEnv::set_committed_dc(double d) {
+  if (!(d >= 0.0 && d <= 1.0)) throw Error("set_committed_dc: the duty cycle " + std::to_string(d) + " is outside [0, 1]");
+  committed_dc_ = d;
+}
 
 UpdateObs TeleopEnv::reset(uint64_t seed, std::optional<double> psnr_db, std::optional<Trajectory> trajectory) {
   Rng ep = Rng::stream(seed, "episode");
@@ -77,14 +83,16 @@ UpdateObs TeleopEnv::reset(uint64_t seed, std::optional<double> psnr_db, std::op
   else if (cfg_.env.psnr_mode == "fixed") psnr_db_ = cfg_.channel.psnr_db;
   else psnr_db_ = ep.uniform(cfg_.channel.train_psnr_lo_db, cfg_.channel.train_psnr_hi_db);
   if (!std::isfinite(psnr_db_)) throw Error("reset: psnr_db must be finite");
-  sigma2_ = sigma2_from_psnr(psnr_db_, panda_range_sq_mm2(cfg_.spaces));
+  // The PSNR's noise, and what a delivered packet carries under the power model (docs/env.md "The energy view").
+  const double psnr_sigma2 = sigma2_from_psnr(psnr_db_, panda_range_sq_mm2(cfg_.spaces));
+  sigma2_ = delivered_sigma2(psnr_sigma2, cfg_.sensing.sigma_s_mm, packet_noise_factor(cfg_.channel, committed_dc_));
   // The reward's thresholds, optionally in units of the channel noise (docs/rl.md "Reward calibration").
   const double noise_rms_mm = std::sqrt(3.0 * sigma2_);
   const double delta_l = cfg_.reward.delta_l_mm + cfg_.reward.delta_l_per_sigma * noise_rms_mm;
   const double delta_u = cfg_.reward.delta_u_mm + cfg_.reward.delta_u_per_sigma * noise_rms_mm;  // > delta_l (validate())
   reward_ = UpdateReward(delta_l, delta_u);
-  const double sigma_c = std::sqrt(channel_sigma2(sigma2_, cfg_.sensing.sigma_s_mm));
-  channel_.emplace(cfg_.channel, sigma_c, Rng::stream(seed, "channel"));
+  const double sigma_c = std::sqrt(channel_sigma2(psnr_sigma2, cfg_.sensing.sigma_s_mm));
+  channel_.emplace(cfg_.channel, sigma_c, Rng::stream(seed, "channel"), committed_dc_);
 
   traj_ = trajectory ? std::move(*trajectory) : source_->segment(ep, cfg_.episode.length_slots);
   if (static_cast<long>(traj_.size()) <= cfg_.episode.warmup_slots)

@@ -86,6 +86,10 @@ class TeleopEnv {
   UpdatePolicy* update_policy() const { return update_policy_.get(); }
   GainPolicy* gain_policy() const { return gain_policy_.get(); }
 
+  // The duty cycle d the Tx commits to for the episodes that follow (channel.power_model = average,
+  // docs/env.md "The energy view"); until called, channel.committed_dc. Throws outside [0, 1].
+  void set_committed_dc(double d);
+  double committed_dc() const { return committed_dc_; }
   // New episode. psnr_db overrides the config's PSNR mode; trajectory overrides the source.
   UpdateObs reset(uint64_t seed, std::optional<double> psnr_db = std::nullopt,
                   std::optional<Trajectory> trajectory = std::nullopt);
@@ -113,6 +117,9 @@ class TeleopEnv {
   const Config& config() const { return cfg_; }
   const Plant& plant() const { return *plant_; }
   const Trajectory& trajectory() const { return traj_; }
+  // The episode's σ² (mm² per axis): the noise of a delivered packet, sensing included. Under the
+  // per-packet power model the PSNR's; under the average model the lower one the committed duty cycle
+  // buys. The agents' observations, the Rx and the reward's thresholds all read this one.
   double sigma2_mm2() const { return sigma2_; }
   const UpdateReward& reward() const { return reward_; }  // this episode's thresholds (after reset)
 
@@ -136,6 +143,7 @@ class TeleopEnv {
   Trajectory traj_;
   long slot_ = 0;
   double psnr_db_ = 0, sigma2_ = 0;
+  double committed_dc_ = 1.0;
   Vec3 x_hat_b_prev_ = Vec3::Zero(), x_hat_b_ = Vec3::Zero(), x_b_ = Vec3::Zero();
   Vec3 v_sent_ = Vec3::Zero(), x_tilde_ = Vec3::Zero();
   Vec3 v_rx_ = Vec3::Zero(), last_sent_ = Vec3::Zero();

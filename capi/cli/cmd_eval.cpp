@@ -90,6 +90,8 @@ int eval(const Global& g, const EvalArgs& a) {
   req.skip_unavailable = !a.strict;
   req.trace_dir = a.traces_dir;
   req.trace_psnr_db = a.trace_psnr;
+  req.power = a.power;
+  req.commit = a.commit;
   std::unique_ptr<Progress> prog;
   const EvalResult res = run_evaluation(req, [&](int64_t done, int64_t total) {
     if (!prog) prog = std::make_unique<Progress>("eval", total, "episodes");

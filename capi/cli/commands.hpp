@@ -90,6 +90,8 @@ struct EvalArgs {
   double trace_psnr = 20;
   std::string tune, tune_param, tune_values;  // tuning mode: one scheme, one parameter, its values
   bool strict = false;                    // unavailable learned schemes are an error
+  std::string power;                      // per_packet | average (the energy view); empty: the config's
+  std::string commit = "previous";        // the energy view's commitment: previous | fixed
 };
 int eval(const Global& g, const EvalArgs& a);
 struct ReportArgs {

@@ -114,6 +114,10 @@ int main(int argc, char** argv) {
   eval->add_option("--param", ea.tune_param, "tuning: the parameter (e.g. k, delta, thr)");
   eval->add_option("--values", ea.tune_values, "tuning: comma list of values");
   eval->add_flag("--strict", ea.strict, "fail when a learned scheme's model files are missing");
+  eval->add_option("--power", ea.power, "transmit power model (docs/env.md): per_packet (the paper) or average (the energy view); default: [channel] power_model")
+      ->check(CLI::IsMember({"per_packet", "average"}));
+  eval->add_option("--commit", ea.commit, "energy view: each episode commits to the scheme's DC of its previous episode, or to [channel] committed_dc (fixed)")
+      ->check(CLI::IsMember({"previous", "fixed"}))->capture_default_str();
   cli::ReportArgs ra;
   auto* report = app.add_subcommand("report", "figures (PNG) and a Markdown report from a results CSV");
   report->add_option("--results", ra.results, "results CSV of isc3 eval or sweep")->required()->check(CLI::ExistingFile);

@@ -123,3 +123,18 @@ TEST(Config, SetByDottedKeyChecksLikeAFile) {
   EXPECT_EQ(message("agents.batch", "\"many\""), "sweep.toml:9: agents.batch must be an integer");
   EXPECT_NE(message("agents.batch", "1 2").find("sweep.toml:9: agents.batch = 1 2 is not a TOML value"), std::string::npos);
 }
+
+TEST(Config, PowerModelKeysAreChecked) {
+  const Config c = Config::from_toml("[channel]\npower_model = \"average\"\ncommitted_dc = 0.25\npeak_to_average_db = 6\n");
+  EXPECT_EQ(c.channel.power_model, "average");
+  EXPECT_DOUBLE_EQ(c.channel.committed_dc, 0.25);
+  EXPECT_DOUBLE_EQ(c.channel.peak_to_average_db, 6.0);
+  EXPECT_EQ(Config{}.channel.power_model, "per_packet");  // the paper's view is the default
+  EXPECT_EQ(error_of("[channel]\npsnr_db = 20\npower_model = \"peak\"\n"),
+            "test.toml:3: channel.power_model = \"peak\" is not one of: per_packet, average");
+  EXPECT_EQ(error_of("[channel]\ncommitted_dc = 1.5\n"), "test.toml:2: channel.committed_dc = 1.5 is out of range [0, 1]");
+  EXPECT_EQ(error_of("[channel]\n\ncommitted_dc = -0.1\n"), "test.toml:3: channel.committed_dc = -0.1 is out of range [0, 1]");
+  EXPECT_EQ(error_of("[channel]\npeak_to_average_db = 40\n"),
+            "test.toml:2: channel.peak_to_average_db = 40 is out of range [0, 30]");
+  EXPECT_EQ(error_of("[channel]\npower_model = 1\n"), "test.toml:2: channel.power_model must be a string");
+}

@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include "core/error.hpp"
 #include "core/rng.hpp"
 #include "core/signal.hpp"
 
@@ -61,6 +63,60 @@ TEST(Noise, ChannelNoiseHasTheConfiguredSigma) {
   const double var = s2 / (3.0 * n);
   EXPECT_NEAR(var / (sigma * sigma), 1.0, 5 * std::sqrt(2.0 / (3 * n)));
   EXPECT_NEAR(s1 / (3.0 * n), 0.0, 5 * sigma / std::sqrt(3.0 * n));
+}
+
+// The energy view: a packet's channel noise variance is sigma_c^2 max(d, 0.1) under the average power model.
+TEST(Noise, AveragePowerScalesTheNoiseOfEveryPacket) {
+  ChannelConfig cc;
+  cc.power_model = "average";
+  const double sigma = std::sqrt(sigma2_from_psnr(20.0));  // 69.3 mm
+  const int n = 50000;
+  for (const double d : {1.0, 0.25, 0.04}) {
+    Channel ch(cc, sigma, Rng(11), d);
+    const double want = sigma * sigma * std::max(d, 0.1);
+    EXPECT_DOUBLE_EQ(ch.sigma_mm() * ch.sigma_mm(), want);
+    double s2 = 0;
+    int delivered = 0;
+    for (int i = 0; i < n; ++i) {
+      const bool send = i % 3 != 2;  // what is not sent costs nothing and changes nothing
+      auto p = ch.step(send, Vec3(1, 2, 3));
+      ASSERT_EQ(p.has_value(), send);
+      if (!p) continue;
+      s2 += (p->value_mm - Vec3(1, 2, 3)).squaredNorm();
+      ++delivered;
+    }
+    // The sample variance over 3 * delivered normal draws: relative std sqrt(2 / (3 delivered)) = 0.0045; 5 of them.
+    const double var = s2 / (3.0 * delivered);
+    EXPECT_NEAR(var / want, 1.0, 5 * std::sqrt(2.0 / (3.0 * delivered))) << "d = " << d;
+  }
+}
+
+TEST(Noise, PowerModelFactorsExcessAndGain) {
+  ChannelConfig per, avg;
+  avg.power_model = "average";
+  EXPECT_EQ(packet_noise_factor(per, 0.2), 1.0);
+  EXPECT_EQ(packet_noise_factor(avg, 1.0), 1.0);
+  EXPECT_DOUBLE_EQ(packet_noise_factor(avg, 0.25), 0.25);
+  EXPECT_DOUBLE_EQ(packet_noise_factor(avg, 0.05), 0.1);  // the 10 dB peak-to-average cap
+  EXPECT_DOUBLE_EQ(packet_noise_factor(avg, 0.0), 0.1);
+  avg.peak_to_average_db = 6.0;
+  EXPECT_NEAR(packet_noise_factor(avg, 0.1), 0.251189, 1e-6);
+  avg.peak_to_average_db = 10.0;
+  EXPECT_THROW(packet_noise_factor(avg, 1.5), Error);
+  EXPECT_THROW(packet_noise_factor(avg, -0.1), Error);
+  EXPECT_NEAR(snr_gain_db(0.1), 10.0, 1e-12);
+  EXPECT_NEAR(snr_gain_db(0.5), 3.0103, 1e-4);
+  EXPECT_EQ(snr_gain_db(1.0), 0.0);
+  // Sending 0.3 after committing to 0.2 spends 1.5 budgets; below 0.1 the packets cost the 10 P peak.
+  EXPECT_NEAR(budget_excess(avg, 0.2, 0.3), 0.5, 1e-12);
+  EXPECT_EQ(budget_excess(avg, 0.2, 0.15), 0.0);
+  EXPECT_NEAR(budget_excess(avg, 0.05, 0.12), 0.2, 1e-12);
+  EXPECT_EQ(budget_excess(avg, 0.05, 0.09), 0.0);
+  EXPECT_EQ(budget_excess(per, 0.2, 1.0), 0.0);
+  // A delivered packet's noise, sensing included: sigma_s^2 + f sigma_c^2; exactly sigma^2 when f = 1.
+  const double s2 = sigma2_from_psnr(30.0);
+  EXPECT_EQ(delivered_sigma2(s2, 0.025, 1.0), s2);
+  EXPECT_NEAR(delivered_sigma2(s2, 0.025, 0.25), 0.025 * 0.025 + 0.25 * (s2 - 0.025 * 0.025), 1e-9);
 }
 
 TEST(Channel, NothingSentNothingArrives) {

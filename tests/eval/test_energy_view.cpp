@@ -108,8 +108,8 @@ TEST(EnergyView, EveryFourthSampleAt20dBGainsFromTheAveragePower) {
   const auto sp = summarize(run_evaluation(per).rows), sa = summarize(run_evaluation(avg).rows);
   ASSERT_EQ(sp.size(), 1u);
   ASSERT_EQ(sa.size(), 1u);
-  // DC = (80 + 280) / 1200 = 0.3: every packet at 5.2 dB more SNR (noise std x 0.55). Measured (6 episodes):
-  // S_e 68.9 mm per packet, 53.6 mm in the energy view.
+  // DC = (80 + 280) / 1200 = 0.3: every packet at 5.2 dB more SNR (noise std x 0.55). On the test split
+  // (docs/baselines.md) S_e fell from 78.5 to 57.5 mm (0.73x); the bound here is 0.85x.
   EXPECT_NEAR(sa[0].committed_dc.mean, 0.3, 1e-12);
   EXPECT_LT(sa[0].se_mm.mean, 0.85 * sp[0].se_mm.mean) << sa[0].se_mm.mean << " vs " << sp[0].se_mm.mean;
 }

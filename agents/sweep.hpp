@@ -9,6 +9,7 @@
 //   trajectories = ["data/test"]
 //   seeds = 2   slots = 1200   models = "assets/models"   out = "results.csv"   threads = 1
 //   seed = 1    traces = "traces"   trace_psnr = 20
+//   power = "average"   commit = "previous"   # the energy view (agents/evaluation.hpp); default: the config's
 //   [tune]  scheme = "deadband_hold"  param = "k"  values = [0.01, 0.02]
 //   [train] schemes = ["hr-madrl", "case3"]  seeds = [1, 2, 3]  trajectories = "data/train"
 //   [train.seeds_of] hr-madrl = [1, 2, 3, 4, 5]   (a scheme's own seeds)

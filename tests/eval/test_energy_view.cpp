@@ -129,7 +129,9 @@ TEST(EnergyView, CommitmentIsCausalAndRowsDoNotDependOnTheSplit) {
     EXPECT_GT(r.committed_dc, 0.0);
     EXPECT_LT(r.committed_dc, 1.0);  // the preliminary episode's DC, not the default 1
     EXPECT_NEAR(r.budget_excess, std::max(0.0, r.dc / std::max(r.committed_dc, 0.1) - 1.0), 1e-12);
-    if (i >= 2) EXPECT_EQ(r.committed_dc, full.rows[i - 2].dc);  // task order: seed, then trajectory
+    if (i >= 2) {
+      EXPECT_EQ(r.committed_dc, full.rows[i - 2].dc);  // task order: seed, then trajectory
+    }
   }
   // A later episode changes no earlier row: 2 seeds give the first 2 seeds' rows of 3, byte for byte.
   EvalRequest shorter = req;

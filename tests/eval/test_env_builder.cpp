@@ -27,7 +27,7 @@ Config learned_config() {
   c.episode.length_slots = 200;
   c.episode.warmup_slots = 20;
   c.env.psnr_mode = "fixed";
-  c.channel.psnr_db = 30;
+  c.channel.psnr_db = 20;
   c.env.sfe_model = kModels + "/sfe_mine.isc3nn";
   c.env.sfr_model = kModels + "/sfr_lstm.isc3nn";
   c.env.update_policy = "model";
@@ -87,7 +87,7 @@ TEST(EnvBuilder, EnvsThatShareWeightsKeepTheirOwnStateAndEqualAFreshBuild) {
     sent += r1[i].a;
   }
   for (size_t i = 0; i < r2.size(); ++i) EXPECT_EQ(s2[i].x_bar, r2[i].x_bar) << i;
-  // The learned update policy skips some samples after warm-up at 30 dB (else the test shows nothing).
+  // The learned update policy skips some samples after warm-up at 20 dB (else the test shows nothing).
   EXPECT_LT(sent, long(r1.size()));
 }
 

@@ -18,29 +18,16 @@
 #include "core/signal.hpp"
 #include "core/synth_operator.hpp"
 #include "core/trajectory.hpp"
+#include "tests/support/eval_fixtures.hpp"
 
 using namespace isc3;
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string temp_dir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("isc3_eval_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p.string();
-}
+std::string temp_dir(const std::string& name) { return test_support::fresh_temp_dir("isc3_eval", name); }
 
-std::vector<std::string> write_trajectories(const std::string& dir, int n, long samples) {
-  Config cfg;
-  std::vector<std::string> paths;
-  for (int i = 0; i < n; ++i) {
-    const std::string p = dir + "/traj_" + std::to_string(i) + ".csv";
-    write_trajectory_csv(p, synthesize_trajectory(cfg, OperatorKind::mixed, samples, 3, uint64_t(i)).recorded);
-    paths.push_back(p);
-  }
-  return paths;
-}
+using test_support::write_trajectories;
 
 // A number as the results file writes it (%.6g).
 std::string g6(double x) {

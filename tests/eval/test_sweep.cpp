@@ -17,25 +17,15 @@
 #include "core/fsutil.hpp"
 #include "core/synth_operator.hpp"
 #include "core/trajectory.hpp"
+#include "tests/support/eval_fixtures.hpp"
 
 using namespace isc3;
 namespace fs = std::filesystem;
 
 namespace {
-std::string temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("isc3_sweep_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
-}
+std::string temp_dir(const std::string& name) { return test_support::fresh_temp_dir("isc3_sweep", name); }
 
-void write_trajectories(const std::string& dir, int n, long samples) {
-  Config cfg;
-  make_dirs(dir);
-  for (int i = 0; i < n; ++i)
-    write_trajectory_csv(dir + "/traj_" + std::to_string(i) + ".csv",
-                         synthesize_trajectory(cfg, OperatorKind::mixed, samples, 3, uint64_t(i)).recorded);
-}
+using test_support::write_trajectories;
 
 // The training configuration of tests/rl (seconds per run), with the committed SFE and SFR so that
 // the trained runs evaluate as schemes.

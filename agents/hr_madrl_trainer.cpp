@@ -40,7 +40,24 @@ std::string scheme_name(Scheme s) {
   return "?";
 }
 
-constexpr int kCurveFields = 13;  // the columns of curve_csv
+namespace {
+
+constexpr int kCurveCols = 13;  // the fields of an EpisodeRecord, in curve_csv's column order
+void record_to(const EpisodeRecord& r, double* v) {
+  const double x[kCurveCols] = {double(r.episode), r.psnr_db, r.return_r, r.mean_v, r.dc, r.se_mm, r.eps,
+                                r.noise_var, r.loss_update, r.loss_gain, double(r.slots), double(r.updates), r.wall_s};
+  std::copy(x, x + kCurveCols, v);
+}
+EpisodeRecord record_from(const double* v) {
+  EpisodeRecord r;
+  r.episode = int64_t(v[0]); r.psnr_db = v[1]; r.return_r = v[2]; r.mean_v = v[3]; r.dc = v[4]; r.se_mm = v[5];
+  r.eps = v[6]; r.noise_var = v[7]; r.loss_update = v[8]; r.loss_gain = v[9]; r.slots = int64_t(v[10]);
+  r.updates = int64_t(v[11]); r.wall_s = v[12];
+  return r;
+}
+
+}  // namespace
+
 
 std::string curve_csv(const std::vector<EpisodeRecord>& rows) {
   std::ostringstream o;
@@ -63,21 +80,17 @@ std::vector<EpisodeRecord> read_curve_csv(const std::string& path) {
   std::vector<EpisodeRecord> rows;
   for (int lineno = 2; std::getline(in, line); ++lineno) {
     if (line.empty()) continue;
-    double v[kCurveFields];
+    double v[kCurveCols];
     std::istringstream ls(line);
     std::string f;
     int n = 0;
-    for (; n < kCurveFields && std::getline(ls, f, ','); ++n) {
+    for (; n < kCurveCols && std::getline(ls, f, ','); ++n) {
       char* end = nullptr;
       v[n] = std::strtod(f.c_str(), &end);
       if (f.empty() || *end) throw Error(path + ":" + std::to_string(lineno) + ": field " + std::to_string(n + 1) + " \"" + f + "\" is not a number");
     }
-    if (n != kCurveFields) throw Error(path + ":" + std::to_string(lineno) + ": " + std::to_string(n) + " fields, expected " + std::to_string(kCurveFields));
-    EpisodeRecord r;
-    r.episode = int64_t(v[0]); r.psnr_db = v[1]; r.return_r = v[2]; r.mean_v = v[3]; r.dc = v[4]; r.se_mm = v[5];
-    r.eps = v[6]; r.noise_var = v[7]; r.loss_update = v[8]; r.loss_gain = v[9]; r.slots = int64_t(v[10]);
-    r.updates = int64_t(v[11]); r.wall_s = v[12];
-    rows.push_back(r);
+    if (n != kCurveCols) throw Error(path + ":" + std::to_string(lineno) + ": " + std::to_string(n) + " fields, expected " + std::to_string(kCurveCols));
+    rows.push_back(record_from(v));
   }
   return rows;
 }
@@ -238,23 +251,6 @@ std::string rl_model_card(const Config& cfg, const TrainerOptions& opt, const st
 
 // ---------------------------------------------------------------- the run
 
-namespace {
-
-constexpr int kCurveCols = 13;
-void record_to(const EpisodeRecord& r, double* v) {
-  const double x[kCurveCols] = {double(r.episode), r.psnr_db, r.return_r, r.mean_v, r.dc, r.se_mm, r.eps,
-                                r.noise_var, r.loss_update, r.loss_gain, double(r.slots), double(r.updates), r.wall_s};
-  std::copy(x, x + kCurveCols, v);
-}
-EpisodeRecord record_from(const double* v) {
-  EpisodeRecord r;
-  r.episode = int64_t(v[0]); r.psnr_db = v[1]; r.return_r = v[2]; r.mean_v = v[3]; r.dc = v[4]; r.se_mm = v[5];
-  r.eps = v[6]; r.noise_var = v[7]; r.loss_update = v[8]; r.loss_gain = v[9]; r.slots = int64_t(v[10]);
-  r.updates = int64_t(v[11]); r.wall_s = v[12];
-  return r;
-}
-
-}  // namespace
 
 // The run's fingerprint: the seed and a hash of every config key that shapes training, i.e. all but
 // the episode count (a run may be extended) and the file paths (the same files are named differently

@@ -136,7 +136,8 @@ D3qnOptions d3qn_options(const Config& cfg, bool huber) {
 Td3Options td3_options(const Config& cfg) {
   const AgentsConfig& a = cfg.agents;
   return {.gamma = a.gamma, .lr = a.lr, .polyak_rho = a.polyak_rho, .policy_noise_var = a.td3_policy_noise_var,
-          .noise_clip = a.td3_noise_clip, .policy_delay = int(a.td3_policy_delay)};
+          .noise_clip = a.td3_noise_clip, .policy_delay = int(a.td3_policy_delay), .prior_weight = a.td3_gain_prior,
+          .prior_action = cfg.control.k_max > 0 ? 2.0 * cfg.control.fixed_gain / cfg.control.k_max - 1.0 : 0.0};
 }
 
 SacOptions sac_options(const Config& cfg) {

@@ -75,15 +75,24 @@ Td3Stats Td3::update(const Batch& b, int j, Rng& noise_rng) {
 }
 
 double Td3::actor_step(const Batch& b) {
-  // L = −mean Q1(s, μ(s)): dL/dQ = −1/B, pushed through the critic (inputs only) into μ.
+  // L = −mean Q1(s, μ(s)): dL/dQ = −1/B, pushed through the critic (inputs only) into μ. With the
+  // prior, L = −mean Q1 / m + w mean (μ − k₀)², m = mean |Q1| (a constant of the step).
   const Mat& k = actor_.forward(b.sg);
   const Mat& q = q1_.forward(critic_input(b.sg, k));
   const Eigen::Index B = q.cols();
-  const double loss = -double(q.sum()) / double(B);
-  const Mat dq = Mat::Constant(1, B, -1.f / float(B));
+  const double w = options_.prior_weight;
+  const double m = w > 0 ? std::max(double(q.cwiseAbs().mean()), 1e-6) : 1.0;
+  double loss = -double(q.sum()) / double(B) / m;
+  const Mat dq = Mat::Constant(1, B, float(-1.0 / (double(B) * m)));
   const Mat& dx = q1_.backward(dq, nn::ParamGrads::InputOnly);
+  Mat dk = dx.bottomRows(1);
+  if (w > 0) {
+    const Mat dev = k.array() - float(options_.prior_action);
+    loss += w * double(dev.squaredNorm()) / double(B);
+    dk += (float(2.0 * w / double(B)) * dev);
+  }
   actor_.params().zero_grad();
-  actor_.backward(dx.bottomRows(1));
+  actor_.backward(dk);
   actor_adam_.step(actor_.params());
   return loss;
 }

@@ -7,6 +7,10 @@
 //   critic   mean (y − Q_m(s, k))², m = 1, 2
 //   actor    −mean Q1(s, μ(s)), every τ_d = 3 critic updates, together with the targets:
 //            θ' ← ρ θ + (1 − ρ) θ', ρ = 0.005
+//   prior    (option, docs/rl.md "The gain prior") with weight w > 0 the actor loss is
+//            −mean Q1(s, μ(s)) / mean|Q1| + w mean (μ(s) − k₀)², mean|Q1| over the batch and held
+//            constant: the actor leaves the prior action k₀ only where the critic's slope is larger
+//            than w times the distance, on the scale of the values themselves.
 #include <string>
 
 #include "agents/replay_buffer.hpp"
@@ -25,6 +29,8 @@ struct Td3Options {
   double noise_clip = 0.1;        // ĉ, the smoothing noise is clipped to [−ĉ, ĉ] (k units)
   int policy_delay = 3;           // τ_d, critic updates per actor and target update
   double max_grad_norm = 10.0;    // global gradient-norm clip per network (0: none)
+  double prior_weight = 0.0;      // w of the prior term (0: the paper's actor loss)
+  double prior_action = 0.0;      // k₀ in [−1, 1], the action the prior pulls toward
   std::vector<int> hidden = kAgentHidden;  // hidden layer widths of every network
 };
 

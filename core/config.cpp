@@ -110,6 +110,8 @@ void visit(Config& c, V& v) {
   v.field("agents", "td3_policy_delay", a.td3_policy_delay, 1, 1000, "tau_d: critic updates per actor/target update");
   v.field("agents", "td3_expl_var", a.td3_expl_var, 0.0, 10.0, "exploration noise variance delta_a^2");
   v.field("agents", "td3_expl_decay", a.td3_expl_decay, 0.0, 1.0, "eta_a: exploration variance decay per episode");
+  v.field("agents", "td3_gain_prior", a.td3_gain_prior, 0.0, 100.0,
+          "w: weight of the TD3 actor's pull toward the fixed gain control.fixed_gain (0: off)");
   v.choice("agents", "reward_norm", a.reward_norm, {"sigma", "none"},
            "learners see r / (10 delta_l(sigma)^2) per episode (sigma) or r / 100 mm^2 (none)");
   v.field("agents", "d3qn_target_every", a.d3qn_target_every, 1, 1000, "D3QN target update every this many updates after an episode");

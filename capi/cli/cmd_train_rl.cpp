@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "agents/critic_probe.hpp"
 #include "agents/curve_bands.hpp"
 #include "agents/evaluation.hpp"
 #include "agents/hr_madrl_trainer.hpp"
@@ -74,6 +75,16 @@ int curve_bands(const std::vector<std::string>& curve_files) {
     std::fputs(band_progress_table(band_progress(read_curve_csv(f))).c_str(), stdout);
     if (curve_files.size() > 1) std::printf("\n");
   }
+  return 0;
+}
+
+int critic_probe(const Global& g, const CriticArgs& a) {
+  Config cfg = g.load_config();
+  if (a.trajectories) cfg.env.trajectories = *a.trajectories;
+  cfg.validate();
+  const std::vector<CriticProbeRow> rows =
+      probe_gain_critic(a.run_dir, a.scheme, cfg, parse_numbers(a.psnr, "--psnr"), a.episodes, cfg.seed);
+  std::fputs(critic_probe_table(rows).c_str(), stdout);
   return 0;
 }
 

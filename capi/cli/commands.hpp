@@ -114,4 +114,13 @@ int train_baseline(const Global& g, const TrainBaselineArgs& a);
 int baselines_list();
 int curve_bands(const std::vector<std::string>& curve_files);  // `isc3 curve`: agents/curve_bands.hpp
 
+struct CriticArgs {
+  std::string run_dir;
+  std::string scheme = "hr-madrl";
+  std::optional<std::string> trajectories;
+  std::string psnr = "10,20,30,40,50";
+  int episodes = 3;
+};
+int critic_probe(const Global& g, const CriticArgs& a);  // `isc3 critic`: agents/critic_probe.hpp
+
 }  // namespace isc3::cli

@@ -144,6 +144,13 @@ int main(int argc, char** argv) {
   auto* curve = app.add_subcommand("curve", "training curves (curve.csv) per PSNR band: the first and last 20 % of the episodes");
   std::vector<std::string> curve_files;
   curve->add_option("files", curve_files, "curve.csv files of isc3 train")->required()->check(CLI::ExistingFile);
+  auto* critic = app.add_subcommand("critic", "a TD3 run's gain critic against its action, per PSNR (docs/rl.md \"The gain prior\")");
+  cli::CriticArgs ca;
+  critic->add_option("run", ca.run_dir, "run directory of isc3 train hr-madrl or case3 (checkpoint.isc3nn)")->required()->check(CLI::ExistingDirectory);
+  critic->add_option("--scheme", ca.scheme, "the scheme the run trained")->capture_default_str();
+  critic->add_option("--trajectories", ca.trajectories, "trajectory CSV files or directory (default: the config's)");
+  critic->add_option("--psnr", ca.psnr, "comma list of PSNRs in dB")->capture_default_str();
+  critic->add_option("--episodes", ca.episodes, "episodes per PSNR")->capture_default_str()->check(CLI::Range(1, 1000));
 
   // render: simulate a scheme on a trajectory and draw it
   auto* render = app.add_subcommand("render", "simulate a scheme on a trajectory and render it (MP4 video or PNG)");
@@ -196,6 +203,7 @@ int main(int argc, char** argv) {
       if (t->parsed()) return cli::train_baseline(g, tb);
     if (baselines->parsed()) return cli::baselines_list();
     if (curve->parsed()) return cli::curve_bands(curve_files);
+    if (critic->parsed()) return cli::critic_probe(g, ca);
   } catch (const Error& e) {
     std::fprintf(stderr, "isc3: %s\n", e.what());
     return 1;

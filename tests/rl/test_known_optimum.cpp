@@ -114,7 +114,7 @@ struct Lqr {
   }
   static double start(Rng& rng) { return rng.uniform(-kX0, kX0); }
   static double reward(double x, double u) { return -(kQ * x * x + kR * u * u); }
-  static double next(double x, double u, Rng& rng) { return kA * x + kB * u + kNoiseSd * rng.normal(); }
+  static double next(double x, double u, Rng& rng, double b = kB) { return kA * x + b * u + kNoiseSd * rng.normal(); }
   static bool ends(Rng& rng) { return rng.bernoulli(kEnd); }
   // Least-squares gain of u(x) = −K x over 41 points of [−1, 1].
   template <typename Policy>
@@ -172,9 +172,10 @@ void expect_lqr(const char* name, uint64_t seed, const LqrResult& untrained, con
   EXPECT_LE(std::abs(learned.gain - k_star), gain_tolerance * k_star);
 }
 
-// Off-policy training on the LQR: `act(s, t)` chooses k at step t, `learn(batch)` is one update.
+// Off-policy training on the LQR: `act(s, t)` chooses k at step t, `learn(batch)` is one update. With
+// action_effect = 0 the action changes nothing (x' = x + w): every policy is optimal, the critic is flat.
 template <typename Act, typename Learn>
-void train_off_policy_lqr(uint64_t seed, int steps, Act&& act, Learn&& learn) {
+void train_off_policy_lqr(uint64_t seed, int steps, Act&& act, Learn&& learn, double action_effect = Lqr::kB) {
   Rng env_rng = Rng::stream(seed, "lqr-env"), sample_rng = Rng::stream(seed, "lqr-replay");
   ReplayBuffer replay(steps);
   Batch batch;
@@ -184,8 +185,8 @@ void train_off_policy_lqr(uint64_t seed, int steps, Act&& act, Learn&& learn) {
     Transition tr;
     tr.sg = Lqr::obs(x);
     tr.k = float(k);
-    tr.r_gain = float(Lqr::reward(x, k));
-    x = Lqr::next(x, k, env_rng);
+    tr.r_gain = float(Lqr::reward(x, action_effect != 0 ? k : 0.0));
+    x = Lqr::next(x, k, env_rng, action_effect);
     tr.sg_next = Lqr::obs(x);
     tr.done = Lqr::ends(env_rng);
     replay.add(tr);
@@ -198,6 +199,7 @@ void train_off_policy_lqr(uint64_t seed, int steps, Act&& act, Learn&& learn) {
 }
 
 constexpr int kRandomSteps = 500;  // uniform actions first (TD3's start steps)
+constexpr double kPriorWeight = 0.05;  // the gain prior's w in the tests (docs/rl.md "The gain prior")
 
 }  // namespace
 
@@ -313,6 +315,64 @@ TEST(KnownOptimum, Td3ReachesNinetyPercentOfTheLqrOptimum) {
         [&](const Batch& b) { agent.update(b, ++j, noise); });
     const LqrResult learned = lqr_result(policy);
     expect_lqr("TD3", seed, untrained, learned, 0.25);
+  }
+}
+
+// The gain prior (Td3Options::prior_weight, docs/rl.md "The gain prior"). Where the critic is informative
+// it changes little: TD3 with the prior toward k₀ = 0 still meets the LQR bounds.
+TEST(KnownOptimum, Td3WithTheGainPriorStillReachesNinetyPercentOfTheLqrOptimum) {
+  for (uint64_t seed : kSeeds) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    Rng init = Rng::stream(seed, "lqr-init"), explore = Rng::stream(seed, "lqr-explore"),
+        noise = Rng::stream(seed, "lqr-update");
+    Td3 agent({.gamma = kGamma, .lr = 5e-4, .policy_delay = 2, .prior_weight = kPriorWeight, .hidden = kSmallHidden},
+              init);
+    const auto policy = [&](const Eigen::Matrix<float, 5, 1>& o) { return agent.act(o); };
+    const LqrResult untrained = lqr_result(policy);
+    int j = 0;
+    train_off_policy_lqr(
+        seed, 10000,
+        [&](const Eigen::Matrix<float, 5, 1>& o, int t) {
+          return t < kRandomSteps ? explore.uniform(-1, 1) : agent.act(o) + 0.3 * explore.normal();
+        },
+        [&](const Batch& b) { agent.update(b, ++j, noise); });
+    const LqrResult learned = lqr_result(policy);
+    expect_lqr("TD3 + prior", seed, untrained, learned, 0.25);
+  }
+}
+
+// Where the action changes nothing (x' = x + w, reward −x²) every policy is optimal and the critic's
+// slope in k is noise. The paper's actor follows that noise at Adam's full step size; with the prior
+// the optimum of the actor's loss is k₀ itself, and the learned policy stays there.
+TEST(KnownOptimum, Td3GainPriorHoldsTheActorWhereTheCriticIsFlat) {
+  constexpr double kPrior = 0.3;
+  // The actor settles where the critic's relative slope s equals 2 w (μ − k₀). This small critic's
+  // spurious s is about 0.1 (the drift without the prior); w = 1 keeps the actor within 0.05 of k₀,
+  // w = 0.2 within 0.17-0.30 (measured, docs/rl.md "The gain prior").
+  constexpr double kFlatPriorWeight = 1.0;
+  for (uint64_t seed : kSeeds) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    double drift[2] = {0, 0};  // max |μ(x) − k₀| over x ∈ [−1, 1]: without, with the prior
+    for (int with_prior = 0; with_prior < 2; ++with_prior) {
+      Rng init = Rng::stream(seed, "lqr-init"), explore = Rng::stream(seed, "lqr-explore"),
+          noise = Rng::stream(seed, "lqr-update");
+      Td3 agent({.gamma = kGamma, .lr = 5e-4, .policy_delay = 2, .prior_weight = with_prior ? kFlatPriorWeight : 0.0,
+                 .prior_action = kPrior, .hidden = kSmallHidden},
+                init);
+      int j = 0;
+      train_off_policy_lqr(
+          seed, 10000,
+          [&](const Eigen::Matrix<float, 5, 1>& o, int t) {
+            return t < kRandomSteps ? explore.uniform(-1, 1) : agent.act(o) + 0.3 * explore.normal();
+          },
+          [&](const Batch& b) { agent.update(b, ++j, noise); }, 0.0);
+      for (int i = -20; i <= 20; ++i)
+        drift[with_prior] = std::max(drift[with_prior], std::abs(double(agent.act(Lqr::obs(i / 20.0))) - kPrior));
+    }
+    std::printf("TD3 flat critic seed %llu: max |mu - k0| %.3f without the prior, %.4f with it\n",
+                (unsigned long long)seed, drift[0], drift[1]);
+    EXPECT_GT(drift[0], 0.3);
+    EXPECT_LT(drift[1], 0.075);
   }
 }
 

@@ -135,9 +135,18 @@ D3qnOptions d3qn_options(const Config& cfg, bool huber) {
 
 Td3Options td3_options(const Config& cfg) {
   const AgentsConfig& a = cfg.agents;
-  return {.gamma = a.gamma, .lr = a.lr, .polyak_rho = a.polyak_rho, .policy_noise_var = a.td3_policy_noise_var,
-          .noise_clip = a.td3_noise_clip, .policy_delay = int(a.td3_policy_delay), .prior_weight = a.td3_gain_prior,
-          .prior_action = cfg.control.k_max > 0 ? 2.0 * cfg.control.fixed_gain / cfg.control.k_max - 1.0 : 0.0};
+  FixedGain fixed = fixed_gain_of(cfg);
+  Td3Options o{.gamma = a.gamma, .lr = a.lr, .polyak_rho = a.polyak_rho, .policy_noise_var = a.td3_policy_noise_var,
+               .noise_clip = a.td3_noise_clip, .policy_delay = int(a.td3_policy_delay), .prior_weight = a.td3_gain_prior,
+               .prior_action = fixed.act(GainObs::Zero())};
+  // With a gain schedule the prior is the schedule's action for each state's σ² (its 5th feature).
+  if (!gain_schedule_of(cfg).empty())
+    o.prior_of_state = [fixed](const Eigen::Ref<const Eigen::VectorXf>& s) mutable {  // a copy of its own
+      GainObs obs = GainObs::Zero();
+      obs[4] = denormalise_sigma2(double(s[4]));
+      return float(fixed.act(obs));
+    };
+  return o;
 }
 
 SacOptions sac_options(const Config& cfg) {

@@ -120,11 +120,11 @@ class OffPolicyLoop final : public RlLoop {
   }
 
   // F's action k_i in [-1, 1] (part of A in line 15): TD3 with Gaussian exploration noise of variance
-  // δ_a², SAC sampled, Case 5 the fixed gain.
-  double choose_gain(const Eigen::Matrix<float, 5, 1>& sg) {
+  // δ_a², SAC sampled, Case 5 the fixed gain (or the gain schedule).
+  double choose_gain(const Eigen::Matrix<float, 5, 1>& sg, const GainObs& obs) {
     if (td3_) return std::clamp(double(td3_->act(sg)) + std::sqrt(noise_var_) * explore_rng_.normal(), -1.0, 1.0);
     if (sac_) return sac_->act_sample(sg, explore_rng_);
-    return 2.0 * cfg_.control.fixed_gain / cfg_.control.k_max - 1.0;
+    return fixed_gain_.act(obs);
   }
 
   // One env episode into the replay buffer; returns the slots played. A transition is stored when
@@ -138,13 +138,14 @@ class OffPolicyLoop final : public RlLoop {
     long slots = 0;
     while (true) {
       const int a = choose_update(su, env_->tx_view().warmup);
-      const Eigen::Matrix<float, 5, 1> sg = normalise_gain_obs(env_->act_update(a), scale_);
+      const GainObs& obs_g = env_->act_update(a);
+      const Eigen::Matrix<float, 5, 1> sg = normalise_gain_obs(obs_g, scale_);
       if (pending) {
         pending->sg_next = sg;
         replay_.add(*pending);
         pending.reset();
       }
-      const double k = choose_gain(sg);
+      const double k = choose_gain(sg, obs_g);
       const SlotInfo info = env_->act_gain(k);
       ++slots;
       if (info.fault) break;
@@ -198,6 +199,7 @@ class OffPolicyLoop final : public RlLoop {
   std::unique_ptr<TeleopEnv> env_;
   std::optional<D3qn> d3qn_;
   std::optional<Td3> td3_;
+  FixedGain fixed_gain_ = fixed_gain_of(cfg_);
   std::optional<Sac> sac_;
   double eps_, noise_var_;   // ε and δ_a² of the next episode
   int64_t updates_ = 0;      // gradient updates so far

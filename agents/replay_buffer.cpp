@@ -19,6 +19,7 @@
 namespace isc3 {
 
 double normalise_sigma2(double sigma2_mm2) { return (std::log10(std::max(sigma2_mm2, 1e-6)) - 2.68) / 2.0; }
+double denormalise_sigma2(double feature) { return std::pow(10.0, 2.0 * feature + 2.68); }
 
 UpdateObsF normalise_update_obs(const UpdateObs& o, const ObsScale& s) {
   return {float(std::clamp(o[0], -10.0, 10.0)), float(std::min(o[1] / s.tau_slots, 10.0)),

@@ -43,6 +43,7 @@ inline const std::vector<int> kAgentHidden{64, 128, 128, 64};
 // {in, hidden..., out}; throws isc3::Error naming `who` when a width is below 1.
 std::vector<int> agent_layer_sizes(int in, const std::vector<int>& hidden, int out, const std::string& who);
 double normalise_sigma2(double sigma2_mm2);
+double denormalise_sigma2(double feature);  // the inverse (for σ² ≥ 1e-6 mm²)
 UpdateObsF normalise_update_obs(const UpdateObs& o, const ObsScale& s);
 GainObsF normalise_gain_obs(const GainObs& o, const ObsScale& s);
 

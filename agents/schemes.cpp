@@ -91,6 +91,7 @@ struct Params {
     auto it = values.find(k);
     return it == values.end() ? def : it->second;
   }
+  bool has(const std::string& k) const { return values.count(k) > 0; }
   void check_all_used() const {
     for (const auto& [k, v] : values)
       if (!used.count(k)) {
@@ -171,7 +172,11 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
   b.cfg.env.gain_policy = "external";
   const std::string dir = models_dir.empty() ? default_models_dir() : models_dir;
   const double K = cfg.control.fixed_gain;
-  auto fixed_gain = [&] { return std::make_unique<FixedGain>(p.get("gain", K), cfg.control.k_max); };
+  // An explicit gain=K is a constant; otherwise control.fixed_gain or [control] gain_schedule.
+  auto fixed_gain = [&] {
+    return std::make_unique<FixedGain>(p.get("gain", K), cfg.control.k_max,
+                                       p.has("gain") ? GainSchedule{} : gain_schedule_of(cfg));
+  };
   // The S of the every-S schemes: an integer in [1, 1000].
   auto send_interval = [&](double fallback) {
     const double S = p.get("s", fallback);

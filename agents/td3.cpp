@@ -87,7 +87,9 @@ double Td3::actor_step(const Batch& b) {
   const Mat& dx = q1_.backward(dq, nn::ParamGrads::InputOnly);
   Mat dk = dx.bottomRows(1);
   if (w > 0) {
-    const Mat dev = k.array() - float(options_.prior_action);
+    Mat dev = k.array() - float(options_.prior_action);
+    if (options_.prior_of_state)
+      for (Eigen::Index j = 0; j < B; ++j) dev(0, j) = k(0, j) - options_.prior_of_state(b.sg.col(j));
     loss += w * double(dev.squaredNorm()) / double(B);
     dk += (float(2.0 * w / double(B)) * dev);
   }

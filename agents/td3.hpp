@@ -9,8 +9,9 @@
 //            θ' ← ρ θ + (1 − ρ) θ', ρ = 0.005
 //   prior    (option, docs/rl.md "The gain prior") with weight w > 0 the actor loss is
 //            −mean Q1(s, μ(s)) / mean|Q1| + w mean (μ(s) − k₀)², mean|Q1| over the batch and held
-//            constant: the actor leaves the prior action k₀ only where the critic's slope is larger
-//            than w times the distance, on the scale of the values themselves.
+//            constant: the actor leaves the prior action k₀ (a constant, or one per state) only
+//            where the critic's slope is larger than w times the distance, on the values' own scale.
+#include <functional>
 #include <string>
 
 #include "agents/replay_buffer.hpp"
@@ -31,6 +32,8 @@ struct Td3Options {
   double max_grad_norm = 10.0;    // global gradient-norm clip per network (0: none)
   double prior_weight = 0.0;      // w of the prior term (0: the paper's actor loss)
   double prior_action = 0.0;      // k₀ in [−1, 1], the action the prior pulls toward
+  // When set, k₀ per state instead (the gain schedule's action for the state's σ², hr_madrl_trainer).
+  std::function<float(const Eigen::Ref<const Eigen::VectorXf>& s)> prior_of_state = {};
   std::vector<int> hidden = kAgentHidden;  // hidden layer widths of every network
 };
 

@@ -65,6 +65,10 @@ void visit(Config& c, V& v) {
   v.field("control", "v_max_m_s", k.v_max_m_s, 0.0, 10.0, "Cartesian speed limit of the hand (m/s)");
   v.field("control", "a_max_m_s2", k.a_max_m_s2, 0.0, 100.0, "Cartesian acceleration limit of the hand (m/s^2)");
   v.field("control", "feedforward", k.feedforward, "add the receiver's velocity estimate to the P command");
+  v.field("control", "gain_schedule_psnr_db", k.gain_schedule_psnr_db, -20.0, 120.0,
+          "PSNRs of the gain schedule, increasing (empty: the fixed gain at every PSNR)");
+  v.field("control", "gain_schedule", k.gain_schedule, 0.0, 1000.0,
+          "gain K (1/s) of fixed-gain schemes at each gain_schedule_psnr_db, linear in PSNR between them");
 
   auto& e = c.episode;
   v.field("episode", "warmup_slots", e.warmup_slots, 0, 100000, "T: slots with a_i = 1 at the start of an episode");
@@ -212,6 +216,15 @@ struct Printer {
     header(sec, d.str());
     out << name << " = [" << fmt_double(x[0]) << ", " << fmt_double(x[1]) << ", " << fmt_double(x[2]) << "]\n";
   }
+  void field(std::string_view sec, std::string_view name, std::vector<double>& x, double lo, double hi,
+             std::string_view doc) {
+    std::ostringstream d;
+    d << doc << "; numbers in [" << lo << ", " << hi << "]";
+    header(sec, d.str());
+    out << name << " = [";
+    for (size_t i = 0; i < x.size(); ++i) out << (i ? ", " : "") << fmt_double(x[i]);
+    out << "]\n";
+  }
   void text(std::string_view sec, std::string_view name, std::string& x, std::string_view doc) {
     header(sec, doc);
     out << name << " = \"" << x << "\"\n";
@@ -312,6 +325,18 @@ struct Parser {
     for (size_t i = 0; i < 3; ++i) {
       out[i] = number(*arr->get(i), sec, name);
       check_range(*n, sec, name, out[i], lo, hi);
+    }
+    x = out;
+  }
+  void field(std::string_view sec, std::string_view name, std::vector<double>& x, double lo, double hi, std::string_view) {
+    const toml::node* n = find(sec, name);
+    if (!n) return;
+    auto arr = n->as_array();
+    if (!arr || arr->size() > 64) fail(*n, sec, name, "must be an array of at most 64 numbers");
+    std::vector<double> out;
+    for (size_t i = 0; i < arr->size(); ++i) {
+      out.push_back(number(*arr->get(i), sec, name));
+      check_range(*n, sec, name, out.back(), lo, hi);
     }
     x = out;
   }
@@ -436,6 +461,15 @@ void Config::validate() const {
        "reward.delta_l_mm = " + std::to_string(reward.delta_l_mm) + " must be below reward.delta_u_mm = " +
            std::to_string(reward.delta_u_mm));
   need(control.fixed_gain <= control.k_max, "control.fixed_gain must be <= control.k_max");
+  need(control.gain_schedule.size() == control.gain_schedule_psnr_db.size(),
+       "control.gain_schedule has " + std::to_string(control.gain_schedule.size()) + " gains for " +
+           std::to_string(control.gain_schedule_psnr_db.size()) + " PSNRs in control.gain_schedule_psnr_db (one each)");
+  for (size_t i = 0; i < control.gain_schedule.size(); ++i) {
+    need(control.gain_schedule[i] <= control.k_max, "control.gain_schedule[" + std::to_string(i) + "] = " +
+                                                         std::to_string(control.gain_schedule[i]) + " must be <= control.k_max");
+    need(i == 0 || control.gain_schedule_psnr_db[i] > control.gain_schedule_psnr_db[i - 1],
+         "control.gain_schedule_psnr_db must be increasing (entry " + std::to_string(i) + ")");
+  }
   need(op.speed_lo_mm_s <= op.speed_hi_mm_s, "operator.speed_lo_mm_s must be <= operator.speed_hi_mm_s");
   need(op.tremor_lo_hz < op.tremor_hi_hz, "operator.tremor_lo_hz must be below operator.tremor_hi_hz");
   need(op.tremor_hi_hz < time.slot_hz / 2, "operator.tremor_hi_hz must be below the Nyquist rate time.slot_hz/2");

@@ -72,6 +72,10 @@ struct ControlConfig {
   double v_max_m_s = 1.7;       // Panda Cartesian translation limits
   double a_max_m_s2 = 13.0;
   bool feedforward = false;     // v = V_rx/dt + K (x~ - x̄)
+  // A gain per noise level for the fixed-gain schemes (docs/env.md "Gain schedule"): K at each PSNR,
+  // linear in PSNR between the points; empty: fixed_gain everywhere.
+  std::vector<double> gain_schedule_psnr_db;
+  std::vector<double> gain_schedule;  // s^-1, one per gain_schedule_psnr_db
 };
 
 struct EpisodeConfig {

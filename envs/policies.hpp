@@ -1,10 +1,14 @@
 #pragma once
 // Policies that can play either agent inside the environment (so a caller can train one agent
 // against another). Built-ins here; trained ones (D3QN, TD3, ...) come from agents/.
+#include <algorithm>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
+
+#include "core/signal.hpp"
 
 namespace isc3 {
 
@@ -66,15 +70,44 @@ class EverySSend final : public UpdatePolicy {
   long s_;
 };
 
-class FixedGain final : public GainPolicy {
+// A gain per noise level ([control] gain_schedule, docs/env.md "Gain schedule"): K at the PSNR that a
+// per-axis noise variance σ² corresponds to, linear in PSNR between the points, the end points' K
+// beyond them. Empty: no schedule. The points come validated from the Config (increasing PSNRs).
+class GainSchedule {
  public:
-  FixedGain(double gain_per_s, double k_max) : k_((k_max > 0) ? 2.0 * gain_per_s / k_max - 1.0 : 0.0) {}
-  double act(const GainObs&) override { return k_; }
-  std::unique_ptr<GainPolicy> clone() const override { return std::make_unique<FixedGain>(*this); }
-  std::string name() const override { return "fixed"; }
+  GainSchedule() = default;
+  GainSchedule(std::vector<double> psnr_db, std::vector<double> gain_per_s, double range_sq_mm2)
+      : psnr_(std::move(psnr_db)), gain_(std::move(gain_per_s)), range_sq_(range_sq_mm2) {}
+  bool empty() const { return psnr_.empty() || psnr_.size() != gain_.size(); }
+  double gain_at_psnr(double psnr_db) const {
+    if (psnr_db <= psnr_.front()) return gain_.front();
+    if (psnr_db >= psnr_.back()) return gain_.back();
+    const size_t i = size_t(std::upper_bound(psnr_.begin(), psnr_.end(), psnr_db) - psnr_.begin());
+    const double t = (psnr_db - psnr_[i - 1]) / (psnr_[i] - psnr_[i - 1]);
+    return gain_[i - 1] + t * (gain_[i] - gain_[i - 1]);
+  }
+  double gain_for_sigma2(double sigma2_mm2) const { return gain_at_psnr(psnr_from_sigma2(sigma2_mm2, range_sq_)); }
 
  private:
+  std::vector<double> psnr_, gain_;
+  double range_sq_ = 480000.0;
+};
+
+// The gain of the fixed-gain schemes: a constant, or with a schedule the scheduled K for the σ² in the
+// observation (the noise of the packets the Rx receives).
+class FixedGain final : public GainPolicy {
+ public:
+  FixedGain(double gain_per_s, double k_max, GainSchedule schedule = {})
+      : k_max_(k_max), k_(action_of(gain_per_s)), schedule_(std::move(schedule)) {}
+  double act(const GainObs& obs) override { return schedule_.empty() ? k_ : action_of(schedule_.gain_for_sigma2(obs[4])); }
+  std::unique_ptr<GainPolicy> clone() const override { return std::make_unique<FixedGain>(*this); }
+  std::string name() const override { return schedule_.empty() ? "fixed" : "scheduled"; }
+
+ private:
+  double action_of(double gain_per_s) const { return k_max_ > 0 ? 2.0 * gain_per_s / k_max_ - 1.0 : 0.0; }
+  double k_max_;
   double k_;
+  GainSchedule schedule_;
 };
 
 }  // namespace isc3

@@ -63,11 +63,16 @@ TeleopEnv::TeleopEnv(const Config& cfg, std::shared_ptr<const TrajectorySource> 
   cfg_.validate();
   if (cfg.env.update_policy == "always") update_policy_ = std::make_unique<AlwaysSend>();
   else if (cfg.env.update_policy == "every_s") update_policy_ = std::make_unique<EverySSend>(cfg.env.every_s);
-  if (cfg.env.gain_policy == "fixed") gain_policy_ = std::make_unique<FixedGain>(cfg.control.fixed_gain, cfg.control.k_max);
+  if (cfg.env.gain_policy == "fixed") gain_policy_ = std::make_unique<FixedGain>(fixed_gain_of(cfg));
   // "model" policies and model-backed SFE/SFR are loaded by the factory in capi/ (agents/ implements them).
 }
 
 TeleopEnv::~TeleopEnv() = default;
+
+GainSchedule gain_schedule_of(const Config& cfg) {
+  if (cfg.control.gain_schedule.empty()) return {};
+  return GainSchedule(cfg.control.gain_schedule_psnr_db, cfg.control.gain_schedule, panda_range_sq_mm2(cfg.spaces));
+}
 
 void TeleopEnv::set_committed_dc(double d) {
   if (!(d >= 0.0 && d <= 1.0)) throw Error("set_committed_dc: the duty cycle " + std::to_string(d) + " is outside [0, 1]");

@@ -54,6 +54,13 @@ struct EpisodeSummary {
   double psnr_db = 0;
 };
 
+// [control] gain_schedule over the PSNRs of the config's Panda box (empty when none is set).
+GainSchedule gain_schedule_of(const Config& cfg);
+// The gain of the fixed-gain schemes: control.fixed_gain, or the schedule when one is set.
+inline FixedGain fixed_gain_of(const Config& cfg) {
+  return FixedGain(cfg.control.fixed_gain, cfg.control.k_max, gain_schedule_of(cfg));
+}
+
 // Where episodes come from: operator trajectories in Touch mm at the slot rate.
 class TrajectorySource {
  public:

@@ -340,3 +340,20 @@ TEST(Semccc, TrainingBeatsHoldAndTheModelRoundTrips) {
   const Vec3mm x5 = [&] { Vec3mm x; for (int i = 0; i < 5; ++i) x = p.advance(std::nullopt, 0); return x; }();
   EXPECT_GT(x5.x(), 7.2 + 1.0);  // moved on (holding would stay at 7.2)
 }
+
+// [control] gain_schedule (docs/env.md "Gain schedule") reaches every fixed-gain scheme; gain=K stays a constant.
+TEST(GainSchedule, SchemesUseItUnlessTheSpecNamesAGain) {
+  Config c;
+  c.episode.length_slots = 60;
+  c.episode.warmup_slots = 10;
+  c.control.gain_schedule_psnr_db = {10, 30, 50};
+  c.control.gain_schedule = {4, 8, 20};
+  c.env.trajectories = "synthetic";
+  for (const auto& [spec, k] : {std::pair{std::string("case1"), 6.0}, std::pair{std::string("case1:gain=12"), 12.0},
+                                std::pair{std::string("every_s_sfr:s=2"), 6.0}}) {
+    const EnvBuilder b = EnvBuilder::for_scheme(spec, c, "");
+    auto env = b.make();
+    env->reset(5, 20.0);
+    EXPECT_NEAR(env->step_auto().gain_K, k, 1e-9) << spec;
+  }
+}

@@ -350,29 +350,36 @@ TEST(KnownOptimum, Td3GainPriorHoldsTheActorWhereTheCriticIsFlat) {
   // spurious s is about 0.1 (the drift without the prior); w = 1 keeps the actor within 0.05 of k₀,
   // w = 0.2 within 0.17-0.30 (measured, docs/rl.md "The gain prior").
   constexpr double kFlatPriorWeight = 1.0;
+  // Per state (Td3Options::prior_of_state, as the gain schedule gives it): k₀(x) = 0.3 + 0.4 x.
+  const auto per_state = [](const Eigen::Ref<const Eigen::VectorXf>& s) { return 0.3f + 0.4f * s[0]; };
   for (uint64_t seed : kSeeds) {
     SCOPED_TRACE("seed " + std::to_string(seed));
-    double drift[2] = {0, 0};  // max |μ(x) − k₀| over x ∈ [−1, 1]: without, with the prior
-    for (int with_prior = 0; with_prior < 2; ++with_prior) {
+    double drift[3] = {0, 0, 0};  // max |μ(x) − k₀(x)| over x ∈ [−1, 1]: without, constant, per state
+    for (int mode = 0; mode < 3; ++mode) {
       Rng init = Rng::stream(seed, "lqr-init"), explore = Rng::stream(seed, "lqr-explore"),
           noise = Rng::stream(seed, "lqr-update");
-      Td3 agent({.gamma = kGamma, .lr = 5e-4, .policy_delay = 2, .prior_weight = with_prior ? kFlatPriorWeight : 0.0,
-                 .prior_action = kPrior, .hidden = kSmallHidden},
-                init);
+      Td3Options o{.gamma = kGamma, .lr = 5e-4, .policy_delay = 2, .prior_weight = mode ? kFlatPriorWeight : 0.0,
+                   .prior_action = kPrior, .hidden = kSmallHidden};
+      if (mode == 2) o.prior_of_state = per_state;
+      Td3 agent(o, init);
       int j = 0;
       train_off_policy_lqr(
           seed, 10000,
-          [&](const Eigen::Matrix<float, 5, 1>& o, int t) {
-            return t < kRandomSteps ? explore.uniform(-1, 1) : agent.act(o) + 0.3 * explore.normal();
+          [&](const Eigen::Matrix<float, 5, 1>& ob, int t) {
+            return t < kRandomSteps ? explore.uniform(-1, 1) : agent.act(ob) + 0.3 * explore.normal();
           },
           [&](const Batch& b) { agent.update(b, ++j, noise); }, 0.0);
-      for (int i = -20; i <= 20; ++i)
-        drift[with_prior] = std::max(drift[with_prior], std::abs(double(agent.act(Lqr::obs(i / 20.0))) - kPrior));
+      for (int i = -20; i <= 20; ++i) {
+        const Eigen::Matrix<float, 5, 1> ob = Lqr::obs(i / 20.0);
+        const double k0 = mode == 2 ? double(per_state(ob)) : kPrior;
+        drift[mode] = std::max(drift[mode], std::abs(double(agent.act(ob)) - k0));
+      }
     }
-    std::printf("TD3 flat critic seed %llu: max |mu - k0| %.3f without the prior, %.4f with it\n",
-                (unsigned long long)seed, drift[0], drift[1]);
+    std::printf("TD3 flat critic seed %llu: max |mu - k0| %.3f without the prior, %.4f with it, %.4f per state\n",
+                (unsigned long long)seed, drift[0], drift[1], drift[2]);
     EXPECT_GT(drift[0], 0.3);
     EXPECT_LT(drift[1], 0.075);
+    EXPECT_LT(drift[2], 0.075);
   }
 }
 

@@ -14,6 +14,7 @@
 #include "core/error.hpp"
 #include "core/nn/tensor_file.hpp"
 #include "core/rng.hpp"
+#include "core/signal.hpp"
 
 using namespace isc3;
 namespace fs = std::filesystem;
@@ -539,4 +540,25 @@ TEST(Trainer, ModelCardHasNoAbsolutePaths) {
   EXPECT_EQ(card.find("case5_gain.isc3nn"), std::string::npos) << "Case 5 has no learned gain";
   EXPECT_NE(card.find("1 episodes, 40 gradient updates"), std::string::npos) << card;
   EXPECT_NE(card.find("case5 20\n```"), std::string::npos) << card;
+}
+
+// With [control] gain_schedule the TD3 prior is the schedule's action for each state's σ² (the 5th,
+// normalised feature); without one it is control.fixed_gain's action for every state.
+TEST(Td3Options, ThePriorFollowsTheGainSchedule) {
+  Config cfg;
+  cfg.control.gain_schedule_psnr_db = {10, 30, 50};
+  cfg.control.gain_schedule = {3, 9, 24};
+  cfg.agents.td3_gain_prior = 0.1;
+  const Td3Options o = td3_options(cfg);
+  ASSERT_TRUE(bool(o.prior_of_state));
+  EXPECT_DOUBLE_EQ(o.prior_weight, 0.1);
+  const double range = panda_range_sq_mm2(cfg.spaces);
+  for (const auto& [psnr, gain] : {std::pair{10.0, 3.0}, std::pair{20.0, 6.0}, std::pair{40.0, 16.5}}) {
+    Eigen::VectorXf s = Eigen::VectorXf::Zero(5);
+    s[4] = float(normalise_sigma2(sigma2_from_psnr(psnr, range)));
+    EXPECT_NEAR(o.prior_of_state(s), 2.0 * gain / cfg.control.k_max - 1.0, 1e-5) << psnr << " dB";
+  }
+  const Td3Options plain = td3_options(Config{});
+  EXPECT_FALSE(bool(plain.prior_of_state));
+  EXPECT_DOUBLE_EQ(plain.prior_action, 0.0);  // K = 15 of k_max = 30
 }

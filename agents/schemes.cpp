@@ -177,6 +177,14 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     return std::make_unique<FixedGain>(p.get("gain", K), cfg.control.k_max,
                                        p.has("gain") ? GainSchedule{} : gain_schedule_of(cfg));
   };
+  // How the gain reads in the description: the constant, or "schedule".
+  auto gain_text = [&] {
+    const double k = p.get("gain", K);
+    std::ostringstream t;
+    if (!p.has("gain") && !gain_schedule_of(cfg).empty()) t << "K=schedule";
+    else t << "K=" << k;
+    return t.str();
+  };
   // The S of the every-S schemes: an integer in [1, 1000].
   auto send_interval = [&](double fallback) {
     const double S = p.get("s", fallback);
@@ -191,20 +199,20 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     b.modules.gain = fixed_gain();
     b.modules.rx = hold_rx();
     b.noise_free = base == "noise_free";
-    mods << "Tx=always Rx=hold K=" << p.get("gain", K) << (b.noise_free ? " channel noise-free" : "");
+    mods << "Tx=always Rx=hold " << gain_text() << (b.noise_free ? " channel noise-free" : "");
   } else if (base == "case2") {
     const double S = send_interval(2);
     b.modules.update = std::make_unique<EverySSend>(long(S));
     b.modules.gain = fixed_gain();
     b.modules.rx = hold_rx();
-    mods << "Tx=every " << long(S) << " Rx=hold K=" << p.get("gain", K);
+    mods << "Tx=every " << long(S) << " Rx=hold " << gain_text();
   } else if (base == "every_s_sfr") {
     const double S = send_interval(4);
     const std::string path = semantic_file(spec, dir, b.cfg.env.sfr_model, "sfr_lstm.isc3nn", "the SFR (LSTM) model");
     b.modules.update = std::make_unique<EverySSend>(long(S));
     b.modules.gain = fixed_gain();
     b.modules.rx = std::make_shared<const SelectorReceiver>(load_sfr(path, b.cfg));
-    mods << "Tx=every " << long(S) << " SFR=" << path << " K=" << p.get("gain", K);
+    mods << "Tx=every " << long(S) << " SFR=" << path << " " << gain_text();
   } else if (base == "deadband_hold" || base == "deadband_pred" || base == "send_on_delta" || base == "mirror") {
     TriggerRule rule;
     std::unique_ptr<RxPredictor> pred;
@@ -229,7 +237,7 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     mods << "Tx=mirror(" << pred->name() << ") k=" << rule.weber_k << " thr=" << rule.threshold_mm << "mm";
     b.modules.update = std::make_unique<MirrorTrigger>(std::move(pred), rule, base);
     b.modules.gain = fixed_gain();
-    mods << " K=" << p.get("gain", K);
+    mods << " " << gain_text();
   } else if (base == "kalman" || base == "kalman_ff") {
     const double accel = p.get("accel", 0.1);
     if (!(accel > 0) || accel > 1e3) throw Error("scheme \"" + spec + "\": accel must be in (0, 1000] mm/slot^2");
@@ -237,14 +245,14 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     b.modules.gain = fixed_gain();
     b.modules.rx = std::make_shared<const PredictorReceiver>(std::make_unique<KalmanPredictor>(accel));
     b.cfg.control.feedforward = base == "kalman_ff";
-    mods << "Tx=always Rx=kalman(accel=" << accel << " mm/slot^2) K=" << p.get("gain", K) << (b.cfg.control.feedforward ? " feed-forward" : "");
+    mods << "Tx=always Rx=kalman(accel=" << accel << " mm/slot^2) " << gain_text() << (b.cfg.control.feedforward ? " feed-forward" : "");
   } else if (base == "scpc") {
     const std::string path = require_model(spec, dir, {"scpc.json"}, "the SCPC model (isc3 train scpc)");
     auto model = std::make_shared<const ScpcModel>(ScpcModel::load(path));
     b.modules.update = std::make_unique<ScpcUpdate>(model);
     b.modules.rx = std::make_shared<const PredictorReceiver>(std::make_unique<ScpcPredictor>(model));
     b.modules.gain = fixed_gain();
-    mods << "SCPC=" << path << " K=" << p.get("gain", K);
+    mods << "SCPC=" << path << " " << gain_text();
   } else if (base == "semccc") {
     const std::string path = require_model(spec, dir, {"semccc.json"}, "the SemCCC model (isc3 train semccc)");
     auto model = std::make_shared<const KoopmanAE>(KoopmanAE::load(path));
@@ -255,7 +263,7 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     b.modules.rx = std::make_shared<const PredictorReceiver>(std::make_unique<KoopmanPredictor>(model, long(h)));
     b.modules.update = std::make_unique<MirrorTrigger>(std::make_unique<KoopmanPredictor>(model, long(h)), rule, "semccc");
     b.modules.gain = fixed_gain();
-    mods << "SemCCC=" << path << " thr=" << thr << "mm h=" << long(h) << " K=" << p.get("gain", K);
+    mods << "SemCCC=" << path << " thr=" << thr << "mm h=" << long(h) << " " << gain_text();
   } else if (base == "case3") {
     b.modules.update = std::make_unique<AlwaysSend>();
     mods << "Tx=always " << load_learned(b, spec, "case3", false, true, false, dir);
@@ -264,7 +272,7 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
   } else if (base == "case5") {
     mods << load_learned(b, spec, "case5", true, false, true, dir);
     b.modules.gain = fixed_gain();
-    mods << " K=" << p.get("gain", K);
+    mods << " " << gain_text();
   } else if (base == "case6" || base == "case7" || base == "hr-madrl" || base == "hr-madrl_ff") {
     const std::string c = base == "hr-madrl_ff" ? "hr-madrl" : base;
     mods << load_learned(b, spec, c, true, true, true, dir);
@@ -274,6 +282,15 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     std::string known;
     for (const auto& s : scheme_catalog()) known += (known.empty() ? "" : ", ") + s.name;
     throw Error("scheme \"" + spec + "\": unknown (known: " + known + ")");
+  }
+  // trust=delta on a learned gain: keep it within ±delta of the fixed gain's (or the schedule's) action.
+  const bool learned_gain = base == "case3" || base == "case4" || base == "case6" || base == "case7" ||
+                            base == "hr-madrl" || base == "hr-madrl_ff";
+  if (learned_gain && p.has("trust")) {
+    const double delta = p.get("trust", 0.0);
+    if (!(delta >= 0 && delta <= 2)) throw Error("scheme \"" + spec + "\": trust must be in [0, 2] (action units)");
+    b.modules.gain = std::make_shared<const TrustRegionGain>(b.modules.gain->clone(), fixed_gain_of(b.cfg), delta);
+    mods << " trust=" << delta;
   }
   p.check_all_used();
   b.description = mods.str();

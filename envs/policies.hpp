@@ -110,4 +110,27 @@ class FixedGain final : public GainPolicy {
   GainSchedule schedule_;
 };
 
+// A learned gain kept within ±delta (action units, k in [−1, 1]) of the fixed gain or the gain
+// schedule's action for the observed σ²: a run-time trust region around the prior, for states the
+// learned policy never saw (docs/rl.md "The learned gain"). Scheme parameter trust=delta.
+class TrustRegionGain final : public GainPolicy {
+ public:
+  TrustRegionGain(std::unique_ptr<GainPolicy> inner, FixedGain prior, double delta)
+      : inner_(std::move(inner)), prior_(std::move(prior)), delta_(delta) {}
+  void reset() override { inner_->reset(); }
+  double act(const GainObs& obs) override {
+    const double k0 = prior_.act(obs);
+    return std::clamp(inner_->act(obs), k0 - delta_, k0 + delta_);
+  }
+  std::unique_ptr<GainPolicy> clone() const override {
+    return std::make_unique<TrustRegionGain>(inner_->clone(), prior_, delta_);
+  }
+  std::string name() const override { return inner_->name() + "+trust"; }
+
+ private:
+  std::unique_ptr<GainPolicy> inner_;
+  FixedGain prior_;
+  double delta_;
+};
+
 }  // namespace isc3

@@ -357,3 +357,34 @@ TEST(GainSchedule, SchemesUseItUnlessTheSpecNamesAGain) {
     EXPECT_NEAR(env->step_auto().gain_K, k, 1e-9) << spec;
   }
 }
+
+// trust=delta keeps a learned gain within ±delta of the fixed gain's action (docs/rl.md "The learned
+// gain"); schemes without a learned gain do not take the parameter.
+TEST(GainSchedule, TrustRegionClampsALearnedGainAroundThePrior) {
+  Config c;
+  c.episode.length_slots = 200;
+  c.episode.warmup_slots = 10;
+  c.env.trajectories = "synthetic";
+  c.control.gain_schedule_psnr_db = {10, 50};
+  c.control.gain_schedule = {6, 24};
+  const std::string models = default_models_dir();  // the committed Case 3
+  const EnvBuilder free_gain = EnvBuilder::for_scheme("case3", c, models);
+  const EnvBuilder clamped = EnvBuilder::for_scheme("case3:trust=0.1", c, models);
+  EXPECT_NE(clamped.modules().find("trust=0.1"), std::string::npos) << clamped.modules();
+  auto a = free_gain.make(), b = clamped.make();
+  double max_free = 0;
+  for (double psnr : {20.0, 40.0}) {
+    const double k0_gain = 6 + 18 * (psnr - 10) / 40;  // the schedule's K
+    a->reset(9, psnr);
+    b->reset(9, psnr);
+    for (int i = 0; i < 200; ++i) {
+      const SlotInfo sa = a->step_auto(), sb = b->step_auto();
+      max_free = std::max(max_free, std::abs(sa.gain_K - k0_gain));
+      EXPECT_LE(std::abs(sb.gain_K - k0_gain), 0.1 * c.control.k_max / 2 + 1e-9) << psnr << " dB, slot " << i;
+      if (sa.terminated || sa.truncated) break;
+    }
+  }
+  EXPECT_GT(max_free, 1.5);  // the committed TD3 gain does leave the band, so the clamp is exercised
+  EXPECT_THROW(EnvBuilder::for_scheme("case1:trust=0.1", c, models), Error);
+  EXPECT_THROW(EnvBuilder::for_scheme("case3:trust=3", c, models), Error);
+}

@@ -1,5 +1,5 @@
 #pragma once
-// The gain critic of a trained run read against its action (docs/rl.md "The gain prior"). At the
+// The gain critic of a trained run read against its action (docs/rl.md "The learned gain"). At the
 // states of episodes played by the run's own policies, per PSNR: the actor's k = μ(s), how often it is
 // saturated (|k| > 0.95), the mean of Q1(s, k) over a grid of gain actions, and the critic's relative
 // slope mean |∂Q1/∂k (s, μ(s))| / mean |Q1(s, μ(s))|, the quantity the gain prior's weight is set against.

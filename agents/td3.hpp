@@ -7,7 +7,7 @@
 //   critic   mean (y − Q_m(s, k))², m = 1, 2
 //   actor    −mean Q1(s, μ(s)), every τ_d = 3 critic updates, together with the targets:
 //            θ' ← ρ θ + (1 − ρ) θ', ρ = 0.005
-//   prior    (option, docs/rl.md "The gain prior") with weight w > 0 the actor loss is
+//   prior    (option, docs/rl.md "The learned gain") with weight w > 0 the actor loss is
 //            −mean Q1(s, μ(s)) / mean|Q1| + w mean (μ(s) − k₀)², mean|Q1| over the batch and held
 //            constant: the actor leaves the prior action k₀ (a constant, or one per state) only
 //            where the critic's slope is larger than w times the distance, on the values' own scale.

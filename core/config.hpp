@@ -125,7 +125,7 @@ struct AgentsConfig {
   int64_t td3_policy_delay = 3;
   double td3_expl_var = 0.2;
   double td3_expl_decay = 0.999;
-  double td3_gain_prior = 0.0;  // w of TD3's prior toward the fixed gain (docs/rl.md "The gain prior"); 0: off
+  double td3_gain_prior = 0.0;  // w of TD3's prior toward the fixed gain (docs/rl.md "The learned gain"); 0: off
   int64_t d3qn_target_every = 3;     // D3QN target update when j mod this = 0, j = 1..N_u
   std::string reward_norm = "sigma"; // rewards enter the learners over 10 δ_l(σ)² (sigma) or over 100 mm² (none)
   double ppo_gae_lambda = 0.95;      // Case 7 (PPO): GAE λ

@@ -144,7 +144,7 @@ int main(int argc, char** argv) {
   auto* curve = app.add_subcommand("curve", "training curves (curve.csv) per PSNR band: the first and last 20 % of the episodes");
   std::vector<std::string> curve_files;
   curve->add_option("files", curve_files, "curve.csv files of isc3 train")->required()->check(CLI::ExistingFile);
-  auto* critic = app.add_subcommand("critic", "a TD3 run's gain critic against its action, per PSNR (docs/rl.md \"The gain prior\")");
+  auto* critic = app.add_subcommand("critic", "a TD3 run's gain critic against its action, per PSNR (docs/rl.md \"The learned gain\")");
   cli::CriticArgs ca;
   critic->add_option("run", ca.run_dir, "run directory of isc3 train hr-madrl or case3 (checkpoint.isc3nn)")->required()->check(CLI::ExistingDirectory);
   critic->add_option("--scheme", ca.scheme, "the scheme the run trained")->capture_default_str();

@@ -20,6 +20,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -199,7 +200,7 @@ void train_off_policy_lqr(uint64_t seed, int steps, Act&& act, Learn&& learn, do
 }
 
 constexpr int kRandomSteps = 500;  // uniform actions first (TD3's start steps)
-constexpr double kPriorWeight = 0.05;  // the gain prior's w in the tests (docs/rl.md "The gain prior")
+constexpr double kPriorWeight = 0.05;  // the gain prior's w in the tests (docs/rl.md "The learned gain")
 
 }  // namespace
 
@@ -298,46 +299,47 @@ TEST(KnownOptimum, PpoCategoricalHeadReachesNinetyPercentOfTheLockOptimum) {
   }
 }
 
+// TD3 with the options the LQR tests use (lr 5e-4, τ_d = 2, small networks).
+Td3Options td3_lqr_options() { return {.gamma = kGamma, .lr = 5e-4, .policy_delay = 2, .hidden = kSmallHidden}; }
+
+// TD3 trained on the LQR (or, with action_effect = 0, the flat task): 500 uniform steps, then
+// μ(s) + N(0, 0.3²); `untrained`, when given, gets the policy's result before training.
+std::unique_ptr<Td3> td3_on_lqr(uint64_t seed, const Td3Options& o, double action_effect = Lqr::kB,
+                                LqrResult* untrained = nullptr) {
+  Rng init = Rng::stream(seed, "lqr-init"), explore = Rng::stream(seed, "lqr-explore"),
+      noise = Rng::stream(seed, "lqr-update");
+  auto agent = std::make_unique<Td3>(o, init);
+  if (untrained) *untrained = lqr_result([&](const Eigen::Matrix<float, 5, 1>& s) { return agent->act(s); });
+  int j = 0;
+  train_off_policy_lqr(
+      seed, 10000,
+      [&](const Eigen::Matrix<float, 5, 1>& s, int t) {
+        return t < kRandomSteps ? explore.uniform(-1, 1) : agent->act(s) + 0.3 * explore.normal();
+      },
+      [&](const Batch& batch) { agent->update(batch, ++j, noise); }, action_effect);
+  return agent;
+}
+
 TEST(KnownOptimum, Td3ReachesNinetyPercentOfTheLqrOptimum) {
   for (uint64_t seed : kSeeds) {
     SCOPED_TRACE("seed " + std::to_string(seed));
-    Rng init = Rng::stream(seed, "lqr-init"), explore = Rng::stream(seed, "lqr-explore"),
-        noise = Rng::stream(seed, "lqr-update");
-    Td3 agent({.gamma = kGamma, .lr = 5e-4, .policy_delay = 2, .hidden = kSmallHidden}, init);
-    const auto policy = [&](const Eigen::Matrix<float, 5, 1>& o) { return agent.act(o); };
-    const LqrResult untrained = lqr_result(policy);
-    int j = 0;
-    train_off_policy_lqr(
-        seed, 10000,
-        [&](const Eigen::Matrix<float, 5, 1>& o, int t) {
-          return t < kRandomSteps ? explore.uniform(-1, 1) : agent.act(o) + 0.3 * explore.normal();
-        },
-        [&](const Batch& b) { agent.update(b, ++j, noise); });
-    const LqrResult learned = lqr_result(policy);
-    expect_lqr("TD3", seed, untrained, learned, 0.25);
+    LqrResult untrained;
+    const auto agent = td3_on_lqr(seed, td3_lqr_options(), Lqr::kB, &untrained);
+    expect_lqr("TD3", seed, untrained, lqr_result([&](const Eigen::Matrix<float, 5, 1>& o) { return agent->act(o); }), 0.25);
   }
 }
 
-// The gain prior (Td3Options::prior_weight, docs/rl.md "The gain prior"). Where the critic is informative
-// it changes little: TD3 with the prior toward k₀ = 0 still meets the LQR bounds.
+// The gain prior (Td3Options::prior_weight, docs/rl.md "The learned gain"). Where the critic is
+// informative it changes little: TD3 with the prior toward k₀ = 0 still meets the LQR bounds.
 TEST(KnownOptimum, Td3WithTheGainPriorStillReachesNinetyPercentOfTheLqrOptimum) {
   for (uint64_t seed : kSeeds) {
     SCOPED_TRACE("seed " + std::to_string(seed));
-    Rng init = Rng::stream(seed, "lqr-init"), explore = Rng::stream(seed, "lqr-explore"),
-        noise = Rng::stream(seed, "lqr-update");
-    Td3 agent({.gamma = kGamma, .lr = 5e-4, .policy_delay = 2, .prior_weight = kPriorWeight, .hidden = kSmallHidden},
-              init);
-    const auto policy = [&](const Eigen::Matrix<float, 5, 1>& o) { return agent.act(o); };
-    const LqrResult untrained = lqr_result(policy);
-    int j = 0;
-    train_off_policy_lqr(
-        seed, 10000,
-        [&](const Eigen::Matrix<float, 5, 1>& o, int t) {
-          return t < kRandomSteps ? explore.uniform(-1, 1) : agent.act(o) + 0.3 * explore.normal();
-        },
-        [&](const Batch& b) { agent.update(b, ++j, noise); });
-    const LqrResult learned = lqr_result(policy);
-    expect_lqr("TD3 + prior", seed, untrained, learned, 0.25);
+    Td3Options o = td3_lqr_options();
+    o.prior_weight = kPriorWeight;
+    LqrResult untrained;
+    const auto agent = td3_on_lqr(seed, o, Lqr::kB, &untrained);
+    expect_lqr("TD3 + prior", seed, untrained,
+               lqr_result([&](const Eigen::Matrix<float, 5, 1>& s) { return agent->act(s); }), 0.25);
   }
 }
 
@@ -348,7 +350,7 @@ TEST(KnownOptimum, Td3GainPriorHoldsTheActorWhereTheCriticIsFlat) {
   constexpr double kPrior = 0.3;
   // The actor settles where the critic's relative slope s equals 2 w (μ − k₀). This small critic's
   // spurious s is about 0.1 (the drift without the prior); w = 1 keeps the actor within 0.05 of k₀,
-  // w = 0.2 within 0.17-0.30 (measured, docs/rl.md "The gain prior").
+  // w = 0.2 within 0.17-0.30 (measured, docs/rl.md "The learned gain").
   constexpr double kFlatPriorWeight = 1.0;
   // Per state (Td3Options::prior_of_state, as the gain schedule gives it): k₀(x) = 0.3 + 0.4 x.
   const auto per_state = [](const Eigen::Ref<const Eigen::VectorXf>& s) { return 0.3f + 0.4f * s[0]; };
@@ -356,23 +358,15 @@ TEST(KnownOptimum, Td3GainPriorHoldsTheActorWhereTheCriticIsFlat) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     double drift[3] = {0, 0, 0};  // max |μ(x) − k₀(x)| over x ∈ [−1, 1]: without, constant, per state
     for (int mode = 0; mode < 3; ++mode) {
-      Rng init = Rng::stream(seed, "lqr-init"), explore = Rng::stream(seed, "lqr-explore"),
-          noise = Rng::stream(seed, "lqr-update");
-      Td3Options o{.gamma = kGamma, .lr = 5e-4, .policy_delay = 2, .prior_weight = mode ? kFlatPriorWeight : 0.0,
-                   .prior_action = kPrior, .hidden = kSmallHidden};
+      Td3Options o = td3_lqr_options();
+      o.prior_weight = mode ? kFlatPriorWeight : 0.0;
+      o.prior_action = kPrior;
       if (mode == 2) o.prior_of_state = per_state;
-      Td3 agent(o, init);
-      int j = 0;
-      train_off_policy_lqr(
-          seed, 10000,
-          [&](const Eigen::Matrix<float, 5, 1>& ob, int t) {
-            return t < kRandomSteps ? explore.uniform(-1, 1) : agent.act(ob) + 0.3 * explore.normal();
-          },
-          [&](const Batch& b) { agent.update(b, ++j, noise); }, 0.0);
+      const auto agent = td3_on_lqr(seed, o, 0.0);
       for (int i = -20; i <= 20; ++i) {
-        const Eigen::Matrix<float, 5, 1> ob = Lqr::obs(i / 20.0);
-        const double k0 = mode == 2 ? double(per_state(ob)) : kPrior;
-        drift[mode] = std::max(drift[mode], std::abs(double(agent.act(ob)) - k0));
+        const Eigen::Matrix<float, 5, 1> s = Lqr::obs(i / 20.0);
+        const double k0 = mode == 2 ? double(per_state(s)) : kPrior;
+        drift[mode] = std::max(drift[mode], std::abs(double(agent->act(s)) - k0));
       }
     }
     std::printf("TD3 flat critic seed %llu: max |mu - k0| %.3f without the prior, %.4f with it, %.4f per state\n",

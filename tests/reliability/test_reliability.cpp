@@ -37,6 +37,7 @@
 #include "core/trajectory.hpp"
 #include "envs/plant.hpp"
 #include "envs/teleop_env.hpp"
+#include "tests/support/rl_fixtures.hpp"
 #include "tests/support/small_si.hpp"
 
 using namespace isc3;
@@ -206,13 +207,7 @@ TEST(KillDuringTraining, SfeResumesToTheSameModel) {
 // The RL trainer (HR-MADRL: D3QN update agent + TD3 gain agent). tests/rl checks a clean stop between
 // checkpoints; here the process is killed wherever it is, including inside a checkpoint write.
 TEST(KillDuringTraining, RlTrainerResumesToTheSamePolicies) {
-  Config cfg;
-  cfg.seed = 42;
-  cfg.episode.length_slots = 140;
-  cfg.episode.warmup_slots = 20;
-  cfg.agents.batch = 64;
-  cfg.agents.replay = 500;
-  cfg.agents.updates_per_episode = 4;
+  Config cfg = test_support::small_rl_config();
   cfg.agents.episodes = 8;
   const std::string dir = temp_dir("kill_rl");
   TrainerOptions o;

@@ -10,6 +10,7 @@
 #include "core/error.hpp"
 #include "core/nn/tensor_file.hpp"
 #include "core/rng.hpp"
+#include "tests/support/rl_fixtures.hpp"
 
 using namespace isc3;
 namespace fs = std::filesystem;
@@ -40,14 +41,9 @@ void make_known(Td3& td3, float a, float b, float c) {
 TEST(CriticProbe, ReadsAKnownCriticsSlopeAndGrid) {
   const fs::path dir = fs::temp_directory_path() / ("isc3_critic_probe_" + std::to_string(::getpid()));
   fs::remove_all(dir);
-  Config cfg;
-  cfg.seed = 7;
+  Config cfg = test_support::small_rl_config();
   cfg.episode.length_slots = 120;
-  cfg.episode.warmup_slots = 20;
-  cfg.agents.batch = 32;
-  cfg.agents.updates_per_episode = 2;
   cfg.agents.episodes = 2;
-  cfg.env.trajectories = "synthetic";
   TrainerOptions o;
   o.scheme = Scheme::Case3;
   o.out_dir = dir.string();

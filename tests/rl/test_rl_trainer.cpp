@@ -15,8 +15,10 @@
 #include "core/nn/tensor_file.hpp"
 #include "core/rng.hpp"
 #include "core/signal.hpp"
+#include "tests/support/rl_fixtures.hpp"
 
 using namespace isc3;
+using isc3::test_support::small_rl_config;
 namespace fs = std::filesystem;
 
 namespace {
@@ -39,19 +41,6 @@ Transition numbered(int i) {
   t.sg_next = t.sg * 2.f;
   t.done = i % 3 == 0;
   return t;
-}
-
-Config small_config() {
-  Config cfg;
-  cfg.seed = 42;
-  cfg.episode.length_slots = 140;
-  cfg.episode.warmup_slots = 20;
-  cfg.agents.batch = 64;
-  cfg.agents.replay = 500;  // wraps around within the run
-  cfg.agents.updates_per_episode = 4;
-  cfg.agents.episodes = 6;
-  cfg.env.trajectories = "synthetic";
-  return cfg;
 }
 
 // The training result without wall times.
@@ -273,7 +262,7 @@ TEST(PolicyFiles, RoundTripAndWrongAgentIsRefused) {
 // resumed ends bit-identical to a run that was never interrupted.
 TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
   for (Scheme scheme : {Scheme::HrMadrl, Scheme::Case6, Scheme::Case7}) {
-    const Config cfg = small_config();
+    const Config cfg = small_rl_config();
     const fs::path base = fs::temp_directory_path() / ("isc3_test_rl_resume_" + scheme_name(scheme));
     fs::remove_all(base);
     TrainerOptions o;
@@ -318,7 +307,7 @@ TEST(Trainer, ResumeAfterSeveralCompactCheckpointsEqualsUninterruptedRun) {
     int64_t replay, every;
   };
   for (const Case c : {Case{300, 1}, Case{200, 3}}) {
-    Config cfg = small_config();
+    Config cfg = small_rl_config();
     cfg.agents.replay = c.replay;
     cfg.agents.episodes = 9;
     const std::string what = "replay " + std::to_string(c.replay) + ", checkpoint every " + std::to_string(c.every);
@@ -360,7 +349,7 @@ TEST(Trainer, ResumeAfterSeveralCompactCheckpointsEqualsUninterruptedRun) {
 // A replay log that is short (torn) or of another run, and a checkpoint of the earlier format (the
 // whole replay buffer inside), are refused naming the file and what was expected; nothing is touched.
 TEST(Trainer, RefusesATornOrOtherReplayLogAndAnOldCheckpoint) {
-  Config cfg = small_config();
+  Config cfg = small_rl_config();
   cfg.agents.episodes = 3;
   const fs::path base = fs::temp_directory_path() / "isc3_test_rl_bad_log";
   fs::remove_all(base);
@@ -403,7 +392,7 @@ TEST(Trainer, RefusesATornOrOtherReplayLogAndAnOldCheckpoint) {
 }
 
 TEST(Trainer, RefusesACheckpointOfAnotherRun) {
-  Config cfg = small_config();
+  Config cfg = small_rl_config();
   cfg.agents.episodes = 2;
   const fs::path base = fs::temp_directory_path() / "isc3_test_rl_other";
   fs::remove_all(base);
@@ -445,7 +434,7 @@ TEST(Trainer, D3qnTargetScheduleHasItsOwnKey) {
   const fs::path base = fs::temp_directory_path() / "isc3_test_rl_target_key";
   fs::remove_all(base);
   auto train = [&](const std::string& name, int64_t d3qn_every, int64_t td3_delay) {
-    Config cfg = small_config();
+    Config cfg = small_rl_config();
     cfg.agents.episodes = 1;
     cfg.agents.polyak_rho = 1.0;
     cfg.agents.d3qn_target_every = d3qn_every;
@@ -472,7 +461,7 @@ TEST(Trainer, D3qnTargetScheduleHasItsOwnKey) {
 // PPO's settings come from [agents] ppo_*: 120 rollout slots (140 minus 20 of warm-up) in minibatches
 // of 40 over 2 epochs are 6 gradient steps per episode.
 TEST(Trainer, PpoSettingsComeFromTheConfig) {
-  Config cfg = small_config();
+  Config cfg = small_rl_config();
   cfg.agents.episodes = 2;
   cfg.agents.ppo_minibatch = 40;
   cfg.agents.ppo_epochs = 2;
@@ -522,7 +511,7 @@ TEST(ResumableRun, RefusesAnotherKindOrOtherSettings) {
 
 // A model card names the changed config keys and carries no absolute path of the machine.
 TEST(Trainer, ModelCardHasNoAbsolutePaths) {
-  Config cfg = small_config();
+  Config cfg = small_rl_config();
   cfg.env.sfe_model = "/nonexistent/models/sfe_mine.isc3nn";
   cfg.env.trajectories = (fs::current_path() / "data" / "train").string();
   TrainerOptions o;

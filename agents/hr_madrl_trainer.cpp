@@ -135,12 +135,12 @@ D3qnOptions d3qn_options(const Config& cfg, bool huber) {
 
 Td3Options td3_options(const Config& cfg) {
   const AgentsConfig& a = cfg.agents;
-  FixedGain fixed = fixed_gain_of(cfg);
   Td3Options o{.gamma = a.gamma, .lr = a.lr, .polyak_rho = a.polyak_rho, .policy_noise_var = a.td3_policy_noise_var,
                .noise_clip = a.td3_noise_clip, .policy_delay = int(a.td3_policy_delay), .prior_weight = a.td3_gain_prior,
-               .prior_action = fixed.act(GainObs::Zero())};
+               .prior_action = FixedGain::action_of(cfg.control.fixed_gain, cfg.control.k_max)};
   // With a gain schedule the prior is the schedule's action for each state's σ² (its 5th feature).
-  if (!gain_schedule_of(cfg).empty())
+  FixedGain fixed = fixed_gain_of(cfg);
+  if (fixed.scheduled())
     o.prior_of_state = [fixed](const Eigen::Ref<const Eigen::VectorXf>& s) mutable {  // a copy of its own
       GainObs obs = GainObs::Zero();
       obs[4] = denormalise_sigma2(double(s[4]));

@@ -181,7 +181,7 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
   auto gain_text = [&] {
     const double k = p.get("gain", K);
     std::ostringstream t;
-    if (!p.has("gain") && !gain_schedule_of(cfg).empty()) t << "K=schedule";
+    if (!p.has("gain") && !cfg.control.gain_schedule.empty()) t << "K=schedule";
     else t << "K=" << k;
     return t.str();
   };

@@ -98,13 +98,17 @@ class GainSchedule {
 class FixedGain final : public GainPolicy {
  public:
   FixedGain(double gain_per_s, double k_max, GainSchedule schedule = {})
-      : k_max_(k_max), k_(action_of(gain_per_s)), schedule_(std::move(schedule)) {}
-  double act(const GainObs& obs) override { return schedule_.empty() ? k_ : action_of(schedule_.gain_for_sigma2(obs[4])); }
+      : k_max_(k_max), k_(action_of(gain_per_s, k_max)), schedule_(std::move(schedule)) {}
+  double act(const GainObs& obs) override {
+    return schedule_.empty() ? k_ : action_of(schedule_.gain_for_sigma2(obs[4]), k_max_);
+  }
   std::unique_ptr<GainPolicy> clone() const override { return std::make_unique<FixedGain>(*this); }
-  std::string name() const override { return schedule_.empty() ? "fixed" : "scheduled"; }
+  std::string name() const override { return scheduled() ? "scheduled" : "fixed"; }
+  bool scheduled() const { return !schedule_.empty(); }
+  // The action k in [−1, 1] of a gain K: the inverse of K = K_max (1 + k) / 2.
+  static double action_of(double gain_per_s, double k_max) { return k_max > 0 ? 2.0 * gain_per_s / k_max - 1.0 : 0.0; }
 
  private:
-  double action_of(double gain_per_s) const { return k_max_ > 0 ? 2.0 * gain_per_s / k_max_ - 1.0 : 0.0; }
   double k_max_;
   double k_;
   GainSchedule schedule_;

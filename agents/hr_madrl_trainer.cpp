@@ -42,17 +42,19 @@ std::string scheme_name(Scheme s) {
 
 namespace {
 
-constexpr int kCurveCols = 13;  // the fields of an EpisodeRecord, in curve_csv's column order
+constexpr int kCurveCols = 14;  // the fields of an EpisodeRecord, in curve_csv's column order
+constexpr int kOldCurveCols = 13;  // curves written before the send_cost column (read as cost 0)
 void record_to(const EpisodeRecord& r, double* v) {
   const double x[kCurveCols] = {double(r.episode), r.psnr_db, r.return_r, r.mean_v, r.dc, r.se_mm, r.eps,
-                                r.noise_var, r.loss_update, r.loss_gain, double(r.slots), double(r.updates), r.wall_s};
+                                r.noise_var, r.loss_update, r.loss_gain, double(r.slots), double(r.updates), r.wall_s,
+                                r.send_cost};
   std::copy(x, x + kCurveCols, v);
 }
 EpisodeRecord record_from(const double* v) {
   EpisodeRecord r;
   r.episode = int64_t(v[0]); r.psnr_db = v[1]; r.return_r = v[2]; r.mean_v = v[3]; r.dc = v[4]; r.se_mm = v[5];
   r.eps = v[6]; r.noise_var = v[7]; r.loss_update = v[8]; r.loss_gain = v[9]; r.slots = int64_t(v[10]);
-  r.updates = int64_t(v[11]); r.wall_s = v[12];
+  r.updates = int64_t(v[11]); r.wall_s = v[12]; r.send_cost = v[13];
   return r;
 }
 
@@ -61,12 +63,12 @@ EpisodeRecord record_from(const double* v) {
 
 std::string curve_csv(const std::vector<EpisodeRecord>& rows) {
   std::ostringstream o;
-  o << "episode,psnr_db,return_r,mean_v_mm2,dc,se_mm,eps,noise_var,loss_update,loss_gain,slots,updates,wall_s\n";
+  o << "episode,psnr_db,return_r,mean_v_mm2,dc,se_mm,eps,noise_var,loss_update,loss_gain,slots,updates,wall_s,send_cost\n";
   char line[512];
   for (const auto& r : rows) {
-    std::snprintf(line, sizeof line, "%lld,%.4f,%.6g,%.6g,%.6f,%.6f,%.6f,%.6g,%.6g,%.6g,%lld,%lld,%.3f\n",
+    std::snprintf(line, sizeof line, "%lld,%.4f,%.6g,%.6g,%.6f,%.6f,%.6f,%.6g,%.6g,%.6g,%lld,%lld,%.3f,%.6g\n",
                   (long long)r.episode, r.psnr_db, r.return_r, r.mean_v, r.dc, r.se_mm, r.eps, r.noise_var,
-                  r.loss_update, r.loss_gain, (long long)r.slots, (long long)r.updates, r.wall_s);
+                  r.loss_update, r.loss_gain, (long long)r.slots, (long long)r.updates, r.wall_s, r.send_cost);
     o << line;
   }
   return o.str();
@@ -80,7 +82,7 @@ std::vector<EpisodeRecord> read_curve_csv(const std::string& path) {
   std::vector<EpisodeRecord> rows;
   for (int lineno = 2; std::getline(in, line); ++lineno) {
     if (line.empty()) continue;
-    double v[kCurveCols];
+    double v[kCurveCols] = {};
     std::istringstream ls(line);
     std::string f;
     int n = 0;
@@ -89,7 +91,8 @@ std::vector<EpisodeRecord> read_curve_csv(const std::string& path) {
       v[n] = std::strtod(f.c_str(), &end);
       if (f.empty() || *end) throw Error(path + ":" + std::to_string(lineno) + ": field " + std::to_string(n + 1) + " \"" + f + "\" is not a number");
     }
-    if (n != kCurveCols) throw Error(path + ":" + std::to_string(lineno) + ": " + std::to_string(n) + " fields, expected " + std::to_string(kCurveCols));
+    if (n != kCurveCols && n != kOldCurveCols)
+      throw Error(path + ":" + std::to_string(lineno) + ": " + std::to_string(n) + " fields, expected " + std::to_string(kCurveCols));
     rows.push_back(record_from(v));
   }
   return rows;

@@ -69,6 +69,7 @@ struct EpisodeRecord {
   int64_t slots = 0;
   int64_t updates = 0;      // gradient updates so far
   double wall_s = 0;        // wall time of the episode with its updates (not part of the result)
+  double send_cost = 0;     // the rate knob's cost per send at this episode's PSNR after its dual step (0: off)
 };
 std::string curve_csv(const std::vector<EpisodeRecord>& rows);
 // A curve.csv back (numbers as printed); throws isc3::Error naming the file and line.

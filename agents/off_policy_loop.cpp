@@ -9,6 +9,8 @@
 //            actor and targets; D3QN's target when j mod d3qn_target_every = 0 (line 23 moves it
 //            with TD3's: the default d3qn_target_every = τ_d = 3)
 //   26       ε ← max(ε − ε_d, ε_min)
+// With the rate knob ([agents] target_dc, agents/send_cost.hpp) each sampled batch's update rewards pay
+// the current cost per send, and each episode ends with a dual step on that cost.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -19,8 +21,11 @@
 #include "agents/resumable_run.hpp"
 #include "agents/rl_loop.hpp"
 #include "agents/sac.hpp"
+#include "agents/send_cost.hpp"
 #include "agents/td3.hpp"
+#include "core/error.hpp"
 #include "core/rng.hpp"
+#include "core/signal.hpp"
 
 namespace isc3 {
 
@@ -47,6 +52,11 @@ class OffPolicyLoop final : public RlLoop {
     if (opt.scheme != Scheme::Case3) d3qn_.emplace(d3qn_options(cfg, opt.huber_td), init_rng_);
     if (opt.scheme == Scheme::HrMadrl || opt.scheme == Scheme::Case3) td3_.emplace(td3_options(cfg), init_rng_);
     if (opt.scheme == Scheme::Case6) sac_.emplace(sac_options(cfg), init_rng_);
+    if (a_.target_dc > 0) {
+      if (!d3qn_) throw Error("[agents] target_dc: scheme " + scheme_name(opt.scheme) + " has no update agent to pay a send cost");
+      send_cost_.emplace(a_.target_dc, a_.target_dc_step, cfg.channel.train_psnr_lo_db, cfg.channel.train_psnr_hi_db,
+                         int(a_.target_dc_knots), panda_range_sq_mm2(cfg.spaces));
+    }
   }
 
   EpisodeOutcome run_episode(int64_t episode) override {
@@ -56,6 +66,10 @@ class OffPolicyLoop final : public RlLoop {
     noise_var_ *= a_.td3_expl_decay;  // line 2: δ_a² ← η_a δ_a² at each episode start
     const long slots = collect(training_episode_seed(cfg_.seed, episode));
     out.collect_s = seconds_since(t0);
+    if (send_cost_) {  // the dual step, from the duty cycle of the greedy choices
+      const double dc = greedy_duty_cycle(slots, counts_.warmup, counts_.greedy, counts_.greedy_sends);
+      if (dc >= 0) send_cost_->observe(send_cost_->psnr_of_feature(counts_.sigma2_feature), dc);
+    }
 
     const auto t1 = Clock::now();
     double loss_u = 0, loss_g = 0;
@@ -72,6 +86,7 @@ class OffPolicyLoop final : public RlLoop {
     rec.loss_update = loss_u;
     rec.loss_gain = loss_g;
     rec.updates = updates_;
+    rec.send_cost = send_cost_ ? send_cost_->at_feature(counts_.sigma2_feature) : 0.0;
     rec.wall_s = seconds_since(t0);
     return out;
   }
@@ -93,6 +108,7 @@ class OffPolicyLoop final : public RlLoop {
     if (d3qn_) d3qn_->save_into(out, "d3qn.");
     if (td3_) td3_->save_into(out, "td3.");
     if (sac_) sac_->save_into(out, "sac.");
+    if (send_cost_) put_values(out, "off_policy.send_cost", send_cost_->costs());
     return replay_.save_into(out, replay_log_path(opt_), "replay.");
   }
 
@@ -108,15 +124,23 @@ class OffPolicyLoop final : public RlLoop {
     if (d3qn_) d3qn_->load_from(in, "d3qn.");
     if (td3_) td3_->load_from(in, "td3.");
     if (sac_) sac_->load_from(in, "sac.");
+    if (send_cost_) send_cost_->set_costs(get_values(in, "off_policy.send_cost", int(a_.target_dc_knots)));
     replay_.load_from(in, replay_log_path(opt_), "replay.");
   }
 
  private:
   // Lines 4-13: a_i = 1 in warm-up (and always in Case 3); otherwise ε-greedy exploring a ~ B(p_a).
+  // counts_ tallies the warm-up slots and the greedy choices (for the send cost's duty cycle).
   int choose_update(const Eigen::Vector3f& su, bool warmup) {
-    if (warmup || !d3qn_) return 1;
+    if (warmup || !d3qn_) {
+      counts_.warmup += warmup;
+      return 1;
+    }
     if (explore_rng_.bernoulli(eps_)) return explore_rng_.bernoulli(a_.p_a) ? 1 : 0;
-    return d3qn_->greedy(su);
+    const int a = d3qn_->greedy(su);
+    ++counts_.greedy;
+    counts_.greedy_sends += a;
+    return a;
   }
 
   // F's action k_i in [-1, 1] (part of A in line 15): TD3 with Gaussian exploration noise of variance
@@ -133,6 +157,7 @@ class OffPolicyLoop final : public RlLoop {
   // (stored with d_o = 1); a physics fault drops the slot.
   long collect(uint64_t seed) {
     Eigen::Vector3f su = normalise_update_obs(env_->reset(seed), scale_);
+    counts_ = {.sigma2_feature = su[2]};
     const double reward_scale = learning_reward_scale(cfg_, *env_);
     std::optional<Transition> pending;
     long slots = 0;
@@ -176,6 +201,7 @@ class OffPolicyLoop final : public RlLoop {
     const int n_u = int(a_.updates_per_episode);
     for (int j = 1; j <= n_u; ++j) {
       replay_.sample(int(a_.batch), sample_rng_, batch_);
+      if (send_cost_) send_cost_->penalise(batch_);
       if (d3qn_) {
         *loss_u += d3qn_->update(batch_);
         if (Td3::delayed_update_due(j, int(a_.d3qn_target_every))) d3qn_->update_target();
@@ -201,6 +227,11 @@ class OffPolicyLoop final : public RlLoop {
   std::optional<Td3> td3_;
   FixedGain fixed_gain_ = fixed_gain_of(cfg_);
   std::optional<Sac> sac_;
+  std::optional<SendCost> send_cost_;  // the rate knob, when [agents] target_dc > 0
+  struct EpisodeCounts {
+    double sigma2_feature = 0;  // the episode's normalised σ²
+    long warmup = 0, greedy = 0, greedy_sends = 0;
+  } counts_;
   double eps_, noise_var_;   // ε and δ_a² of the next episode
   int64_t updates_ = 0;      // gradient updates so far
   Batch batch_;

@@ -118,6 +118,10 @@ void visit(Config& c, V& v) {
           "w: weight of the TD3 actor's pull toward the fixed gain control.fixed_gain (0: off)");
   v.choice("agents", "reward_norm", a.reward_norm, {"sigma", "none"},
            "learners see r / (10 delta_l(sigma)^2) per episode (sigma) or r / 100 mm^2 (none)");
+  v.field("agents", "target_dc", a.target_dc, 0.0, 1.0,
+          "rate knob: the update agent's duty cycle target, met by a learned cost per send (0: off, the paper's reward)");
+  v.field("agents", "target_dc_step", a.target_dc_step, 1e-6, 10.0, "dual step of the send cost per episode (scaled reward units)");
+  v.field("agents", "target_dc_knots", a.target_dc_knots, 2, 100, "PSNR knots of the send cost over the training range");
   v.field("agents", "d3qn_target_every", a.d3qn_target_every, 1, 1000, "D3QN target update every this many updates after an episode");
   v.field("agents", "ppo_gae_lambda", a.ppo_gae_lambda, 0.0, 1.0, "Case 7 (PPO): GAE lambda");
   v.field("agents", "ppo_clip", a.ppo_clip, 0.0, 1.0, "PPO clipped-objective epsilon");

@@ -127,6 +127,9 @@ struct AgentsConfig {
   double td3_expl_decay = 0.999;
   double td3_gain_prior = 0.0;  // w of TD3's prior toward the fixed gain (docs/rl.md "The learned gain"); 0: off
   int64_t d3qn_target_every = 3;     // D3QN target update when j mod this = 0, j = 1..N_u
+  double target_dc = 0.0;            // the rate knob: duty cycle the send cost aims at (docs/rl.md "The rate knob"); 0: off
+  double target_dc_step = 0.05;      // η: dual step of the send cost per episode
+  int64_t target_dc_knots = 5;       // PSNR knots of the send cost over the training range
   std::string reward_norm = "sigma"; // rewards enter the learners over 10 δ_l(σ)² (sigma) or over 100 mm² (none)
   double ppo_gae_lambda = 0.95;      // Case 7 (PPO): GAE λ
   double ppo_clip = 0.2;             // clipped-objective ε

@@ -20,6 +20,7 @@ int train_rl(const Global& g, const TrainRlArgs& a) {
   Config cfg = g.load_config();
   if (a.seed) cfg.seed = *a.seed;
   if (a.trajectories) cfg.env.trajectories = *a.trajectories;
+  if (a.target_dc) cfg.agents.target_dc = *a.target_dc;
   cfg.env.psnr_mode = "train_range";
   cfg.validate();
   TrainerOptions o;

@@ -52,6 +52,7 @@ struct TrainRlArgs {
   std::optional<std::string> trajectories;  // training data (default env.trajectories)
   int64_t checkpoint_every = 10;
   bool fresh = false;                  // ignore an existing checkpoint
+  std::optional<double> target_dc;     // [agents] target_dc (the rate knob)
   int eval_episodes = 4;               // per PSNR after training; 0: no evaluation
   std::string eval_trajectories;       // held-out data (default: the training source)
   std::vector<double> eval_psnr{20.0, 30.0};

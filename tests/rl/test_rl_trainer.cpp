@@ -1,6 +1,7 @@
 // Replay buffer, policy files, and the trainer's checkpoint/resume determinism on a small configuration.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <functional>
 #include <fstream>
@@ -260,10 +261,14 @@ TEST(PolicyFiles, RoundTripAndWrongAgentIsRefused) {
 
 // A run interrupted after its last checkpoint (the episodes after it are lost, as with kill -9) and
 // resumed ends bit-identical to a run that was never interrupted.
+// Each family of loops, and the off-policy loop with the rate knob (its send cost is in the checkpoint).
 TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
-  for (Scheme scheme : {Scheme::HrMadrl, Scheme::Case6, Scheme::Case7}) {
-    const Config cfg = small_rl_config();
-    const fs::path base = fs::temp_directory_path() / ("isc3_test_rl_resume_" + scheme_name(scheme));
+  for (auto [scheme, target_dc] : {std::pair{Scheme::HrMadrl, 0.0}, std::pair{Scheme::Case6, 0.0}, std::pair{Scheme::Case7, 0.0},
+                                   std::pair{Scheme::HrMadrl, 0.2}}) {
+    Config cfg = small_rl_config();
+    cfg.agents.target_dc = target_dc;
+    if (target_dc > 0) cfg.agents.eps_start = 0.3;  // greedy choices from the first episode on
+    const fs::path base = fs::temp_directory_path() / ("isc3_test_rl_resume_" + scheme_name(scheme) + (target_dc > 0 ? "_dc" : ""));
     fs::remove_all(base);
     TrainerOptions o;
     o.scheme = scheme;
@@ -293,6 +298,10 @@ TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
     }
     // The learning did something: the policy files differ from a fresh network's.
     EXPECT_GT(straight.gradient_updates, 0);
+    double max_cost = 0;
+    for (const EpisodeRecord& r : straight.curve) max_cost = std::max(max_cost, r.send_cost);
+    if (target_dc > 0) EXPECT_GT(max_cost, 0) << "the send cost moved";
+    else EXPECT_EQ(max_cost, 0);
     fs::remove_all(base);
   }
 }
@@ -533,6 +542,25 @@ TEST(Trainer, ModelCardHasNoAbsolutePaths) {
 
 // With [control] gain_schedule the TD3 prior is the schedule's action for each state's σ² (the 5th,
 // normalised feature); without one it is control.fixed_gain's action for every state.
+// The rate knob needs an update agent of the off-policy loop; elsewhere it is an error that says so.
+TEST(Trainer, RefusesTheRateKnobWithoutAnOffPolicyUpdateAgent) {
+  for (Scheme scheme : {Scheme::Case3, Scheme::Case7}) {
+    Config cfg = small_rl_config();
+    cfg.agents.target_dc = 0.2;
+    TrainerOptions o;
+    o.scheme = scheme;
+    o.progress = false;
+    o.out_dir = (fs::temp_directory_path() / ("isc3_test_rl_dc_" + scheme_name(scheme))).string();
+    try {
+      HrMadrlTrainer(cfg, o).run();
+      ADD_FAILURE() << scheme_name(scheme) << " trained with target_dc";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("target_dc"), std::string::npos) << e.what();
+    }
+    fs::remove_all(o.out_dir);
+  }
+}
+
 TEST(Td3Options, ThePriorFollowsTheGainSchedule) {
   Config cfg;
   cfg.control.gain_schedule_psnr_db = {10, 30, 50};

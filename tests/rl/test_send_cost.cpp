@@ -1,0 +1,175 @@
+// The rate knob (agents/send_cost.hpp): the cost per send's interpolation over PSNR knots, its dual
+// step, the greedy duty cycle, and a known-optimum task for D3QN with the send cost.
+//
+//   constrained bandit: a context (PSNR 20 or 40 dB, read from the normalised σ² feature as in the
+//     trainer) and u ~ U(0, 1); sending pays s_p u (s_20 = 1, s_40 = 0.4), skipping pays 0; every
+//     step ends (a bandit). Maximising the mean reward subject to a duty cycle ≤ D in each context sends
+//     iff u > 1 − D; the Lagrange multiplier of that constraint is λ*_p = s_p (1 − D) and the
+//     constrained optimum's mean reward is s_p (1 − (1 − D)²) / 2.
+//     Asserted on 3 seeds: the greedy duty cycle within 0.05 of D and λ within 10 % of λ*_p in both
+//     contexts, the mean reward ≥ 0.9 of the constrained optimum; without the send cost the same
+//     D3QN sends (almost) always.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "agents/d3qn.hpp"
+#include "agents/replay_buffer.hpp"
+#include "agents/send_cost.hpp"
+#include "core/error.hpp"
+#include "core/rng.hpp"
+#include "core/signal.hpp"
+
+using namespace isc3;
+
+namespace {
+constexpr double kRange = 480000.0;  // the default Panda box's range², mm²
+float feature_of(double psnr_db) { return float(normalise_sigma2(sigma2_from_psnr(psnr_db, kRange))); }
+SendCost five_knots(double target = 0.2, double step = 0.1) { return SendCost(target, step, 10, 50, 5, kRange); }
+}  // namespace
+
+TEST(SendCost, InterpolatesOverPsnrKnotsReadFromTheSigmaFeature) {
+  SendCost c = five_knots();
+  EXPECT_EQ(c.knots_db(), (std::vector<double>{10, 20, 30, 40, 50}));
+  c.set_costs({0, 1, 2, 3, 4});
+  EXPECT_DOUBLE_EQ(c.at_psnr(15), 0.5);
+  EXPECT_DOUBLE_EQ(c.at_psnr(47.5), 3.75);
+  EXPECT_DOUBLE_EQ(c.at_psnr(5), 0);   // constant beyond the ends
+  EXPECT_DOUBLE_EQ(c.at_psnr(60), 4);
+  for (double p : {10.0, 23.0, 50.0}) EXPECT_NEAR(c.psnr_of_feature(feature_of(p)), p, 1e-4) << p;
+  EXPECT_NEAR(c.at_feature(feature_of(35)), 2.5, 1e-4);
+}
+
+TEST(SendCost, DualStepRaisesTheCostAboveTheTargetAndNeverBelowZero) {
+  SendCost c = five_knots(0.2, 0.1);
+  c.observe(25, 0.6);  // DC 0.4 above the target, half-way between the 20 and 30 dB knots
+  EXPECT_NEAR(c.costs()[1], 0.5 * 0.1 * 0.4, 1e-12);
+  EXPECT_NEAR(c.costs()[2], 0.5 * 0.1 * 0.4, 1e-12);
+  EXPECT_DOUBLE_EQ(c.costs()[0], 0);
+  c.observe(20, 0.0);  // below the target: down, clamped at 0
+  EXPECT_DOUBLE_EQ(c.costs()[1], 0);
+  EXPECT_NEAR(c.costs()[2], 0.02, 1e-12);
+  for (int i = 0; i < 1000; ++i) c.observe(50, 1.0);
+  EXPECT_DOUBLE_EQ(c.costs()[4], SendCost::kMaxCost);
+}
+
+TEST(SendCost, PenalisesOnlyTheSendsOfABatchAtTheirOwnPsnr) {
+  SendCost c = five_knots();
+  c.set_costs({0, 0.5, 1, 1.5, 2});
+  Batch b;
+  b.su = Eigen::MatrixXf::Zero(3, 3);
+  b.su(2, 0) = feature_of(20);
+  b.su(2, 1) = feature_of(40);
+  b.su(2, 2) = feature_of(40);
+  b.a = Eigen::VectorXi(3);
+  b.a << 1, 1, 0;
+  b.r_update = Eigen::RowVectorXf::Ones(3);
+  c.penalise(b);
+  EXPECT_NEAR(b.r_update[0], 0.5, 1e-4);
+  EXPECT_NEAR(b.r_update[1], -0.5, 1e-4);
+  EXPECT_FLOAT_EQ(b.r_update[2], 1);
+}
+
+TEST(SendCost, GreedyDutyCycleAndBadArguments) {
+  EXPECT_DOUBLE_EQ(greedy_duty_cycle(100, 20, 40, 10), (20 + 80 * 0.25) / 100.0);
+  EXPECT_LT(greedy_duty_cycle(100, 20, 0, 0), 0);
+  EXPECT_THROW(SendCost(0, 0.1, 10, 50, 5, kRange), Error);
+  EXPECT_THROW(SendCost(1.2, 0.1, 10, 50, 5, kRange), Error);
+  EXPECT_THROW(SendCost(0.2, 0, 10, 50, 5, kRange), Error);
+  EXPECT_THROW(SendCost(0.2, 0.1, 50, 10, 5, kRange), Error);
+  EXPECT_THROW(SendCost(0.2, 0.1, 10, 50, 1, kRange), Error);
+  SendCost c = five_knots();
+  EXPECT_THROW(c.set_costs({1, 2}), Error);
+  EXPECT_THROW(c.set_costs({0, 0, -1, 0, 0}), Error);
+}
+
+namespace {
+struct BanditResult {
+  std::array<double, 2> dc, cost, reward;  // per context: greedy DC, λ, mean reward of the greedy policy
+};
+
+// D3QN on the constrained bandit, with (use_cost) or without the send cost; D = 0.3.
+BanditResult train_bandit(uint64_t seed, bool use_cost) {
+  constexpr double kTarget = 0.3;
+  static constexpr std::array<double, 2> kPsnr{20, 40}, kScale{1.0, 0.4};
+  constexpr int kEpisodes = 240, kSteps = 100;  // an episode: kSteps bandit draws in one context
+  Rng init = Rng::stream(seed, "bandit-init"), env = Rng::stream(seed, "bandit-env"),
+      explore = Rng::stream(seed, "bandit-explore"), sample_rng = Rng::stream(seed, "bandit-replay");
+  D3qn agent({.gamma = 0.9, .lr = 1e-3, .hidden = {64, 64}}, init);
+  SendCost cost(kTarget, 0.2, 10, 50, 5, kRange);
+  ReplayBuffer replay(5000);
+  Batch batch;
+  auto obs = [](int c, double u) { return Eigen::Vector3f(float(2 * u - 1), 0.f, feature_of(kPsnr[size_t(c)])); };
+  for (int e = 0; e < kEpisodes; ++e) {
+    const int c = e % 2;
+    const double eps = std::max(0.1, 1.0 - e / 60.0);
+    long greedy = 0, greedy_sends = 0;
+    for (int t = 0; t < kSteps; ++t) {
+      const double u = env.uniform(0, 1);
+      int a;
+      if (explore.bernoulli(eps)) {
+        a = int(explore.below(2));
+      } else {
+        a = agent.greedy(obs(c, u));
+        ++greedy;
+        greedy_sends += a;
+      }
+      Transition tr;
+      tr.su = obs(c, u);
+      tr.a = a;
+      tr.r_update = float(a ? kScale[size_t(c)] * u : 0.0);
+      tr.su_next = tr.su;
+      tr.done = true;
+      replay.add(tr);
+      if (replay.size() >= 64) {
+        replay.sample(64, sample_rng, batch);
+        if (use_cost) cost.penalise(batch);
+        agent.update(batch);
+        agent.update_target();
+      }
+    }
+    if (use_cost) {
+      const double dc = greedy_duty_cycle(kSteps, 0, greedy, greedy_sends);
+      if (dc >= 0) cost.observe(kPsnr[size_t(c)], dc);
+    }
+  }
+  BanditResult r;
+  for (int c = 0; c < 2; ++c) {  // the greedy policy on a grid of u
+    constexpr int kGrid = 400;
+    double sends = 0, reward = 0;
+    for (int i = 0; i < kGrid; ++i) {
+      const double u = (i + 0.5) / kGrid;
+      const int a = agent.greedy(obs(c, u));
+      sends += a;
+      reward += a * kScale[size_t(c)] * u;
+    }
+    r.dc[size_t(c)] = sends / kGrid;
+    r.reward[size_t(c)] = reward / kGrid;
+    r.cost[size_t(c)] = cost.at_psnr(kPsnr[size_t(c)]);
+  }
+  return r;
+}
+}  // namespace
+
+TEST(KnownOptimum, D3qnWithTheSendCostMeetsTheDutyCycleOfTheConstrainedBandit) {
+  constexpr double kTarget = 0.3;
+  constexpr std::array<double, 2> kScale{1.0, 0.4};
+  for (uint64_t seed : {1, 2, 3}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const BanditResult with = train_bandit(seed, true), without = train_bandit(seed, false);
+    for (int c = 0; c < 2; ++c) {
+      const double optimum = kScale[size_t(c)] * (1 - (1 - kTarget) * (1 - kTarget)) / 2;
+      const double lambda_star = kScale[size_t(c)] * (1 - kTarget);
+      std::printf("bandit seed %llu context %d: DC %.3f (without the cost %.3f), cost %.3f (λ* %.3f), reward %.3f of %.3f\n",
+                  (unsigned long long)seed, c, with.dc[size_t(c)], without.dc[size_t(c)], with.cost[size_t(c)], lambda_star,
+                  with.reward[size_t(c)], optimum);
+      EXPECT_NEAR(with.dc[size_t(c)], kTarget, 0.05) << "context " << c;
+      EXPECT_NEAR(with.cost[size_t(c)], lambda_star, 0.1 * lambda_star) << "context " << c;
+      EXPECT_GE(with.reward[size_t(c)], 0.9 * optimum) << "context " << c;
+      EXPECT_GT(without.dc[size_t(c)], 0.9) << "context " << c;
+    }
+  }
+}

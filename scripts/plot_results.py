@@ -2,7 +2,11 @@
 """The paper's figures (docs/spec.md §8) from an isc3 results CSV, and a Markdown report embedding them.
 
   /usr/bin/python3 scripts/plot_results.py --results results.csv --out DIR \
-      [--models assets/models] [--traces DIR] [--tuning results.tuning.csv]
+      [--models assets/models] [--traces DIR] [--tuning results.tuning.csv] [--bound bound.csv]
+
+--bound takes the CSV of scripts/receiver_bound.py (the receiver bound of docs/rl.md); with it the report
+has the frontier figure (frontier.png): per PSNR, the tuned baselines' curves, the learned schemes' seeds,
+the rate knob's runs over their target duty cycles, and the bound.
 
 Called by `isc3 report`. Needs numpy and matplotlib (Debian's /usr/bin/python3). Figures that need
 inputs that do not exist (training curves, traces, runs with other T and delta_l) are listed in the
@@ -160,6 +164,92 @@ def plot_error_vs_dc(g, tuning, path):
     fig.tight_layout(rect=(0, 0.08, 1, 0.96))
     save(fig, path)
     plt.close(fig)
+
+
+RATE_VARIANT = re.compile(r"^rate_dc(\d+)/(.+)$")
+FRONTIER_POINTS = ["case1", "case1:gain=15", "kalman", "kalman_ff", "case3"]
+
+
+def read_bound(path):
+    """scripts/receiver_bound.py's rows by PSNR: {psnr: {"every": [(dc, err)], "trigger": [...], "smoother": [...]}}"""
+    out = defaultdict(lambda: defaultdict(list))
+    with open(path, newline="") as f:
+        for i, r in enumerate(csv.DictReader(f), start=2):
+            try:
+                p, dc, err, name = float(r["psnr_db"]), float(r["dc"]), float(r["err_mm"]), r["receiver"]
+            except (KeyError, ValueError) as e:
+                sys.exit(f"{path}:{i}: bad row ({e})")
+            kind = "smoother" if "smoother" in name else "trigger" if name.startswith("trigger") else "every"
+            out[p][kind].append((dc, err))
+    if not out:
+        sys.exit(f"{path}: no rows")
+    return out
+
+
+def plot_frontier(g, tuning, bound, path):
+    """Per PSNR: error versus DC of the tuned baselines (lines), a few fixed points, every learned scheme's
+    training seeds (small) and seed mean (large), the rate knob's runs (rate_dc<D>/<scheme>) joined over D,
+    and the receiver bound (estimation only, without the robot: the error no causal receiver of that
+    kind gets below at that DC). Returns the PSNRs drawn."""
+    psnrs = sorted({p for per in g.values() for p in per})
+    cols = min(len(psnrs), 3)
+    rowsn = int(math.ceil(len(psnrs) / cols))
+    fig, axes = plt.subplots(rowsn, cols, figsize=(5.4 * cols, 4.4 * rowsn), squeeze=False)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, p in enumerate(psnrs):
+        ax = axes[k // cols][k % cols]
+        ci = 0
+        for base, pts in tuning.items():
+            sel = sorted((float(t["dc"]), float(t["se_mm"])) for t in pts if t["psnr_db"] != "all" and float(t["psnr_db"]) == p)
+            if sel:
+                ax.plot([a for a, _ in sel], [b for _, b in sel], "-", lw=1.2, color="0.45", marker=".", label=f"{base} (tuned)")
+        for i, name in enumerate(n for n in FRONTIER_POINTS if n in g and p in g[n]):
+            dc = mean_ci([r["dc"] for r in g[name][p]])[0]
+            se = mean_ci([r["se"] for r in g[name][p]])[0]
+            ax.plot([dc], [se], "osD^v"[i % 5], color="0.2", markerfacecolor="none", markersize=7, label=name)
+        rate = defaultdict(list)  # scheme -> [(D, dc mean, se mean)]
+        for name, per in g.items():
+            if p not in per or not seeds_of(per):
+                continue
+            color = colors[ci % len(colors)]
+            ci += 1
+            dcs, ses = [r["dc"] for r in per[p]], [r["se"] for r in per[p]]
+            ax.plot(dcs, ses, "o", color=color, alpha=0.4, markersize=3.5)
+            ax.plot([np.mean(dcs)], [np.mean(ses)], "o", color=color, markersize=7, label=f"{name} ({len(dcs)} seeds)")
+            m = RATE_VARIANT.match(name)
+            if m:
+                rate[m.group(2)].append((int(m.group(1)), float(np.mean(dcs)), float(np.mean(ses))))
+        for scheme, pts in rate.items():
+            pts.sort()
+            ax.plot([d for _, d, _ in pts], [s for _, _, s in pts], "-", color="C3", lw=1.5, alpha=0.8,
+                    label=f"{scheme} over target DC")
+        if bound and p in bound:
+            for kind, st, label in (("every", "k--", "bound: every S-th, Kalman"), ("trigger", "k:", "bound: trigger, Kalman"),
+                                    ("smoother", "kx", "every S-th, smoother (not causal)")):
+                pts = sorted(bound[p][kind])
+                if pts:
+                    ax.plot([a for a, _ in pts], [b for _, b in pts], st, lw=1, label=label)
+        ax.set_title(f"{p:g} dB")
+        ax.set_xlabel("duty cycle")
+        ax.set_ylabel("S_e (mm)")
+        ax.set_yscale("log")
+        ax.set_xlim(0, 1.05)
+        ax.grid(True, which="both", alpha=0.3)
+    for k in range(len(psnrs), rowsn * cols):
+        axes[k // cols][k % cols].axis("off")
+    seen = OrderedDict()
+    for ax in axes.flat:
+        for h, l in zip(*ax.get_legend_handles_labels()):
+            seen.setdefault(l, h)
+    if len(psnrs) < rowsn * cols:  # the legend in the free panel
+        axes.flat[-1].legend(list(seen.values()), list(seen.keys()), loc="center", fontsize=7)
+    else:
+        fig.legend(list(seen.values()), list(seen.keys()), loc="lower center", ncol=4, fontsize=7)
+    fig.suptitle("The frontier: control error versus duty cycle (lower left is better; bound without the robot)")
+    fig.tight_layout(rect=(0, 0 if len(psnrs) < rowsn * cols else 0.1, 1, 0.96))
+    save(fig, path)
+    plt.close(fig)
+    return psnrs
 
 
 def find_curve(models, name):
@@ -341,6 +431,7 @@ def main():
     ap.add_argument("--traces", default="")
     ap.add_argument("--tuning", default="")
     ap.add_argument("--trace-psnr", type=float, default=20.0)
+    ap.add_argument("--bound", default="", help="CSV of scripts/receiver_bound.py: the frontier figure with the bound")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     rows = read_results(a.results)
@@ -367,6 +458,14 @@ def main():
            "## Error versus duty cycle", "", "![error vs DC](error_vs_dc.png)", ""]
     if tuning:
         md += ["Lines: tuning sweeps of " + ", ".join(tuning) + f" (`{a.tuning}`).", ""]
+    if a.bound:
+        plot_frontier(g, tuning, read_bound(a.bound), os.path.join(a.out, "frontier.png"))
+        md += ["## The frontier", "",
+               "Per PSNR: the tuned baselines (grey lines), fixed points (open markers), each learned scheme's "
+               "training seeds (small) and their mean (large), the rate knob's runs joined over their target "
+               "duty cycle (red line), and the receiver bound of docs/rl.md from "
+               f"`{a.bound}` (black: the estimation error of a constant-velocity Kalman filter on every S-th "
+               "sample or on an event trigger, without the robot).", "", "![frontier](frontier.png)", ""]
     rt = return_table(g)
     if rt:
         md += ["## The update agents' return against the best fixed schedule", "",

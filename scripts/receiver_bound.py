@@ -100,6 +100,9 @@ def main():
     ap.add_argument("--slots", type=int, default=1200, help="slots per episode, as isc3 eval (DC includes the warm-up)")
     ap.add_argument("--warmup", type=int, default=80)
     ap.add_argument("--seeds", type=int, default=4, help="noise draws per episode")
+    ap.add_argument("--every", default="1,4,5,7", help="the every-S-th rows")
+    ap.add_argument("--triggers", default="0.3,0.5", help="thresholds of the trigger rows, in units of 3 sigma^2")
+    ap.add_argument("--smoother-every", type=int, default=7, help="the non-causal smoother's S (0: no smoother row)")
     ap.add_argument("--out", help="CSV of every row")
     a = ap.parse_args()
     files = sorted(glob.glob(os.path.join(a.trajectories, "*.csv")))
@@ -108,7 +111,7 @@ def main():
     paths = [e for f in files for e in load_episodes(f, a.slots)]
     if not paths:
         sys.exit(f"{a.trajectories}: no trajectory has {a.slots} slots")
-    qs = [1e-3, 3e-3, 1e-2, 3e-2]
+    qs = [1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0]
     rows = []
     for psnr in [float(p) for p in a.psnr.split(",")]:
         sigma = np.sqrt(BOX_SQ / 10 ** (psnr / 10))
@@ -123,13 +126,15 @@ def main():
             rows.append({"psnr_db": psnr, "receiver": name, "dc": round(dc, 3), "err_mm": round(err, 2), "q": q})
             print(f"{psnr:5.1f} dB  {name:34s} DC {dc:.3f}  error {err:6.2f} mm  (q = {q:g})", flush=True)
 
-        for S in [1, 4, 5, 7]:
+        for S in [int(v) for v in a.every.split(",")]:
             add("all samples (Kalman)" if S == 1 else f"every {S}th (Kalman)",
                 *best(lambda p, z, q: kalman(p, z, sigma, q, a.warmup, every=S)))
-        for t in [0.3, 0.5]:
+        for t in [float(v) for v in a.triggers.split(",") if v]:
             add(f"trigger thr={t} (Kalman)", *best(lambda p, z, q: kalman(p, z, sigma, q, a.warmup, thr=t * 3 * sigma**2)))
-        add("every 7th, smoother (not causal)",
-            *best(lambda p, z, q: (smoother(p, z, sigma, q, a.warmup, 7), kalman(p, z, sigma, q, a.warmup, every=7)[1])))
+        S = a.smoother_every
+        if S > 0:
+            add(f"every {S}th, smoother (not causal)",
+                *best(lambda p, z, q: (smoother(p, z, sigma, q, a.warmup, S), kalman(p, z, sigma, q, a.warmup, every=S)[1])))
     if a.out:
         tmp = a.out + ".tmp"
         with open(tmp, "w", newline="") as f:

@@ -36,3 +36,10 @@ add_subdirectory(soak)
 if(ISC3_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# The report's Python scripts (Debian's python3 with numpy and matplotlib).
+find_program(ISC3_DEBIAN_PYTHON3 /usr/bin/python3)
+if(ISC3_DEBIAN_PYTHON3)
+  add_test(NAME scripts.plot_frontier COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_plot_frontier.py)
+  set_tests_properties(scripts.plot_frontier PROPERTIES LABELS scripts TIMEOUT 120 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+endif()

@@ -27,6 +27,7 @@ std::string make_report(const ReportArgs& a) {
                                    a.models_dir.empty() ? default_models_dir() : a.models_dir};
   if (!traces.empty()) args.insert(args.end(), {"--traces", traces});
   if (!a.tuning.empty()) args.insert(args.end(), {"--tuning", a.tuning});
+  if (!a.bound.empty()) args.insert(args.end(), {"--bound", a.bound});
   const ScriptRun run = run_python_script("plot_results.py", args);
   if (run.status != 0) throw Error("report: scripts/plot_results.py failed: " + run.output);
   return a.out_dir + "/report.md";

@@ -96,7 +96,7 @@ struct EvalArgs {
 };
 int eval(const Global& g, const EvalArgs& a);
 struct ReportArgs {
-  std::string results, out_dir, models_dir, traces_dir, tuning;
+  std::string results, out_dir, models_dir, traces_dir, tuning, bound;
 };
 int report(const Global& g, const ReportArgs& a);
 std::string make_report(const ReportArgs& a);  // returns report.md's path; throws isc3::Error

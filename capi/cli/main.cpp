@@ -127,6 +127,7 @@ int main(int argc, char** argv) {
   report->add_option("--models", ra.models_dir, "models directory with training curves (default assets/models)");
   report->add_option("--traces", ra.traces_dir, "trace directory of isc3 eval --traces (default <results dir>/traces)");
   report->add_option("--tuning", ra.tuning, "tuning CSV of isc3 eval --tune (error versus DC curve)");
+  report->add_option("--bound", ra.bound, "receiver bound CSV of scripts/receiver_bound.py (the frontier figure)")->check(CLI::ExistingFile);
   std::string sweep_path;
   auto* sweep = app.add_subcommand("sweep", "run a sweep file's grid, split over MPI ranks (mpirun -np N isc3 sweep FILE)");
   sweep->add_option("file", sweep_path, "sweep TOML file (docs/cluster.md)")->required()->check(CLI::ExistingFile);

@@ -123,12 +123,22 @@ TEST(CurveBands, MeansOfTheFirstAndLastShareByBand) {
   std::filesystem::create_directories(dir);
   write_file_atomic(dir + "/curve.csv", curve_csv(curve));
   EXPECT_EQ(curve_csv(read_curve_csv(dir + "/curve.csv")), curve_csv(curve));
-  write_file_atomic(dir + "/bad.csv", curve_csv(curve) + "10,15,x,0,0,0,0,0,0,0,0,0,0\n");
+  write_file_atomic(dir + "/bad.csv", curve_csv(curve) + "10,15,x,0,0,0,0,0,0,0,0,0,0,0\n");
   try {
     read_curve_csv(dir + "/bad.csv");
     FAIL() << "a damaged curve was read";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("bad.csv:12: field 3"), std::string::npos) << e.what();
   }
+  // A curve written before the send_cost column (13 fields) reads with cost 0; 12 fields is an error.
+  write_file_atomic(dir + "/old.csv", "episode,psnr_db,return_r,mean_v_mm2,dc,se_mm,eps,noise_var,loss_update,loss_gain,"
+                                      "slots,updates,wall_s\n0,15,-10,1,0.5,20,1,0.2,0,0,1200,0,0.4\n");
+  const std::vector<EpisodeRecord> old = read_curve_csv(dir + "/old.csv");
+  ASSERT_EQ(old.size(), 1u);
+  EXPECT_DOUBLE_EQ(old[0].return_r, -10);
+  EXPECT_DOUBLE_EQ(old[0].wall_s, 0.4);
+  EXPECT_DOUBLE_EQ(old[0].send_cost, 0);
+  write_file_atomic(dir + "/short.csv", curve_csv(curve) + "10,15,-1,0,0,0,0,0,0,0,0,0\n");
+  EXPECT_THROW(read_curve_csv(dir + "/short.csv"), Error);
   std::filesystem::remove_all(dir);
 }

@@ -10,7 +10,9 @@
 //            with TD3's: the default d3qn_target_every = τ_d = 3)
 //   26       ε ← max(ε − ε_d, ε_min)
 // With the rate knob ([agents] target_dc, agents/send_cost.hpp) each sampled batch's update rewards pay
-// the current cost per send, and each episode ends with a dual step on that cost.
+// the current cost per send, and each episode ends with a dual step on that cost: from the duty cycle
+// of the episode's greedy choices, or, with target_dc_greedy_every = k, only after every k-th episode,
+// which T plays without exploring (its duty cycle then is the one an evaluation measures).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -62,12 +64,15 @@ class OffPolicyLoop final : public RlLoop {
   EpisodeOutcome run_episode(int64_t episode) override {
     EpisodeOutcome out;
     const auto t0 = Clock::now();
-    const double eps = eps_;
+    const int64_t k = a_.target_dc_greedy_every;
+    greedy_episode_ = send_cost_ && k > 0 && episode % k == k - 1;
+    const double eps = greedy_episode_ ? 0.0 : eps_;
     noise_var_ *= a_.td3_expl_decay;  // line 2: δ_a² ← η_a δ_a² at each episode start
     const long slots = collect(training_episode_seed(cfg_.seed, episode));
     out.collect_s = seconds_since(t0);
-    if (send_cost_) {  // the dual step, from the duty cycle of the greedy choices
-      const double dc = greedy_duty_cycle(slots, counts_.warmup, counts_.greedy, counts_.greedy_sends);
+    if (send_cost_ && (k == 0 || greedy_episode_)) {  // the dual step
+      const double dc = greedy_episode_ ? env_->summary().dc
+                                        : greedy_duty_cycle(slots, counts_.warmup, counts_.greedy, counts_.greedy_sends);
       if (dc >= 0) send_cost_->observe(send_cost_->psnr_of_feature(counts_.sigma2_feature), dc);
     }
 
@@ -136,7 +141,7 @@ class OffPolicyLoop final : public RlLoop {
       counts_.warmup += warmup;
       return 1;
     }
-    if (explore_rng_.bernoulli(eps_)) return explore_rng_.bernoulli(a_.p_a) ? 1 : 0;
+    if (!greedy_episode_ && explore_rng_.bernoulli(eps_)) return explore_rng_.bernoulli(a_.p_a) ? 1 : 0;
     const int a = d3qn_->greedy(su);
     ++counts_.greedy;
     counts_.greedy_sends += a;
@@ -228,6 +233,7 @@ class OffPolicyLoop final : public RlLoop {
   FixedGain fixed_gain_ = fixed_gain_of(cfg_);
   std::optional<Sac> sac_;
   std::optional<SendCost> send_cost_;  // the rate knob, when [agents] target_dc > 0
+  bool greedy_episode_ = false;        // this episode T does not explore (target_dc_greedy_every)
   struct EpisodeCounts {
     double sigma2_feature = 0;  // the episode's normalised σ²
     long warmup = 0, greedy = 0, greedy_sends = 0;

@@ -122,6 +122,9 @@ void visit(Config& c, V& v) {
           "rate knob: the update agent's duty cycle target, met by a learned cost per send (0: off, the paper's reward)");
   v.field("agents", "target_dc_step", a.target_dc_step, 1e-6, 10.0, "dual step of the send cost per episode (scaled reward units)");
   v.field("agents", "target_dc_knots", a.target_dc_knots, 2, 100, "PSNR knots of the send cost over the training range");
+  v.field("agents", "target_dc_greedy_every", a.target_dc_greedy_every, 0, 1000,
+          "k > 0: every k-th episode the update agent plays greedily and the send cost steps on its duty cycle only; "
+          "0: on the greedy choices of every episode");
   v.field("agents", "d3qn_target_every", a.d3qn_target_every, 1, 1000, "D3QN target update every this many updates after an episode");
   v.field("agents", "ppo_gae_lambda", a.ppo_gae_lambda, 0.0, 1.0, "Case 7 (PPO): GAE lambda");
   v.field("agents", "ppo_clip", a.ppo_clip, 0.0, 1.0, "PPO clipped-objective epsilon");

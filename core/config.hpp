@@ -130,6 +130,7 @@ struct AgentsConfig {
   double target_dc = 0.0;            // the rate knob: duty cycle the send cost aims at (docs/rl.md "The rate knob"); 0: off
   double target_dc_step = 0.05;      // η: dual step of the send cost per episode
   int64_t target_dc_knots = 5;       // PSNR knots of the send cost over the training range
+  int64_t target_dc_greedy_every = 0;  // k > 0: every k-th episode T plays greedily and only those steer the cost
   std::string reward_norm = "sigma"; // rewards enter the learners over 10 δ_l(σ)² (sigma) or over 100 mm² (none)
   double ppo_gae_lambda = 0.95;      // Case 7 (PPO): GAE λ
   double ppo_clip = 0.2;             // clipped-objective ε

@@ -263,12 +263,21 @@ TEST(PolicyFiles, RoundTripAndWrongAgentIsRefused) {
 // resumed ends bit-identical to a run that was never interrupted.
 // Each family of loops, and the off-policy loop with the rate knob (its send cost is in the checkpoint).
 TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
-  for (auto [scheme, target_dc] : {std::pair{Scheme::HrMadrl, 0.0}, std::pair{Scheme::Case6, 0.0}, std::pair{Scheme::Case7, 0.0},
-                                   std::pair{Scheme::HrMadrl, 0.2}}) {
+  struct Case {
+    Scheme scheme;
+    double target_dc;
+    int greedy_every;  // [agents] target_dc_greedy_every
+  };
+  for (const Case& c : {Case{Scheme::HrMadrl, 0.0, 0}, Case{Scheme::Case6, 0.0, 0}, Case{Scheme::Case7, 0.0, 0},
+                        Case{Scheme::HrMadrl, 0.2, 0}, Case{Scheme::Case5, 0.2, 2}}) {
+    const Scheme scheme = c.scheme;
+    const double target_dc = c.target_dc;
     Config cfg = small_rl_config();
     cfg.agents.target_dc = target_dc;
+    cfg.agents.target_dc_greedy_every = c.greedy_every;
     if (target_dc > 0) cfg.agents.eps_start = 0.3;  // greedy choices from the first episode on
-    const fs::path base = fs::temp_directory_path() / ("isc3_test_rl_resume_" + scheme_name(scheme) + (target_dc > 0 ? "_dc" : ""));
+    const fs::path base = fs::temp_directory_path() /
+                          ("isc3_test_rl_resume_" + scheme_name(scheme) + (target_dc > 0 ? "_dc" + std::to_string(c.greedy_every) : ""));
     fs::remove_all(base);
     TrainerOptions o;
     o.scheme = scheme;
@@ -302,6 +311,8 @@ TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
     for (const EpisodeRecord& r : straight.curve) max_cost = std::max(max_cost, r.send_cost);
     if (target_dc > 0) EXPECT_GT(max_cost, 0) << "the send cost moved";
     else EXPECT_EQ(max_cost, 0);
+    for (const EpisodeRecord& r : straight.curve)  // every k-th episode T plays without exploring
+      if (c.greedy_every > 0) EXPECT_EQ(r.eps == 0, r.episode % c.greedy_every == c.greedy_every - 1) << r.episode;
     fs::remove_all(base);
   }
 }

@@ -93,6 +93,12 @@ def smoother(path, z, sigma, q, warmup, every):
     return np.linalg.norm(xs[:, :, 0] - path, axis=1)[warmup:].mean()
 
 
+def ordinal(n):
+    """2 -> "2nd", 3 -> "3rd", 7 -> "7th", 12 -> "12th"."""
+    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--trajectories", required=True, help="directory of t,x,y,z CSV files (Touch mm)")
@@ -127,13 +133,13 @@ def main():
             print(f"{psnr:5.1f} dB  {name:34s} DC {dc:.3f}  error {err:6.2f} mm  (q = {q:g})", flush=True)
 
         for S in [int(v) for v in a.every.split(",")]:
-            add("all samples (Kalman)" if S == 1 else f"every {S}th (Kalman)",
+            add("all samples (Kalman)" if S == 1 else f"every {ordinal(S)} (Kalman)",
                 *best(lambda p, z, q: kalman(p, z, sigma, q, a.warmup, every=S)))
         for t in [float(v) for v in a.triggers.split(",") if v]:
             add(f"trigger thr={t} (Kalman)", *best(lambda p, z, q: kalman(p, z, sigma, q, a.warmup, thr=t * 3 * sigma**2)))
         S = a.smoother_every
         if S > 0:
-            add(f"every {S}th, smoother (not causal)",
+            add(f"every {ordinal(S)}, smoother (not causal)",
                 *best(lambda p, z, q: (smoother(p, z, sigma, q, a.warmup, S), kalman(p, z, sigma, q, a.warmup, every=S)[1])))
     if a.out:
         tmp = a.out + ".tmp"

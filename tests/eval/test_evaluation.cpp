@@ -212,9 +212,9 @@ TEST(Evaluation, TuningTracesTheErrorVersusDcCurve) {
 }
 
 TEST(Sweep, MpiTwoRanksWriteTheSameFileAsOneProcess) {
-  const std::string bin = std::string(ISC3_BIN_DIR) + "/isc3";
-  if (!fs::exists(bin)) GTEST_SKIP() << bin << " not built (build the isc3_cli target)";
-  if (std::system("command -v mpirun >/dev/null 2>&1") != 0) GTEST_SKIP() << "mpirun not installed";
+  const test_support::MpiSweep mpi = test_support::mpi_sweep(ISC3_BIN_DIR);
+  if (!mpi.skip.empty()) GTEST_SKIP() << mpi.skip;
+  const std::string& bin = mpi.bin;
   const std::string dir = temp_dir("mpi");
   write_trajectories(dir, 2, 300);
   for (const char* name : {"one", "two"}) {
@@ -234,8 +234,7 @@ TEST(Sweep, MpiTwoRanksWriteTheSameFileAsOneProcess) {
     write_file_atomic(dir + "/" + name + ".toml", t);
   }
   const std::string one = bin + " sweep " + dir + "/one.toml > " + dir + "/one.log 2>&1";
-  const std::string two = "mpirun --allow-run-as-root --oversubscribe -np 2 " + bin + " sweep " + dir + "/two.toml > " + dir +
-                          "/two.log 2>&1";
+  const std::string two = mpi.two_ranks + bin + " sweep " + dir + "/two.toml > " + dir + "/two.log 2>&1";
   ASSERT_EQ(std::system(one.c_str()), 0) << read_file(dir + "/one.log");
   ASSERT_EQ(std::system(two.c_str()), 0) << read_file(dir + "/two.log");
   const std::string a = read_file(dir + "/one.csv"), b = read_file(dir + "/two.csv");

@@ -378,9 +378,9 @@ TEST(Sweep, TrainingGridResumesSkipsAndSplitsLikeOneRank) {
 // `isc3 sweep` with a training grid under mpirun -np 2 writes the same results as one process, each
 // rank trains its own runs, and the same command again trains nothing.
 TEST(Sweep, MpiTrainingGridOnTwoRanks) {
-  const std::string bin = std::string(ISC3_BIN_DIR) + "/isc3";
-  if (!fs::exists(bin)) GTEST_SKIP() << bin << " not built (build the isc3_cli target)";
-  if (std::system("command -v mpirun >/dev/null 2>&1") != 0) GTEST_SKIP() << "mpirun not installed";
+  const test_support::MpiSweep launch = test_support::mpi_sweep(ISC3_BIN_DIR);
+  if (!launch.skip.empty()) GTEST_SKIP() << launch.skip;
+  const std::string& bin = launch.bin;
   const std::string dir = temp_dir("mpitrain");
   write_trajectories(dir + "/data", 2, 300);
   write_file_atomic(dir + "/small.toml", kSmallTrainingToml);
@@ -391,7 +391,7 @@ TEST(Sweep, MpiTrainingGridOnTwoRanks) {
     EXPECT_EQ(std::system(cmd.c_str()), 0) << read_file(dir + "/" + log);
     return read_file(dir + "/" + log);
   };
-  const std::string mpi = "mpirun --allow-run-as-root --oversubscribe -np 2 ";
+  const std::string& mpi = launch.two_ranks;
   run("", "one", "one.log");
   const std::string log = run(mpi, "two", "two.log");
   for (const char* f : {"results.csv", "results.summary.csv", "results.seeds.csv"})

@@ -1,9 +1,11 @@
 #pragma once
 // Fixtures shared by the evaluation tests (test_evaluation, test_energy_view, test_sweep): a fresh
-// temporary directory per test and process, and synthetic operator trajectories written as CSV files.
+// temporary directory per test and process, synthetic operator trajectories written as CSV files, and
+// the isc3 binary with the mpirun launcher for the MPI sweep tests.
 #include <unistd.h>
 
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -35,6 +37,18 @@ inline std::vector<std::string> write_trajectories(const std::string& dir, int n
     paths.push_back(p);
   }
   return paths;
+}
+
+// The built isc3 binary and the launcher prefix of two MPI ranks; `skip` says why the MPI tests cannot
+// run here (no binary, no mpirun), empty when they can.
+struct MpiSweep {
+  std::string bin, two_ranks, skip;
+};
+inline MpiSweep mpi_sweep(const std::string& bin_dir) {
+  MpiSweep m{bin_dir + "/isc3", "mpirun --allow-run-as-root --oversubscribe -np 2 ", ""};
+  if (!std::filesystem::exists(m.bin)) m.skip = m.bin + " not built (build the isc3_cli target)";
+  else if (std::system("command -v mpirun >/dev/null 2>&1") != 0) m.skip = "mpirun not installed";
+  return m;
 }
 
 }  // namespace isc3::test_support

@@ -117,7 +117,7 @@ def main():
     paths = [e for f in files for e in load_episodes(f, a.slots)]
     if not paths:
         sys.exit(f"{a.trajectories}: no trajectory has {a.slots} slots")
-    qs = [1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0]
+    qs = [1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0]
     rows = []
     for psnr in [float(p) for p in a.psnr.split(",")]:
         sigma = np.sqrt(BOX_SQ / 10 ** (psnr / 10))

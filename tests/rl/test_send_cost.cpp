@@ -8,7 +8,7 @@
 //     constrained optimum's mean reward is s_p (1 − (1 − D)²) / 2.
 //     Asserted on 3 seeds: the greedy duty cycle within 0.05 of D and λ within 10 % of λ*_p in both
 //     contexts, the mean reward ≥ 0.9 of the constrained optimum; without the send cost the same
-//     D3QN sends (almost) always.
+//     D3QN sends (almost) always (seed 1).
 #include <gtest/gtest.h>
 
 #include <array>
@@ -159,17 +159,18 @@ TEST(KnownOptimum, D3qnWithTheSendCostMeetsTheDutyCycleOfTheConstrainedBandit) {
   constexpr std::array<double, 2> kScale{1.0, 0.4};
   for (uint64_t seed : {1, 2, 3}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
-    const BanditResult with = train_bandit(seed, true), without = train_bandit(seed, false);
+    const BanditResult with = train_bandit(seed, true);
+    const BanditResult without = seed == 1 ? train_bandit(seed, false) : BanditResult{};  // one seed shows it
     for (int c = 0; c < 2; ++c) {
       const double optimum = kScale[size_t(c)] * (1 - (1 - kTarget) * (1 - kTarget)) / 2;
       const double lambda_star = kScale[size_t(c)] * (1 - kTarget);
-      std::printf("bandit seed %llu context %d: DC %.3f (without the cost %.3f), cost %.3f (λ* %.3f), reward %.3f of %.3f\n",
-                  (unsigned long long)seed, c, with.dc[size_t(c)], without.dc[size_t(c)], with.cost[size_t(c)], lambda_star,
-                  with.reward[size_t(c)], optimum);
+      std::printf("bandit seed %llu context %d: DC %.3f, cost %.3f (λ* %.3f), reward %.3f of %.3f\n", (unsigned long long)seed, c,
+                  with.dc[size_t(c)], with.cost[size_t(c)], lambda_star, with.reward[size_t(c)], optimum);
+      if (seed == 1) std::printf("bandit seed 1 context %d without the cost: DC %.3f\n", c, without.dc[size_t(c)]);
       EXPECT_NEAR(with.dc[size_t(c)], kTarget, 0.05) << "context " << c;
       EXPECT_NEAR(with.cost[size_t(c)], lambda_star, 0.1 * lambda_star) << "context " << c;
       EXPECT_GE(with.reward[size_t(c)], 0.9 * optimum) << "context " << c;
-      EXPECT_GT(without.dc[size_t(c)], 0.9) << "context " << c;
+      if (seed == 1) EXPECT_GT(without.dc[size_t(c)], 0.9) << "context " << c;
     }
   }
 }

@@ -7,7 +7,11 @@
 #     (scripts/sweeps/results.toml), the effect-of-T/delta_l rows of scripts/effect_T_delta.sh when
 #     they exist, then `isc3 report` into OUT/report;
 #  3. the same runs on an unseen kind of path, fast handwriting (scripts/sweeps/unseen.toml), then
-#     `isc3 report` into OUT/unseen/report.
+#     `isc3 report` into OUT/unseen/report;
+#  4. the rate knob (docs/rl.md "The rate knob"): its training runs and their evaluation on the test split
+#     (scripts/sweeps/rate_knob.toml), on fast handwriting (rate_unseen.toml) and under the energy view
+#     (energy_rate.toml; about 15 more trainings), the receiver bound (scripts/receiver_bound.py) and
+#     `isc3 report --bound` into OUT/rate/report (its frontier.png is docs/results/frontier.png).
 #   scripts/make_results.sh            (writes out/results/)
 # Environment: ISC3_BIN (build/bin/isc3), EFFECT (out/effect/effect.csv).
 set -euo pipefail
@@ -30,4 +34,13 @@ if [ -f "$EFFECT" ]; then
 fi
 "$BIN" report --results "$results" --traces "$OUT/traces" --tuning "$OUT/results.tuning.csv" --out "$OUT/report"
 "$BIN" report --results "$OUT/unseen/results.csv" --tuning "$OUT/unseen/results.tuning.csv" --out "$OUT/unseen/report"
-echo "wrote $OUT/results.csv, $OUT/unseen/results.csv and their reports"
+"$BIN" --progress sweep scripts/sweeps/rate_knob.toml
+"$BIN" --progress sweep scripts/sweeps/rate_unseen.toml
+"$BIN" --progress sweep scripts/sweeps/energy_rate.toml
+mkdir -p "$OUT/bound"
+[ -f "$OUT/bound/bound.csv" ] ||
+  /usr/bin/python3 scripts/receiver_bound.py --trajectories out/rl/data/test --psnr 10,20,30,40,50 \
+    --every 1,2,3,4,5,7,10,14 --triggers 0.1,0.3,0.5,1 --out "$OUT/bound/bound.csv"
+"$BIN" report --results "$OUT/rate/results.csv" --tuning "$OUT/rate/results.tuning.csv" --bound "$OUT/bound/bound.csv" \
+  --out "$OUT/rate/report"
+echo "wrote $OUT/results.csv, $OUT/unseen/results.csv, $OUT/rate/results.csv and their reports"

@@ -4,9 +4,9 @@
   /usr/bin/python3 scripts/plot_results.py --results results.csv --out DIR \
       [--models assets/models] [--traces DIR] [--tuning results.tuning.csv] [--bound bound.csv]
 
---bound takes the CSV of scripts/receiver_bound.py (the receiver bound of docs/rl.md); with it the report
-has the frontier figure (frontier.png): per PSNR, the tuned baselines' curves, the learned schemes' seeds,
-the rate knob's runs over their target duty cycles, and the bound.
+--bound takes the CSV of scripts/receiver_bound.py (the receiver references of docs/rl.md); with it the
+report has the frontier figure (frontier.png): per PSNR, the tuned baselines' curves, the learned schemes'
+seeds, the rate knob's runs over their target duty cycles, and the Kalman receivers without the robot.
 
 Called by `isc3 report`. Needs numpy and matplotlib (Debian's /usr/bin/python3). Figures that need
 inputs that do not exist (training curves, traces, runs with other T and delta_l) are listed in the
@@ -189,8 +189,9 @@ def read_bound(path):
 def plot_frontier(g, tuning, bound, path):
     """Per PSNR: error versus DC of the tuned baselines (lines), a few fixed points, every learned scheme's
     training seeds (small) and seed mean (large), the rate knob's runs (rate_dc<D>/<scheme>) joined over D,
-    and the receiver bound (estimation only, without the robot: the error no causal receiver of that
-    kind gets below at that DC). Returns the PSNRs drawn."""
+    and the receiver references of scripts/receiver_bound.py (estimation error only, without the robot:
+    the best constant-velocity Kalman filter on every S-th sample or on an event trigger, a reference
+    for a receiver of that kind, not a bound on every scheme). Returns the PSNRs drawn."""
     psnrs = sorted({p for per in g.values() for p in per})
     cols = min(len(psnrs), 3)
     rowsn = int(math.ceil(len(psnrs) / cols))
@@ -224,8 +225,9 @@ def plot_frontier(g, tuning, bound, path):
             ax.plot([d for _, d, _ in pts], [s for _, _, s in pts], "-", color="C3", lw=1.5, alpha=0.8,
                     label=f"{scheme} over target DC")
         if bound and p in bound:
-            for kind, st, label in (("every", "k--", "bound: every S-th, Kalman"), ("trigger", "k:", "bound: trigger, Kalman"),
-                                    ("smoother", "kx", "every S-th, smoother (not causal)")):
+            for kind, st, label in (("every", "k--", "Kalman receiver, every S-th (no robot)"),
+                                    ("trigger", "k:", "Kalman receiver, event trigger (no robot)"),
+                                    ("smoother", "kx", "smoother, every S-th (not causal, no robot)")):
                 pts = sorted(bound[p][kind])
                 if pts:
                     ax.plot([a for a, _ in pts], [b for _, b in pts], st, lw=1, label=label)
@@ -245,7 +247,7 @@ def plot_frontier(g, tuning, bound, path):
         axes.flat[-1].legend(list(seen.values()), list(seen.keys()), loc="center", fontsize=7)
     else:
         fig.legend(list(seen.values()), list(seen.keys()), loc="lower center", ncol=4, fontsize=7)
-    fig.suptitle("The frontier: control error versus duty cycle (lower left is better; bound without the robot)")
+    fig.suptitle("The frontier: control error versus duty cycle (lower left is better; black: receivers without the robot)")
     fig.tight_layout(rect=(0, 0 if len(psnrs) < rowsn * cols else 0.1, 1, 0.96))
     save(fig, path)
     plt.close(fig)
@@ -463,9 +465,10 @@ def main():
         md += ["## The frontier", "",
                "Per PSNR: the tuned baselines (grey lines), fixed points (open markers), each learned scheme's "
                "training seeds (small) and their mean (large), the rate knob's runs joined over their target "
-               "duty cycle (red line), and the receiver bound of docs/rl.md from "
-               f"`{a.bound}` (black: the estimation error of a constant-velocity Kalman filter on every S-th "
-               "sample or on an event trigger, without the robot).", "", "![frontier](frontier.png)", ""]
+               "duty cycle (red line), and the receiver references of docs/rl.md from "
+               f"`{a.bound}` (black: the estimation error of the best constant-velocity Kalman filter on every "
+               "S-th sample or on an event trigger, without the robot; a reference for receivers of that kind, "
+               "not a bound on every scheme).", "", "![frontier](frontier.png)", ""]
     rt = return_table(g)
     if rt:
         md += ["## The update agents' return against the best fixed schedule", "",

@@ -309,10 +309,16 @@ TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
     EXPECT_GT(straight.gradient_updates, 0);
     double max_cost = 0;
     for (const EpisodeRecord& r : straight.curve) max_cost = std::max(max_cost, r.send_cost);
-    if (target_dc > 0) EXPECT_GT(max_cost, 0) << "the send cost moved";
-    else EXPECT_EQ(max_cost, 0);
-    for (const EpisodeRecord& r : straight.curve)  // every k-th episode T plays without exploring
-      if (c.greedy_every > 0) EXPECT_EQ(r.eps == 0, r.episode % c.greedy_every == c.greedy_every - 1) << r.episode;
+    if (target_dc > 0) {
+      EXPECT_GT(max_cost, 0) << "the send cost moved";
+    } else {
+      EXPECT_EQ(max_cost, 0);
+    }
+    for (const EpisodeRecord& r : straight.curve) {  // every k-th episode T plays without exploring
+      if (c.greedy_every > 0) {
+        EXPECT_EQ(r.eps == 0, r.episode % c.greedy_every == c.greedy_every - 1) << r.episode;
+      }
+    }
     fs::remove_all(base);
   }
 }

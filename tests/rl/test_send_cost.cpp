@@ -170,7 +170,9 @@ TEST(KnownOptimum, D3qnWithTheSendCostMeetsTheDutyCycleOfTheConstrainedBandit) {
       EXPECT_NEAR(with.dc[size_t(c)], kTarget, 0.05) << "context " << c;
       EXPECT_NEAR(with.cost[size_t(c)], lambda_star, 0.1 * lambda_star) << "context " << c;
       EXPECT_GE(with.reward[size_t(c)], 0.9 * optimum) << "context " << c;
-      if (seed == 1) EXPECT_GT(without.dc[size_t(c)], 0.9) << "context " << c;
+      if (seed == 1) {
+        EXPECT_GT(without.dc[size_t(c)], 0.9) << "context " << c;
+      }
     }
   }
 }

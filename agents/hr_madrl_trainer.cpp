@@ -296,6 +296,10 @@ struct HrMadrlTrainer::Impl {
                  fingerprint_of(c)) {
     if (opt.out_dir.empty()) throw Error("train " + scheme_name(opt.scheme) + ": no output directory");
     if (opt.episodes < 0) opt.episodes = c.agents.episodes;
+    // The rate knob prices the sends of a D3QN update agent in the off-policy loop (agents/send_cost.hpp).
+    if (c.agents.target_dc > 0 && opt.scheme != Scheme::HrMadrl && opt.scheme != Scheme::Case5 && opt.scheme != Scheme::Case6)
+      throw Error("[agents] target_dc: the send cost needs the D3QN update agent of hr-madrl, case5 or case6, not " +
+                  scheme_name(opt.scheme));
     loop = opt.scheme == Scheme::Case7 ? make_on_policy_loop(c, opt) : make_off_policy_loop(c, opt);
   }
 

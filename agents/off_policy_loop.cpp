@@ -25,7 +25,6 @@
 #include "agents/sac.hpp"
 #include "agents/send_cost.hpp"
 #include "agents/td3.hpp"
-#include "core/error.hpp"
 #include "core/rng.hpp"
 #include "core/signal.hpp"
 
@@ -54,8 +53,7 @@ class OffPolicyLoop final : public RlLoop {
     if (opt.scheme != Scheme::Case3) d3qn_.emplace(d3qn_options(cfg, opt.huber_td), init_rng_);
     if (opt.scheme == Scheme::HrMadrl || opt.scheme == Scheme::Case3) td3_.emplace(td3_options(cfg), init_rng_);
     if (opt.scheme == Scheme::Case6) sac_.emplace(sac_options(cfg), init_rng_);
-    if (a_.target_dc > 0) {
-      if (!d3qn_) throw Error("[agents] target_dc: scheme " + scheme_name(opt.scheme) + " has no update agent to pay a send cost");
+    if (a_.target_dc > 0) {  // the trainer admits it only with a D3QN update agent
       send_cost_.emplace(a_.target_dc, a_.target_dc_step, cfg.channel.train_psnr_lo_db, cfg.channel.train_psnr_hi_db,
                          int(a_.target_dc_knots), panda_range_sq_mm2(cfg.spaces));
     }

@@ -14,7 +14,6 @@
 #include "agents/ppo.hpp"
 #include "agents/resumable_run.hpp"
 #include "agents/rl_loop.hpp"
-#include "core/error.hpp"
 #include "core/rng.hpp"
 
 namespace isc3 {
@@ -134,9 +133,6 @@ class OnPolicyLoop final : public RlLoop {
 }  // namespace
 
 std::unique_ptr<RlLoop> make_on_policy_loop(const Config& cfg, const TrainerOptions& opt) {
-  if (cfg.agents.target_dc > 0)
-    throw Error("[agents] target_dc: the send cost is built for the off-policy schemes (hr-madrl, case5, case6), not " +
-                scheme_name(opt.scheme));
   return std::make_unique<OnPolicyLoop>(cfg, opt);
 }
 

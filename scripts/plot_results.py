@@ -127,14 +127,34 @@ def plot_vs_psnr(g, key, ylabel, path, title, logy=False, only=None):
     plt.close(fig)
 
 
+def dc_panels(psnrs, width, height):
+    """One panel per PSNR, three per row; the panels past the last PSNR are switched off."""
+    cols = min(len(psnrs), 3)
+    rowsn = int(math.ceil(len(psnrs) / cols))
+    fig, axes = plt.subplots(rowsn, cols, figsize=(width * cols, height * rowsn), squeeze=False)
+    for k in range(len(psnrs), rowsn * cols):
+        axes[k // cols][k % cols].axis("off")
+    return fig, axes, [axes[k // cols][k % cols] for k in range(len(psnrs))]
+
+
+def tuned_points(pts, p):
+    """A tuning sweep's (DC, S_e) points at PSNR p, by DC."""
+    return sorted((float(t["dc"]), float(t["se_mm"])) for t in pts if t["psnr_db"] != "all" and float(t["psnr_db"]) == p)
+
+
+def format_dc_panel(ax, p, xmin):
+    ax.set_title(f"{p:g} dB")
+    ax.set_xlabel("duty cycle")
+    ax.set_ylabel("S_e (mm)")
+    ax.set_yscale("log")
+    ax.set_xlim(xmin, 1.05)
+    ax.grid(True, which="both", alpha=0.3)
+
+
 def plot_error_vs_dc(g, tuning, path):
     psnrs = sorted({p for per in g.values() for p in per})
-    n = len(psnrs)
-    cols = min(n, 3)
-    rowsn = int(math.ceil(n / cols))
-    fig, axes = plt.subplots(rowsn, cols, figsize=(5.2 * cols, 4.3 * rowsn), squeeze=False)
-    for k, p in enumerate(psnrs):
-        ax = axes[k // cols][k % cols]
+    fig, axes, panels = dc_panels(psnrs, 5.2, 4.3)
+    for ax, p in zip(panels, psnrs):
         for i, (name, per) in enumerate(g.items()):
             if p not in per:
                 continue
@@ -147,17 +167,10 @@ def plot_error_vs_dc(g, tuning, path):
                         alpha=0.35, markersize=3)
             ax.annotate(name, (dc, se), fontsize=6, xytext=(3, 3), textcoords="offset points")
         for base, pts in tuning.items():
-            sel = sorted((float(t["dc"]), float(t["se_mm"])) for t in pts if t["psnr_db"] != "all" and float(t["psnr_db"]) == p)
+            sel = tuned_points(pts, p)
             if sel:
                 ax.plot([a for a, _ in sel], [b for _, b in sel], "-", lw=1, alpha=0.7, label=f"{base} (tuned)")
-        ax.set_title(f"{p:g} dB")
-        ax.set_xlabel("duty cycle")
-        ax.set_ylabel("S_e (mm)")
-        ax.set_yscale("log")
-        ax.set_xlim(-0.03, 1.05)
-        ax.grid(True, which="both", alpha=0.3)
-    for k in range(n, rowsn * cols):
-        axes[k // cols][k % cols].axis("off")
+        format_dc_panel(ax, p, -0.03)
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=6, fontsize=7)
     fig.suptitle("Control error versus duty cycle (every scheme; lower left is better)")
@@ -191,17 +204,14 @@ def plot_frontier(g, tuning, bound, path):
     training seeds (small) and seed mean (large), the rate knob's runs (rate_dc<D>/<scheme>) joined over D,
     and the receiver references of scripts/receiver_bound.py (estimation error only, without the robot:
     the best constant-velocity Kalman filter on every S-th sample or on an event trigger, a reference
-    for a receiver of that kind, not a bound on every scheme). Returns the PSNRs drawn."""
+    for a receiver of that kind, not a bound on every scheme)."""
     psnrs = sorted({p for per in g.values() for p in per})
-    cols = min(len(psnrs), 3)
-    rowsn = int(math.ceil(len(psnrs) / cols))
-    fig, axes = plt.subplots(rowsn, cols, figsize=(5.4 * cols, 4.4 * rowsn), squeeze=False)
+    fig, axes, panels = dc_panels(psnrs, 5.4, 4.4)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for k, p in enumerate(psnrs):
-        ax = axes[k // cols][k % cols]
+    for ax, p in zip(panels, psnrs):
         ci = 0
         for base, pts in tuning.items():
-            sel = sorted((float(t["dc"]), float(t["se_mm"])) for t in pts if t["psnr_db"] != "all" and float(t["psnr_db"]) == p)
+            sel = tuned_points(pts, p)
             if sel:
                 ax.plot([a for a, _ in sel], [b for _, b in sel], "-", lw=1.2, color="0.45", marker=".", label=f"{base} (tuned)")
         for i, name in enumerate(n for n in FRONTIER_POINTS if n in g and p in g[n]):
@@ -231,27 +241,20 @@ def plot_frontier(g, tuning, bound, path):
                 pts = sorted(bound[p][kind])
                 if pts:
                     ax.plot([a for a, _ in pts], [b for _, b in pts], st, lw=1, label=label)
-        ax.set_title(f"{p:g} dB")
-        ax.set_xlabel("duty cycle")
-        ax.set_ylabel("S_e (mm)")
-        ax.set_yscale("log")
-        ax.set_xlim(0, 1.05)
-        ax.grid(True, which="both", alpha=0.3)
-    for k in range(len(psnrs), rowsn * cols):
-        axes[k // cols][k % cols].axis("off")
+        format_dc_panel(ax, p, 0)
     seen = OrderedDict()
     for ax in axes.flat:
         for h, l in zip(*ax.get_legend_handles_labels()):
             seen.setdefault(l, h)
-    if len(psnrs) < rowsn * cols:  # the legend in the free panel
+    free_panel = len(psnrs) < axes.size
+    if free_panel:  # the legend in the free panel
         axes.flat[-1].legend(list(seen.values()), list(seen.keys()), loc="center", fontsize=7)
     else:
         fig.legend(list(seen.values()), list(seen.keys()), loc="lower center", ncol=4, fontsize=7)
     fig.suptitle("The frontier: control error versus duty cycle (lower left is better; black: receivers without the robot)")
-    fig.tight_layout(rect=(0, 0 if len(psnrs) < rowsn * cols else 0.1, 1, 0.96))
+    fig.tight_layout(rect=(0, 0 if free_panel else 0.1, 1, 0.96))
     save(fig, path)
     plt.close(fig)
-    return psnrs
 
 
 def find_curve(models, name):

@@ -87,19 +87,21 @@ TEST(SendCost, GreedyDutyCycleAndBadArguments) {
 }
 
 namespace {
+// The constrained bandit: its target DC, its contexts' PSNRs and reward scales s_p.
+constexpr double kBanditTarget = 0.3;
+constexpr std::array<double, 2> kPsnr{20, 40}, kScale{1.0, 0.4};
+
 struct BanditResult {
   std::array<double, 2> dc, cost, reward;  // per context: greedy DC, λ, mean reward of the greedy policy
 };
 
 // D3QN on the constrained bandit, with (use_cost) or without the send cost; D = 0.3.
 BanditResult train_bandit(uint64_t seed, bool use_cost) {
-  constexpr double kTarget = 0.3;
-  static constexpr std::array<double, 2> kPsnr{20, 40}, kScale{1.0, 0.4};
   constexpr int kEpisodes = 240, kSteps = 100;  // an episode: kSteps bandit draws in one context
   Rng init = Rng::stream(seed, "bandit-init"), env = Rng::stream(seed, "bandit-env"),
       explore = Rng::stream(seed, "bandit-explore"), sample_rng = Rng::stream(seed, "bandit-replay");
   D3qn agent({.gamma = 0.9, .lr = 1e-3, .hidden = {64, 64}}, init);
-  SendCost cost(kTarget, 0.2, 10, 50, 5, kRange);
+  SendCost cost(kBanditTarget, 0.2, 10, 50, 5, kRange);
   ReplayBuffer replay(5000);
   Batch batch;
   auto obs = [](int c, double u) { return Eigen::Vector3f(float(2 * u - 1), 0.f, feature_of(kPsnr[size_t(c)])); };
@@ -155,19 +157,17 @@ BanditResult train_bandit(uint64_t seed, bool use_cost) {
 }  // namespace
 
 TEST(KnownOptimum, D3qnWithTheSendCostMeetsTheDutyCycleOfTheConstrainedBandit) {
-  constexpr double kTarget = 0.3;
-  constexpr std::array<double, 2> kScale{1.0, 0.4};
   for (uint64_t seed : {1, 2, 3}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     const BanditResult with = train_bandit(seed, true);
     const BanditResult without = seed == 1 ? train_bandit(seed, false) : BanditResult{};  // one seed shows it
     for (int c = 0; c < 2; ++c) {
-      const double optimum = kScale[size_t(c)] * (1 - (1 - kTarget) * (1 - kTarget)) / 2;
-      const double lambda_star = kScale[size_t(c)] * (1 - kTarget);
+      const double optimum = kScale[size_t(c)] * (1 - (1 - kBanditTarget) * (1 - kBanditTarget)) / 2;
+      const double lambda_star = kScale[size_t(c)] * (1 - kBanditTarget);
       std::printf("bandit seed %llu context %d: DC %.3f, cost %.3f (λ* %.3f), reward %.3f of %.3f\n", (unsigned long long)seed, c,
                   with.dc[size_t(c)], with.cost[size_t(c)], lambda_star, with.reward[size_t(c)], optimum);
       if (seed == 1) std::printf("bandit seed 1 context %d without the cost: DC %.3f\n", c, without.dc[size_t(c)]);
-      EXPECT_NEAR(with.dc[size_t(c)], kTarget, 0.05) << "context " << c;
+      EXPECT_NEAR(with.dc[size_t(c)], kBanditTarget, 0.05) << "context " << c;
       EXPECT_NEAR(with.cost[size_t(c)], lambda_star, 0.1 * lambda_star) << "context " << c;
       EXPECT_GE(with.reward[size_t(c)], 0.9 * optimum) << "context " << c;
       if (seed == 1) {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/error.hpp"
+
 namespace isc3 {
 
 // ---------------------------------------------------------------- linear extrapolation
@@ -90,6 +92,11 @@ void MirrorTrigger::observe_sent(int a, const TxView& tx) {
     started_ = true;
   }
   mirror_->advance(a ? std::optional<Vec3mm>(tx.x_hat_b_mm) : std::nullopt, tx.sigma2_mm2);
+}
+
+int SkipErrorTrigger::act(const UpdateObs&, const TxView& tx) {
+  if (!tx.has_rx_mirror) throw Error("skip_error: the Tx needs its copy of the Rx (env.tx_mirror)");
+  return (tx.x_hat_b_mm - tx.rx_skip_mm).norm() > threshold_mm_ ? 1 : 0;
 }
 
 }  // namespace isc3

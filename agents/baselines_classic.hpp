@@ -105,6 +105,7 @@ class PredictorReceiver final : public Receiver {
   void reset(const Eigen::Vector3d& x0) override { p_->reset(x0); }
   Eigen::Vector3d step(const std::optional<Eigen::Vector3d>& rx, double sigma2) override { return p_->advance(rx, sigma2); }
   Eigen::Vector3d velocity_mm() const override { return p_->velocity_mm(); }
+  Eigen::Vector3d peek() const override { return p_->peek(); }
   std::unique_ptr<Receiver> clone() const override { return std::make_unique<PredictorReceiver>(p_->clone()); }
   std::string name() const override { return "rx(" + p_->name() + ")"; }
 
@@ -140,6 +141,22 @@ class MirrorTrigger final : public UpdatePolicy {
   std::string label_;
   bool started_ = false;
   double last_dev_ = 0;
+};
+
+// A Tx that reads the env's mirror of whatever Rx the scheme has (env.tx_mirror, TxView::rx_skip_mm):
+// it sends when the error it expects if it skips, ‖x̂_b,i − rx_skip‖, exceeds threshold_mm. Unlike
+// MirrorTrigger it keeps no predictor of its own, so with the SFR at the Rx it knows what the SFR
+// shows (all but the channel noise). docs/baselines.md "skip_error".
+class SkipErrorTrigger final : public UpdatePolicy {
+ public:
+  explicit SkipErrorTrigger(double threshold_mm) : threshold_mm_(threshold_mm) {}
+  int act(const UpdateObs& obs, const TxView& tx) override;
+  std::unique_ptr<UpdatePolicy> clone() const override { return std::make_unique<SkipErrorTrigger>(*this); }
+  std::string name() const override { return "skip_error"; }
+  bool needs_rx_mirror() const override { return true; }
+
+ private:
+  double threshold_mm_;
 };
 
 }  // namespace isc3

@@ -7,7 +7,7 @@ namespace isc3 {
 
 D3qn::D3qn(const D3qnOptions& options, Rng& init_rng)
     : options_(options),
-      online_(agent_layer_sizes(kUpdateObsDim, options.hidden, 3, "d3qn"), nn::Activation::Relu,
+      online_(agent_layer_sizes(options.obs_dim, options.hidden, 3, "d3qn"), nn::Activation::Relu,
               nn::Activation::Identity, init_rng),
       target_(online_),
       adam_(online_.params(), nn::AdamOptions{.lr = options.lr, .max_grad_norm = options.max_grad_norm}) {}
@@ -36,7 +36,7 @@ D3qn::Mat D3qn::dueling_backward(const Mat& dq) {
 D3qn::Mat D3qn::q_values(const Mat& s) { return dueling_combine(online_.forward(s)); }
 D3qn::Mat D3qn::target_q_values(const Mat& s) { return dueling_combine(target_.forward(s)); }
 
-int D3qn::greedy(const Eigen::Vector3f& s) {
+int D3qn::greedy(const UpdateObsF& s) {
   const auto& h = online_.infer(s);
   return h[2] > h[1] ? 1 : 0;  // V and the baseline cancel in the comparison
 }

@@ -1,6 +1,6 @@
 #pragma once
 // Dueling double DQN for the update agent T (docs/spec.md §5, paper §III.C):
-//   network  FC 3-64-128-128-64 (ReLU) then a linear head 64 -> [V, A_0, A_1]
+//   network  FC 3-64-128-128-64 (ReLU; 4 inputs with [agents] update_features = "mirror") then a linear head 64 -> [V, A_0, A_1]
 //   dueling  Q(s, a) = V(s) + A(s, a) − ½ Σ_a' A(s, a')
 //   target   Y = r + γ (1 − d_o) Q'(s', argmax_a Q(s', a))        (double DQN: online picks, target rates)
 //   loss     mean Huber(Y − Q(s, a)) (δ = 1) or mean (Y − Q(s, a))²  (the paper's loss line drops the square)
@@ -24,6 +24,7 @@ struct D3qnOptions {
   double huber_delta = 1.0;    // Huber δ, in scaled-reward units
   double max_grad_norm = 10.0; // global gradient-norm clip (0: none)
   std::vector<int> hidden = kAgentHidden;  // hidden layer widths of every network
+  int obs_dim = kUpdateObsDim;             // input features (update_feature_dim: 3 paper, 4 mirror)
 };
 
 class D3qn {
@@ -38,7 +39,7 @@ class D3qn {
 
   Mat q_values(const Mat& s);          // online network, 2 x B
   Mat target_q_values(const Mat& s);   // target network, 2 x B
-  int greedy(const Eigen::Vector3f& s);
+  int greedy(const UpdateObsF& s);
   // Double-DQN target Y (1 x B) for a batch.
   Eigen::RowVectorXf td_target(const Batch& b);
   // One gradient step on the TD loss; returns the loss.

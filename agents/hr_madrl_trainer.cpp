@@ -98,7 +98,12 @@ std::vector<EpisodeRecord> read_curve_csv(const std::string& path) {
   return rows;
 }
 
-std::unique_ptr<TeleopEnv> make_rl_env(const Config& cfg) { return EnvBuilder::for_training(cfg).make(); }
+std::unique_ptr<TeleopEnv> make_rl_env(const Config& cfg) {
+  if (update_features_of(cfg) == UpdateFeatures::Paper) return EnvBuilder::for_training(cfg).make();
+  Config c = cfg;  // the mirror feature reads the Tx's copy of the Rx
+  c.env.tx_mirror = true;
+  return EnvBuilder::for_training(c).make();
+}
 
 // ---------------------------------------------------------------- shared by the loops
 
@@ -133,7 +138,8 @@ EpisodeRecord record_of(const EpisodeSummary& s, int64_t episode, long slots) {
 
 D3qnOptions d3qn_options(const Config& cfg, bool huber) {
   const AgentsConfig& a = cfg.agents;
-  return {.gamma = a.gamma, .lr = a.lr, .polyak_rho = a.polyak_rho, .huber = huber};
+  return {.gamma = a.gamma, .lr = a.lr, .polyak_rho = a.polyak_rho, .huber = huber,
+          .obs_dim = update_feature_dim(update_features_of(cfg))};
 }
 
 Td3Options td3_options(const Config& cfg) {
@@ -300,6 +306,11 @@ struct HrMadrlTrainer::Impl {
     if (c.agents.target_dc > 0 && opt.scheme != Scheme::HrMadrl && opt.scheme != Scheme::Case5 && opt.scheme != Scheme::Case6)
       throw Error("[agents] target_dc: the send cost needs the D3QN update agent of hr-madrl, case5 or case6, not " +
                   scheme_name(opt.scheme));
+    // So does the mirror feature (agents/replay_buffer.hpp UpdateFeatures): Case 3 always sends.
+    if (update_features_of(c) == UpdateFeatures::Mirror && opt.scheme != Scheme::HrMadrl && opt.scheme != Scheme::Case5 &&
+        opt.scheme != Scheme::Case6)
+      throw Error("[agents] update_features = \"mirror\": the feature is for the D3QN update agent of hr-madrl, case5 or "
+                  "case6, not " + scheme_name(opt.scheme));
     loop = opt.scheme == Scheme::Case7 ? make_on_policy_loop(c, opt) : make_off_policy_loop(c, opt);
   }
 

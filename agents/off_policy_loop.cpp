@@ -42,7 +42,8 @@ class OffPolicyLoop final : public RlLoop {
         a_(cfg_.agents),
         opt_(opt),
         scale_(obs_scale_of(cfg)),
-        replay_(cfg.agents.replay),
+        features_(update_features_of(cfg)),
+        replay_(cfg.agents.replay, update_feature_dim(features_)),
         init_rng_(Rng::stream(cfg.seed, "rl-init")),
         explore_rng_(Rng::stream(cfg.seed, "rl-explore")),
         sample_rng_(Rng::stream(cfg.seed, "rl-replay")),
@@ -134,7 +135,7 @@ class OffPolicyLoop final : public RlLoop {
  private:
   // Lines 4-13: a_i = 1 in warm-up (and always in Case 3); otherwise ε-greedy exploring a ~ B(p_a).
   // counts_ tallies the warm-up slots and the greedy choices (for the send cost's duty cycle).
-  int choose_update(const Eigen::Vector3f& su, bool warmup) {
+  int choose_update(const UpdateObsF& su, bool warmup) {
     if (warmup || !d3qn_) {
       counts_.warmup += warmup;
       return 1;
@@ -159,7 +160,7 @@ class OffPolicyLoop final : public RlLoop {
   // end is a time limit (the last slot, without S', is dropped) unless segment_end_is_terminal
   // (stored with d_o = 1); a physics fault drops the slot.
   long collect(uint64_t seed) {
-    Eigen::Vector3f su = normalise_update_obs(env_->reset(seed), scale_);
+    UpdateObsF su = normalise_update_obs(env_->reset(seed), env_->tx_view(), scale_, features_);
     counts_ = {.sigma2_feature = su[2]};
     const double reward_scale = learning_reward_scale(cfg_, *env_);
     std::optional<Transition> pending;
@@ -191,7 +192,7 @@ class OffPolicyLoop final : public RlLoop {
         }
         break;
       }
-      su = normalise_update_obs(env_->update_obs(), scale_);
+      su = normalise_update_obs(env_->update_obs(), env_->tx_view(), scale_, features_);
       t.su_next = su;
       pending = t;
     }
@@ -223,6 +224,7 @@ class OffPolicyLoop final : public RlLoop {
   const AgentsConfig& a_;
   const TrainerOptions opt_;
   const ObsScale scale_;
+  const UpdateFeatures features_;
   ReplayBuffer replay_;
   Rng init_rng_, explore_rng_, sample_rng_, update_rng_;
   std::unique_ptr<TeleopEnv> env_;

@@ -14,10 +14,10 @@ namespace isc3 {
 namespace {
 constexpr const char* kPrefix = "isc3-policy ";
 
-std::vector<int> sizes_for(PolicyKind k) {
+std::vector<int> sizes_for(PolicyKind k, int update_dim = kUpdateObsDim) {
   switch (k) {
-    case PolicyKind::D3qnUpdate: return {3, 64, 128, 128, 64, 3};
-    case PolicyKind::PpoUpdate: return {3, 64, 128, 128, 64, 2};
+    case PolicyKind::D3qnUpdate: return {update_dim, 64, 128, 128, 64, 3};
+    case PolicyKind::PpoUpdate: return {kUpdateObsDim, 64, 128, 128, 64, 2};
     case PolicyKind::Td3Gain: return {5, 64, 128, 128, 64, 1};
     case PolicyKind::SacGain: return {5, 64, 128, 128, 64, 2};
     case PolicyKind::PpoGain: return {5, 64, 128, 128, 64, 1};
@@ -45,8 +45,17 @@ Loaded load_any(const std::string& path) {
                        PolicyKind::PpoGain})
     if (rest.rfind(policy_kind_name(k), 0) == 0) kind = k;
   if (!kind) throw Error(path + ": unknown policy kind in \"" + d.substr(0, 80) + "\"");
+  int update_dim = kUpdateObsDim;
+  if (*kind == PolicyKind::D3qnUpdate && in.has("update_features")) {
+    double dim = 0;
+    in.read("update_features", 1, 1, &dim);
+    if (dim != double(kMaxUpdateFeatures))
+      throw Error(path + ": update_features must be " + std::to_string(kMaxUpdateFeatures) + " (the mirror feature), got " +
+                  std::to_string(dim));
+    update_dim = kMaxUpdateFeatures;
+  }
   Rng init(0);
-  nn::Mlp<float> net(sizes_for(*kind), nn::Activation::Relu, output_for(*kind), init);
+  nn::Mlp<float> net(sizes_for(*kind, update_dim), nn::Activation::Relu, output_for(*kind), init);
   net.params().load_from(in, "net.");
   double sc[2];
   in.read("obs_scale", 2, 1, sc);
@@ -68,19 +77,30 @@ std::string policy_kind_name(PolicyKind k) {
 
 void save_policy(const std::string& path, PolicyKind kind, const nn::Mlp<float>& net, const ObsScale& scale,
                  const std::string& note) {
-  if (net.sizes() != sizes_for(kind)) throw Error("save_policy: network " + net.description() + " does not fit " + policy_kind_name(kind));
+  const int in = net.sizes().empty() ? 0 : net.sizes().front();
+  const int update_dim = kind == PolicyKind::D3qnUpdate && in == kMaxUpdateFeatures ? in : kUpdateObsDim;
+  if (net.sizes() != sizes_for(kind, update_dim))
+    throw Error("save_policy: network " + net.description() + " does not fit " + policy_kind_name(kind));
   nn::TensorFileWriter out(kPrefix + policy_kind_name(kind) + "; " + net.description() + (note.empty() ? "" : "; " + note));
   net.params().save_into(out, "net.");
   const double sc[2] = {scale.tau_slots, scale.dx_mm};
   out.add("obs_scale", sc, 2, 1);
+  if (update_dim != kUpdateObsDim) {
+    const double dim = update_dim;
+    out.add("update_features", &dim, 1, 1);
+  }
   out.write(path);
 }
 
 NetUpdatePolicy::NetUpdatePolicy(PolicyKind kind, std::shared_ptr<const nn::Mlp<float>> net, ObsScale scale)
-    : kind_(kind), net_(std::move(net)), buffers_(net_->make_buffers()), scale_(scale) {}
+    : kind_(kind),
+      features_(update_features_of_dim(net ? net->sizes().front() : 0, "update policy")),
+      net_(std::move(net)),
+      buffers_(net_->make_buffers()),
+      scale_(scale) {}
 
-int NetUpdatePolicy::act(const UpdateObs& obs, const TxView&) {
-  const auto& h = net_->infer(normalise_update_obs(obs, scale_), buffers_);
+int NetUpdatePolicy::act(const UpdateObs& obs, const TxView& tx) {
+  const auto& h = net_->infer(normalise_update_obs(obs, tx, scale_, features_), buffers_);
   // D3QN head is [V, A0, A1]: argmax Q = argmax A. PPO head is [logit0, logit1].
   return kind_ == PolicyKind::D3qnUpdate ? (h[2] > h[1] ? 1 : 0) : (h[1] > h[0] ? 1 : 0);
 }

@@ -5,7 +5,8 @@
 //   "isc3-policy update d3qn" | "isc3-policy update ppo" | "isc3-policy gain td3" |
 //   "isc3-policy gain sac"    | "isc3-policy gain ppo"
 // and holds the network under "net." plus "obs_scale" (T and δ_u used to normalise observations, see
-// agents/replay_buffer.hpp). Evaluation is deterministic: D3QN argmax Q, PPO argmax logits, TD3 μ(s),
+// agents/replay_buffer.hpp). An update network with the mirror feature (4 inputs) also holds
+// "update_features" = [4]; without it the input is the paper's 3. Evaluation is deterministic: D3QN argmax Q, PPO argmax logits, TD3 μ(s),
 // SAC tanh(mean), PPO clip(mean, −1, 1).
 #include <memory>
 #include <string>
@@ -32,9 +33,11 @@ class NetUpdatePolicy final : public UpdatePolicy {
   int act(const UpdateObs& obs, const TxView& tx) override;
   std::unique_ptr<UpdatePolicy> clone() const override { return std::make_unique<NetUpdatePolicy>(*this); }
   std::string name() const override;
+  bool needs_rx_mirror() const override { return features_ == UpdateFeatures::Mirror; }
 
  private:
   PolicyKind kind_;
+  UpdateFeatures features_;  // from the network's input size
   std::shared_ptr<const nn::Mlp<float>> net_;
   nn::Mlp<float>::Buffers buffers_;
   ObsScale scale_;

@@ -21,9 +21,33 @@ namespace isc3 {
 double normalise_sigma2(double sigma2_mm2) { return (std::log10(std::max(sigma2_mm2, 1e-6)) - 2.68) / 2.0; }
 double denormalise_sigma2(double feature) { return std::pow(10.0, 2.0 * feature + 2.68); }
 
+int update_feature_dim(UpdateFeatures f) { return f == UpdateFeatures::Mirror ? kUpdateObsDim + 1 : kUpdateObsDim; }
+
+UpdateFeatures update_features_of(const Config& cfg) {
+  return cfg.agents.update_features == "mirror" ? UpdateFeatures::Mirror : UpdateFeatures::Paper;
+}
+
+UpdateFeatures update_features_of_dim(int dim, const std::string& who) {
+  if (dim == kUpdateObsDim) return UpdateFeatures::Paper;
+  if (dim == kUpdateObsDim + 1) return UpdateFeatures::Mirror;
+  throw Error(who + ": an update network takes " + std::to_string(kUpdateObsDim) + " (paper) or " +
+              std::to_string(kUpdateObsDim + 1) + " (mirror) features, this one " + std::to_string(dim));
+}
+
 UpdateObsF normalise_update_obs(const UpdateObs& o, const ObsScale& s) {
-  return {float(std::clamp(o[0], -10.0, 10.0)), float(std::min(o[1] / s.tau_slots, 10.0)),
-          float(normalise_sigma2(o[2]))};
+  UpdateObsF n(kUpdateObsDim);
+  n << float(std::clamp(o[0], -10.0, 10.0)), float(std::min(o[1] / s.tau_slots, 10.0)), float(normalise_sigma2(o[2]));
+  return n;
+}
+
+UpdateObsF normalise_update_obs(const UpdateObs& o, const TxView& tx, const ObsScale& s, UpdateFeatures f) {
+  UpdateObsF n = normalise_update_obs(o, s);
+  if (f == UpdateFeatures::Paper) return n;
+  if (!tx.has_rx_mirror)
+    throw Error("update agent: the mirror feature needs the Tx's copy of the Rx (env.tx_mirror = true)");
+  n.conservativeResize(kUpdateObsDim + 1);
+  n[kUpdateObsDim] = float(std::min((tx.x_hat_b_mm - tx.rx_skip_mm).norm() / s.dx_mm, 10.0));
+  return n;
 }
 
 GainObsF normalise_gain_obs(const GainObs& o, const ObsScale& s) {
@@ -44,29 +68,37 @@ std::vector<int> agent_layer_sizes(int in, const std::vector<int>& hidden, int o
   return sizes;
 }
 
-ReplayBuffer::ReplayBuffer(int64_t capacity) : capacity_(capacity) {
+ReplayBuffer::ReplayBuffer(int64_t capacity, int update_dim)
+    : capacity_(capacity), update_dim_(update_dim), cols_(2 * (update_dim + kGainObsDim) + 5) {
   if (capacity < 1) throw Error("replay buffer: capacity must be >= 1, got " + std::to_string(capacity));
+  if (update_dim < 1 || update_dim > kMaxUpdateFeatures)
+    throw Error("replay buffer: update features must be in [1, " + std::to_string(kMaxUpdateFeatures) + "], got " +
+                std::to_string(update_dim));
 }
 
 void ReplayBuffer::add(const Transition& t) {
-  float row[kCols];
+  if (t.su.size() != update_dim_ || t.su_next.size() != update_dim_)
+    throw Error("replay buffer: a transition with " + std::to_string(t.su.size()) + " update features, the buffer holds " +
+                std::to_string(update_dim_));
+  constexpr int kMaxCols = 2 * (kMaxUpdateFeatures + kGainObsDim) + 5;
+  float row[kMaxCols];
   float* p = row;
-  for (int j = 0; j < kUpdateObsDim; ++j) *p++ = t.su[j];
+  for (int j = 0; j < update_dim_; ++j) *p++ = t.su[j];
   for (int j = 0; j < kGainObsDim; ++j) *p++ = t.sg[j];
   *p++ = float(t.a);
   *p++ = t.k;
   *p++ = t.r_update;
   *p++ = t.r_gain;
-  for (int j = 0; j < kUpdateObsDim; ++j) *p++ = t.su_next[j];
+  for (int j = 0; j < update_dim_; ++j) *p++ = t.su_next[j];
   for (int j = 0; j < kGainObsDim; ++j) *p++ = t.sg_next[j];
   *p++ = t.done ? 1.f : 0.f;
   // Grow on demand (a 10^6 buffer is 84 MB; short runs should not pay for it), then overwrite the oldest.
   if (size_ < capacity_) {
-    data_.insert(data_.end(), row, row + kCols);
+    data_.insert(data_.end(), row, row + cols_);
     ++size_;
     next_ = size_ % capacity_;
   } else {
-    std::copy(row, row + kCols, data_.begin() + next_ * kCols);
+    std::copy(row, row + cols_, data_.begin() + next_ * cols_);
     next_ = (next_ + 1) % capacity_;
   }
   ++added_;
@@ -74,9 +106,9 @@ void ReplayBuffer::add(const Transition& t) {
 
 void ReplayBuffer::sample(int batch, Rng& rng, Batch& out) const {
   if (size_ == 0) throw Error("replay buffer: sample() from an empty buffer");
-  out.su.resize(kUpdateObsDim, batch);
+  out.su.resize(update_dim_, batch);
   out.sg.resize(kGainObsDim, batch);
-  out.su_next.resize(kUpdateObsDim, batch);
+  out.su_next.resize(update_dim_, batch);
   out.sg_next.resize(kGainObsDim, batch);
   out.a.resize(batch);
   out.k.resize(batch);
@@ -84,14 +116,14 @@ void ReplayBuffer::sample(int batch, Rng& rng, Batch& out) const {
   out.r_gain.resize(batch);
   out.not_done.resize(batch);
   for (int b = 0; b < batch; ++b) {
-    const float* p = data_.data() + int64_t(rng.below(uint64_t(size_))) * kCols;
-    for (int j = 0; j < kUpdateObsDim; ++j) out.su(j, b) = *p++;
+    const float* p = data_.data() + int64_t(rng.below(uint64_t(size_))) * cols_;
+    for (int j = 0; j < update_dim_; ++j) out.su(j, b) = *p++;
     for (int j = 0; j < kGainObsDim; ++j) out.sg(j, b) = *p++;
     out.a[b] = int(*p++);
     out.k[b] = *p++;
     out.r_update[b] = *p++;
     out.r_gain[b] = *p++;
-    for (int j = 0; j < kUpdateObsDim; ++j) out.su_next(j, b) = *p++;
+    for (int j = 0; j < update_dim_; ++j) out.su_next(j, b) = *p++;
     for (int j = 0; j < kGainObsDim; ++j) out.sg_next(j, b) = *p++;
     out.not_done[b] = 1.f - *p++;
   }
@@ -99,15 +131,17 @@ void ReplayBuffer::sample(int batch, Rng& rng, Batch& out) const {
 
 Transition ReplayBuffer::at(int64_t i) const {
   if (i < 0 || i >= size_) throw Error("replay buffer: index " + std::to_string(i) + " out of [0, " + std::to_string(size_) + ")");
-  const float* p = data_.data() + i * kCols;
+  const float* p = data_.data() + i * cols_;
   Transition t;
-  for (int j = 0; j < kUpdateObsDim; ++j) t.su[j] = *p++;
+  t.su.resize(update_dim_);
+  t.su_next.resize(update_dim_);
+  for (int j = 0; j < update_dim_; ++j) t.su[j] = *p++;
   for (int j = 0; j < kGainObsDim; ++j) t.sg[j] = *p++;
   t.a = int(*p++);
   t.k = *p++;
   t.r_update = *p++;
   t.r_gain = *p++;
-  for (int j = 0; j < kUpdateObsDim; ++j) t.su_next[j] = *p++;
+  for (int j = 0; j < update_dim_; ++j) t.su_next[j] = *p++;
   for (int j = 0; j < kGainObsDim; ++j) t.sg_next[j] = *p++;
   t.done = *p++ > 0.5f;
   return t;
@@ -117,7 +151,6 @@ namespace {
 
 constexpr char kLogMagic[8] = {'I', 'S', 'C', '3', 'R', 'L', 'O', 'G'};
 constexpr int64_t kLogHeaderBytes = 16, kSegmentHeaderBytes = 16;
-constexpr int64_t kRowBytes = ReplayBuffer::kCols * int64_t(sizeof(float));
 static_assert(std::endian::native == std::endian::little, "the replay log is little-endian, written as the host stores it");
 
 template <typename T>
@@ -186,15 +219,16 @@ int64_t ReplayBuffer::save_into(nn::TensorFileWriter& out, const std::string& lo
     log_hash_ = kFnv1aBasis;
     bytes.append(kLogMagic, sizeof kLogMagic);
     put(bytes, kLogVersion);
-    put(bytes, uint32_t(kCols));
+    put(bytes, uint32_t(cols_));
   }
   const int64_t first = std::max(logged_, added_ - capacity_);  // the older ones are overwritten
+  const int64_t row_bytes = cols_ * int64_t(sizeof(float));
   if (added_ > first) {
-    bytes.reserve(bytes.size() + size_t(kSegmentHeaderBytes + (added_ - first) * kRowBytes));
+    bytes.reserve(bytes.size() + size_t(kSegmentHeaderBytes + (added_ - first) * row_bytes));
     put(bytes, uint64_t(first));
     put(bytes, uint64_t(added_ - first));
     for (int64_t i = first; i < added_; ++i)
-      bytes.append(reinterpret_cast<const char*>(data_.data() + (i % capacity_) * kCols), size_t(kRowBytes));
+      bytes.append(reinterpret_cast<const char*>(data_.data() + (i % capacity_) * cols_), size_t(row_bytes));
   }
   write_at(log_path, log_bytes_, bytes);
   log_bytes_ += int64_t(bytes.size());
@@ -238,14 +272,15 @@ void ReplayBuffer::load_from(const nn::TensorFileReader& in, const std::string& 
   std::memcpy(&version, header + 8, 4);
   std::memcpy(&cols, header + 12, 4);
   if (std::memcmp(header, kLogMagic, sizeof kLogMagic) != 0) throw mismatch("not a replay log (no ISC3RLOG header)");
-  if (version != kLogVersion || cols != uint32_t(kCols))
+  if (version != kLogVersion || cols != uint32_t(cols_))
     throw mismatch("log version " + std::to_string(version) + " with " + std::to_string(cols) +
                    " floats per transition, expected version " + std::to_string(kLogVersion) + " with " +
-                   std::to_string(kCols));
+                   std::to_string(cols_));
+  const int64_t row_bytes = cols_ * int64_t(sizeof(float));
   // Transition i goes to ring slot i mod capacity; only the last min(added, capacity) are kept.
   const int64_t kept = std::min(added, capacity_), keep_from = added - kept;
-  std::vector<float> data(size_t(kept * kCols));
-  std::vector<float> scratch(kCols);
+  std::vector<float> data(size_t(kept * cols_));
+  std::vector<float> scratch(static_cast<size_t>(cols_));
   int64_t end = 0, contiguous_from = 0;  // transitions read so far: [.., end); no gap after contiguous_from
   while (log.left() > 0) {
     const int64_t at = log.offset(length);
@@ -258,8 +293,8 @@ void ReplayBuffer::load_from(const nn::TensorFileReader& in, const std::string& 
                      " + " + std::to_string(n) + " after " + std::to_string(end));
     if (first > end) contiguous_from = first;
     for (int64_t i = first; i < first + n; ++i) {
-      float* row = i >= keep_from ? data.data() + (i % capacity_) * kCols : scratch.data();
-      if (!log.take(row, kRowBytes)) throw mismatch("the segment at byte " + std::to_string(at) + " is cut");
+      float* row = i >= keep_from ? data.data() + (i % capacity_) * cols_ : scratch.data();
+      if (!log.take(row, row_bytes)) throw mismatch("the segment at byte " + std::to_string(at) + " is cut");
     }
     end = first + n;
   }

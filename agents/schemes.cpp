@@ -30,6 +30,7 @@ const std::vector<SchemeInfo>& scheme_catalog() {
       {"scpc", "paper", true, "", "SCPC after Meng et al. 2023: learned interval S and horizon H"},
       {"semccc", "paper", true, "thr=2 h=40", "SemCCC after Girgis et al. 2024: Koopman autoencoder predictor, mirrored trigger"},
       {"every_s_sfr", "reference", true, "s=4", "send every S samples, the Rx's SFR fills in, fixed gain (the SFR alone)"},
+      {"skip_error", "reference", true, "thr=5", "Tx runs a noise-free copy of the Rx's SFR, sends when the error it expects if it skips exceeds thr mm"},
       {"deadband_hold", "reference", false, "k=0.02 thr=0.5", "perceptual deadband (Weber fraction k), the Rx holds"},
       {"deadband_pred", "reference", false, "k=0.02 thr=0.5 h=20", "perceptual deadband with linear prediction at both ends"},
       {"send_on_delta", "reference", false, "delta=3", "send when the position moved by more than delta mm, the Rx holds"},
@@ -213,6 +214,15 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     b.modules.gain = fixed_gain();
     b.modules.rx = std::make_shared<const SelectorReceiver>(load_sfr(path, b.cfg));
     mods << "Tx=every " << long(S) << " SFR=" << path << " " << gain_text();
+  } else if (base == "skip_error") {
+    const double thr = p.get("thr", 5.0);
+    if (!(thr >= 0) || thr > 1e4) throw Error("scheme \"" + spec + "\": thr must be in [0, 10000] mm");
+    const std::string path = semantic_file(spec, dir, b.cfg.env.sfr_model, "sfr_lstm.isc3nn", "the SFR (LSTM) model");
+    b.modules.update = std::make_unique<SkipErrorTrigger>(thr);
+    b.modules.gain = fixed_gain();
+    b.modules.rx = std::make_shared<const SelectorReceiver>(load_sfr(path, b.cfg));
+    b.cfg.env.tx_mirror = true;
+    mods << "Tx=skip_error(thr=" << thr << "mm, mirror of the SFR) SFR=" << path << " " << gain_text();
   } else if (base == "deadband_hold" || base == "deadband_pred" || base == "send_on_delta" || base == "mirror") {
     TriggerRule rule;
     std::unique_ptr<RxPredictor> pred;

@@ -118,6 +118,9 @@ void visit(Config& c, V& v) {
           "w: weight of the TD3 actor's pull toward the fixed gain control.fixed_gain (0: off)");
   v.choice("agents", "reward_norm", a.reward_norm, {"sigma", "none"},
            "learners see r / (10 delta_l(sigma)^2) per episode (sigma) or r / 100 mm^2 (none)");
+  v.choice("agents", "update_features", a.update_features, {"paper", "mirror"},
+           "the update agent's network input: the paper's [m, tau, sigma^2] (paper), or those and the error the Tx "
+           "expects if it skips, from its noise-free copy of the Rx (mirror; docs/rl.md \"What the Tx can know\")");
   v.field("agents", "target_dc", a.target_dc, 0.0, 1.0,
           "rate knob: the update agent's duty cycle target, met by a learned cost per send (0: off, the paper's reward)");
   v.field("agents", "target_dc_step", a.target_dc_step, 1e-6, 10.0, "dual step of the send cost per episode (scaled reward units)");
@@ -172,6 +175,9 @@ void visit(Config& c, V& v) {
   v.text("env", "update_model", en.update_model, "trained update policy file (update_policy = model)");
   v.text("env", "gain_model", en.gain_model, "trained gain policy file (gain_policy = model)");
   v.field("env", "start_at_target", en.start_at_target, "reset the arm with the hand at the first target");
+  v.field("env", "tx_mirror", en.tx_mirror,
+          "the Tx runs a noise-free copy of the Rx on what it sends, so it knows what the Rx shows if it skips "
+          "(set by agents.update_features = \"mirror\")");
 }
 
 std::string fmt_double(double x) {

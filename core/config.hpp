@@ -131,6 +131,7 @@ struct AgentsConfig {
   double target_dc_step = 0.05;      // η: dual step of the send cost per episode
   int64_t target_dc_knots = 5;       // PSNR knots of the send cost over the training range
   int64_t target_dc_greedy_every = 0;  // k > 0: every k-th episode T plays greedily and only those steer the cost
+  std::string update_features = "paper";  // the update network's input: paper [m, τ̂, σ²] | mirror (+ ê_skip)
   std::string reward_norm = "sigma"; // rewards enter the learners over 10 δ_l(σ)² (sigma) or over 100 mm² (none)
   double ppo_gae_lambda = 0.95;      // Case 7 (PPO): GAE λ
   double ppo_clip = 0.2;             // clipped-objective ε
@@ -183,6 +184,7 @@ struct EnvConfig {
   std::string update_model;
   std::string gain_model;
   bool start_at_target = true;             // reset the arm with the hand at the first target
+  bool tx_mirror = false;                  // the Tx runs a noise-free copy of the Rx (TxView::rx_skip_mm)
 };
 
 struct Config {

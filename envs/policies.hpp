@@ -27,6 +27,11 @@ struct TxView {
   Eigen::Vector3d last_sent_mm = Eigen::Vector3d::Zero(); // x̂_b at the last transmission
   Eigen::Vector3d v_sent_mm = Eigen::Vector3d::Zero();    // V̂ at the last transmission
   double sigma2_mm2 = 0;
+  // With env.tx_mirror: what the Rx shows in this slot if the Tx skips, from a copy of the Rx that the
+  // Tx feeds with what it sent (it knows everything but the channel noise; docs/env.md "The Tx's
+  // mirror of the Rx"). Without it, has_rx_mirror is false and rx_skip_mm is zero.
+  bool has_rx_mirror = false;
+  Eigen::Vector3d rx_skip_mm = Eigen::Vector3d::Zero();
 };
 
 class UpdatePolicy {
@@ -40,6 +45,8 @@ class UpdatePolicy {
   virtual void observe_sent(int /*a*/, const TxView& /*tx*/) {}
   virtual std::unique_ptr<UpdatePolicy> clone() const = 0;
   virtual std::string name() const = 0;
+  // True when act() reads TxView::rx_skip_mm: an env with this policy runs the Tx's mirror of the Rx.
+  virtual bool needs_rx_mirror() const { return false; }
 };
 
 class GainPolicy {

@@ -66,6 +66,8 @@ class Receiver {
   virtual Eigen::Vector3d step(const std::optional<Eigen::Vector3d>& received_mm, double sigma2_mm2) = 0;
   // The current velocity estimate (mm per slot), for the feed-forward controller variant.
   virtual Eigen::Vector3d velocity_mm() const = 0;
+  // The x̃ that step(nullopt, ·) would return next, without advancing (the Tx's mirror reads it).
+  virtual Eigen::Vector3d peek() const = 0;
   virtual std::unique_ptr<Receiver> clone() const = 0;
   virtual std::string name() const = 0;
 };
@@ -88,6 +90,8 @@ class SelectorReceiver final : public Receiver {
     return x_;
   }
   Eigen::Vector3d velocity_mm() const override { return v_; }
+  // v_ is the reconstructor's prediction after the last push, which step(nullopt) adds next.
+  Eigen::Vector3d peek() const override { return x_ + v_; }
   std::unique_ptr<Receiver> clone() const override { return std::make_unique<SelectorReceiver>(r_->clone()); }
   std::string name() const override { return "selector(" + r_->name() + ")"; }
   Reconstructor& reconstructor() { return *r_; }

@@ -125,6 +125,13 @@ UpdateObs TeleopEnv::reset(uint64_t seed, std::optional<double> psnr_db, std::op
   plant_->reset(start);
   x_tilde_ = plant_->hand_mm();
   rx_->reset(x_tilde_);
+  if (cfg_.env.tx_mirror || (update_policy_ && update_policy_->needs_rx_mirror())) {
+    // A fresh copy each episode: the Rx may have been replaced since the last one (set_receiver).
+    mirror_ = rx_->clone();
+    mirror_->reset(x_tilde_);
+  } else {
+    mirror_.reset();
+  }
   last_sent_ = x_hat_b_;
   prepare_update_obs();
   return update_obs_;
@@ -141,6 +148,8 @@ void TeleopEnv::prepare_update_obs() {
   tx_.last_sent_mm = last_sent_;
   tx_.v_sent_mm = v_sent_;
   tx_.sigma2_mm2 = sigma2_;
+  tx_.has_rx_mirror = mirror_ != nullptr;
+  if (mirror_) tx_.rx_skip_mm = mirror_->peek();
   phase_ = Phase::Update;
 }
 
@@ -159,6 +168,8 @@ GainObs TeleopEnv::act_update(int a) {
   }
   delivered_ = packet.has_value();
   x_tilde_ = rx_->step(packet ? std::optional<Vec3>(packet->value_mm) : std::nullopt, sigma2_);
+  // The Tx cannot know the noise nor a loss: its copy gets the sensed value whenever it sends.
+  if (mirror_) mirror_->step(a_ ? std::optional<Vec3>(x_hat_b_) : std::nullopt, sigma2_);
   v_rx_ = rx_->velocity_mm();
   gain_obs_ << x_tilde_ - plant_->hand_mm(), delivered_ ? 1.0 : 0.0, sigma2_;
   phase_ = Phase::Gain;

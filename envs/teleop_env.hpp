@@ -139,6 +139,7 @@ class TeleopEnv {
   std::unique_ptr<Plant> plant_;
   std::unique_ptr<FeatureExtractor> sfe_;
   std::unique_ptr<Receiver> rx_;
+  std::unique_ptr<Receiver> mirror_;  // env.tx_mirror: the Tx's noise-free copy of rx_
   std::unique_ptr<UpdatePolicy> update_policy_;
   std::unique_ptr<GainPolicy> gain_policy_;
   TouchToPanda map_;

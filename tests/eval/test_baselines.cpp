@@ -218,6 +218,90 @@ TEST(Mirror, TxMirrorsTheRxPredictorExactlyWithoutNoise) {
   EXPECT_LT(double(sends) / 280.0, 0.3);
 }
 
+// env.tx_mirror: the Tx's copy of the Rx is fed with what it sent, so it shows what the Rx shows but
+// for the channel noise. Noise-free, its rx_skip is the Rx's x̃ in every slot the Tx skips; at 20 dB the
+// copy is the same as noise-free (it never sees the noise) while the Rx's x̃ carries the noise.
+TEST(TxMirror, TheCopyOfTheRxIsTheRxWithoutTheChannelNoise) {
+  Config cfg = small_config();
+  cfg.env.tx_mirror = true;
+  cfg.env.update_policy = "every_s";
+  cfg.env.every_s = 3;
+  cfg.env.gain_policy = "fixed";
+  auto episode = [&](double psnr_db, std::vector<Vec3mm>* skip, std::vector<SlotInfo>* infos) {
+    TeleopEnv env(cfg);
+    env.set_receiver(std::make_unique<PredictorReceiver>(std::make_unique<LinearPredictor>(20)));
+    env.reset(11, psnr_db, circle(300));
+    SlotInfo s;
+    do {
+      EXPECT_TRUE(env.tx_view().has_rx_mirror);
+      skip->push_back(env.tx_view().rx_skip_mm);
+      s = env.step_auto();
+      infos->push_back(s);
+    } while (!s.terminated && !s.truncated);
+  };
+  std::vector<Vec3mm> skip_clean, skip_noisy;
+  std::vector<SlotInfo> clean, noisy;
+  episode(300.0, &skip_clean, &clean);
+  episode(20.0, &skip_noisy, &noisy);
+  ASSERT_EQ(clean.size(), 300u);
+  ASSERT_EQ(noisy.size(), 300u);
+  long skipped = 0;
+  double noisy_gap = 0;
+  for (size_t i = 0; i < clean.size(); ++i) {
+    if (clean[i].a == 0) {
+      EXPECT_LT((skip_clean[i] - clean[i].x_tilde).norm(), 1e-6) << "slot " << i;
+      noisy_gap += (skip_noisy[i] - noisy[i].x_tilde).norm();
+      ++skipped;
+    }
+    EXPECT_EQ(skip_clean[i], skip_noisy[i]) << "slot " << i;  // the copy never sees the noise
+  }
+  EXPECT_GT(skipped, 150);
+  // At 20 dB the Rx's x̃ is off the copy by the noise it received: about √3 σ = 120 mm per packet.
+  EXPECT_GT(noisy_gap / double(skipped), 30.0);
+  // Without the option nothing is computed.
+  cfg.env.tx_mirror = false;
+  TeleopEnv plain(cfg);
+  plain.reset(11, 20.0, circle(300));
+  EXPECT_FALSE(plain.tx_view().has_rx_mirror);
+}
+
+// skip_error reads the env's copy of the Rx; with the linear predictor at the Rx it decides as the
+// mirror trigger that keeps its own linear predictor, slot by slot, at any noise.
+TEST(SkipError, WithALinearRxItDecidesAsTheMirrorTriggerAndNeedsTheCopy) {
+  Config cfg = small_config();
+  cfg.env.gain_policy = "fixed";
+  auto decisions = [&](std::unique_ptr<UpdatePolicy> tx, double psnr_db) {
+    TeleopEnv env(cfg);
+    env.set_receiver(std::make_unique<PredictorReceiver>(std::make_unique<LinearPredictor>(20)));
+    env.set_update_policy(std::move(tx));
+    env.reset(5, psnr_db, circle(400));
+    std::vector<int> a;
+    SlotInfo s;
+    do {
+      s = env.step_auto();
+      a.push_back(s.a);
+      if (psnr_db > 200 && s.slot >= 20) {
+        EXPECT_LT((s.x_tilde - s.x_hat_b).norm(), 2.0 + 1e-6) << "slot " << s.slot;
+      }
+    } while (!s.terminated && !s.truncated);
+    return a;
+  };
+  for (double psnr : {300.0, 20.0}) {
+    const auto skip = decisions(std::make_unique<SkipErrorTrigger>(2.0), psnr);
+    const auto mirror = decisions(
+        std::make_unique<MirrorTrigger>(std::make_unique<LinearPredictor>(20), TriggerRule{0.0, 2.0}, "mirror"), psnr);
+    EXPECT_EQ(skip, mirror) << psnr << " dB";
+    long sends = 0;
+    for (size_t i = 20; i < skip.size(); ++i) sends += skip[i];
+    EXPECT_GT(sends, 0);
+    EXPECT_LT(double(sends) / double(skip.size() - 20), 0.3);
+  }
+  // The policy asks for the copy, so the env runs it without env.tx_mirror; a bare TxView has none.
+  EXPECT_TRUE(SkipErrorTrigger(2.0).needs_rx_mirror());
+  SkipErrorTrigger t(2.0);
+  EXPECT_THROW(t.act(UpdateObs::Zero(), TxView{}), Error);
+}
+
 TEST(Schemes, LearnedSchemesWithoutFilesAreUnavailableWithTheFileNamed) {
   const Config cfg = small_config();
   for (const char* s : {"hr-madrl", "case3", "case4", "case5", "case6", "case7", "hr-madrl_ff", "scpc", "semccc"}) {

@@ -127,8 +127,8 @@ TEST(ReplayLog, EachCheckpointRestoresItsRingFromTheLog) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string log = (dir / "replay.log").string();
-  constexpr int64_t kRow = ReplayBuffer::kCols * 4;
   ReplayBuffer rb(5);
+  const int64_t kRow = rb.cols() * 4;
   std::vector<std::string> checkpoints;
   std::vector<std::vector<float>> rings;
   std::vector<int64_t> appended;
@@ -267,17 +267,20 @@ TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
     Scheme scheme;
     double target_dc;
     int greedy_every;  // [agents] target_dc_greedy_every
+    bool mirror = false;  // [agents] update_features = "mirror"
   };
   for (const Case& c : {Case{Scheme::HrMadrl, 0.0, 0}, Case{Scheme::Case6, 0.0, 0}, Case{Scheme::Case7, 0.0, 0},
-                        Case{Scheme::HrMadrl, 0.2, 0}, Case{Scheme::Case5, 0.2, 2}}) {
+                        Case{Scheme::HrMadrl, 0.2, 0}, Case{Scheme::Case5, 0.2, 2}, Case{Scheme::HrMadrl, 0.0, 0, true}}) {
     const Scheme scheme = c.scheme;
     const double target_dc = c.target_dc;
     Config cfg = small_rl_config();
     cfg.agents.target_dc = target_dc;
     cfg.agents.target_dc_greedy_every = c.greedy_every;
+    if (c.mirror) cfg.agents.update_features = "mirror";
     if (target_dc > 0) cfg.agents.eps_start = 0.3;  // greedy choices from the first episode on
     const fs::path base = fs::temp_directory_path() /
-                          ("isc3_test_rl_resume_" + scheme_name(scheme) + (target_dc > 0 ? "_dc" + std::to_string(c.greedy_every) : ""));
+                          ("isc3_test_rl_resume_" + scheme_name(scheme) + (target_dc > 0 ? "_dc" + std::to_string(c.greedy_every) : "") +
+                           (c.mirror ? "_mirror" : ""));
     fs::remove_all(base);
     TrainerOptions o;
     o.scheme = scheme;
@@ -318,6 +321,10 @@ TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
       if (c.greedy_every > 0) {
         EXPECT_EQ(r.eps == 0, r.episode % c.greedy_every == c.greedy_every - 1) << r.episode;
       }
+    }
+    if (c.mirror) {  // the trained update policy takes the fourth feature and asks the env for the copy
+      const auto u = load_update_policy(straight.update_policy_path, cfg);
+      EXPECT_TRUE(u->needs_rx_mirror());
     }
     fs::remove_all(base);
   }
@@ -576,6 +583,65 @@ TEST(Trainer, RefusesTheRateKnobWithoutAnOffPolicyUpdateAgent) {
     }
     fs::remove_all(o.out_dir);
   }
+}
+
+// The mirror feature is an input of the D3QN update agent; Case 3 (always sending) and Case 7 (PPO)
+// refuse it by its key.
+TEST(Trainer, RefusesTheMirrorFeatureWithoutAD3qnUpdateAgent) {
+  for (Scheme scheme : {Scheme::Case3, Scheme::Case7}) {
+    Config cfg = small_rl_config();
+    cfg.agents.update_features = "mirror";
+    TrainerOptions o;
+    o.scheme = scheme;
+    o.progress = false;
+    o.out_dir = (fs::temp_directory_path() / ("isc3_test_rl_mirror_" + scheme_name(scheme))).string();
+    try {
+      HrMadrlTrainer(cfg, o).run();
+      ADD_FAILURE() << scheme_name(scheme) << " trained with the mirror feature";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("update_features"), std::string::npos) << e.what();
+    }
+    fs::remove_all(o.out_dir);
+  }
+}
+
+// An update network of four inputs reads ê_skip = ‖x̂_b − rx_skip‖ / δ_u from the TxView: its file
+// says so, it acts as the D3QN on those four features, and without the Tx's copy it is a clear error.
+TEST(PolicyFiles, TheMirrorFeatureRoundTripsAndNeedsTheCopy) {
+  const fs::path dir = fs::temp_directory_path() / "isc3_test_rl_policy_mirror";
+  fs::create_directories(dir);
+  Rng rng(4);
+  D3qnOptions opt;
+  opt.obs_dim = update_feature_dim(UpdateFeatures::Mirror);
+  D3qn q(opt, rng);
+  const std::string up = (dir / "u.isc3nn").string();
+  save_policy(up, PolicyKind::D3qnUpdate, q.online(), ObsScale{});
+  const auto u = load_update_policy(up, Config{});
+  EXPECT_TRUE(u->needs_rx_mirror());
+  Rng obs(6);
+  int differs = 0;
+  for (int i = 0; i < 200; ++i) {
+    const UpdateObs o(obs.uniform(-2, 0), double(obs.below(200)), obs.uniform(5, 50000));
+    TxView tx;
+    tx.has_rx_mirror = true;
+    tx.x_hat_b_mm = Eigen::Vector3d(obs.uniform(-50, 50), obs.uniform(-50, 50), 0);
+    const UpdateObsF f = normalise_update_obs(o, tx, ObsScale{}, UpdateFeatures::Mirror);
+    ASSERT_EQ(f.size(), 4);
+    EXPECT_NEAR(f[3], std::min(tx.x_hat_b_mm.norm() / 20.0, 10.0), 1e-5);
+    EXPECT_EQ(u->act(o, tx), q.greedy(f));
+    tx.rx_skip_mm = tx.x_hat_b_mm;  // nothing to lose by skipping
+    differs += u->act(o, tx) != q.greedy(f);
+  }
+  EXPECT_GT(differs, 0) << "the fourth input changes some decisions of a random network";
+  EXPECT_THROW(u->act(UpdateObs::Zero(), TxView{}), Error);
+  // A paper-size policy file needs no copy; a buffer of four features refuses a three-feature transition.
+  D3qn paper({}, rng);
+  save_policy(up, PolicyKind::D3qnUpdate, paper.online(), ObsScale{});
+  EXPECT_FALSE(load_update_policy(up, Config{})->needs_rx_mirror());
+  ReplayBuffer rb(10, 4);
+  EXPECT_EQ(rb.cols(), 2 * (4 + kGainObsDim) + 5);
+  EXPECT_THROW(rb.add(Transition{}), Error);
+  fs::remove_all(dir);
 }
 
 TEST(Td3Options, ThePriorFollowsTheGainSchedule) {

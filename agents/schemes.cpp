@@ -34,8 +34,8 @@ const std::vector<SchemeInfo>& scheme_catalog() {
       {"deadband_hold", "reference", false, "k=0.02 thr=0.5", "perceptual deadband (Weber fraction k), the Rx holds"},
       {"deadband_pred", "reference", false, "k=0.02 thr=0.5 h=20", "perceptual deadband with linear prediction at both ends"},
       {"send_on_delta", "reference", false, "delta=3", "send when the position moved by more than delta mm, the Rx holds"},
-      {"kalman", "reference", false, "accel=0.1", "every sample, constant-velocity Kalman filter at the Rx"},
-      {"kalman_ff", "reference", false, "accel=0.1", "kalman with its velocity fed forward in the controller"},
+      {"kalman", "reference", false, "accel=0.1 s=1", "every S-th sample, constant-velocity Kalman filter at the Rx"},
+      {"kalman_ff", "reference", false, "accel=0.1 s=1", "kalman with its velocity fed forward in the controller"},
       {"mirror", "reference", false, "thr=3 h=20", "Tx mirrors the Rx's linear predictor, sends when off by thr mm"},
       {"noise_free", "bound", false, "", "every sample over a noise-free channel, fixed gain (the bound)"},
   };
@@ -251,11 +251,13 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
   } else if (base == "kalman" || base == "kalman_ff") {
     const double accel = p.get("accel", 0.1);
     if (!(accel > 0) || accel > 1e3) throw Error("scheme \"" + spec + "\": accel must be in (0, 1000] mm/slot^2");
-    b.modules.update = std::make_unique<AlwaysSend>();
+    const long S = long(send_interval(1));
+    if (S == 1) b.modules.update = std::make_unique<AlwaysSend>();
+    else b.modules.update = std::make_unique<EverySSend>(S);
     b.modules.gain = fixed_gain();
     b.modules.rx = std::make_shared<const PredictorReceiver>(std::make_unique<KalmanPredictor>(accel));
     b.cfg.control.feedforward = base == "kalman_ff";
-    mods << "Tx=always Rx=kalman(accel=" << accel << " mm/slot^2) " << gain_text() << (b.cfg.control.feedforward ? " feed-forward" : "");
+    mods << (S == 1 ? std::string("Tx=always") : "Tx=every " + std::to_string(S)) << " Rx=kalman(accel=" << accel << " mm/slot^2) " << gain_text() << (b.cfg.control.feedforward ? " feed-forward" : "");
   } else if (base == "scpc") {
     const std::string path = require_model(spec, dir, {"scpc.json"}, "the SCPC model (isc3 train scpc)");
     auto model = std::make_shared<const ScpcModel>(ScpcModel::load(path));

@@ -10,7 +10,10 @@ ROOT=$PWD
 BUILD_DIR=${ISC3_ASAN_BUILD_DIR:-build-asan}
 JOBS=${ISC3_JOBS:-$(nproc)}
 start=$(date +%s)
+# -O1, as the sanitizers' own documentation advises: instrumented Eigen code at -O3 takes twice as long
+# to compile (panda_drive.cpp: 90 s against 44 s here) for tests that run only a little faster.
 cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS=-g1 -DCMAKE_C_FLAGS=-g1 \
+  -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DCMAKE_C_FLAGS_RELEASE="-O1 -DNDEBUG" \
   -DISC3_SANITIZE=ON -DISC3_BUILD_BENCHMARKS=OFF -DISC3_WITH_TORCH=OFF -DISC3_WITH_MUJOCO=OFF >/dev/null
 cmake --build "$BUILD_DIR" -j "$JOBS"
 built=$(date +%s)
@@ -43,6 +46,7 @@ cd "$ROOT"
 # libisc3 and the C clients, the rest of the suite is single-threaded per object and covered above.
 TSAN_DIR=${ISC3_TSAN_BUILD_DIR:-build-tsan}
 cmake -S . -B "$TSAN_DIR" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS="-g1 -fsanitize=thread" \
+  -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DCMAKE_C_FLAGS_RELEASE="-O1 -DNDEBUG" \
   -DCMAKE_C_FLAGS="-g1 -fsanitize=thread" -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread \
   -DCMAKE_SHARED_LINKER_FLAGS=-fsanitize=thread -DISC3_BUILD_BENCHMARKS=OFF -DISC3_WITH_TORCH=OFF \
   -DISC3_WITH_MUJOCO=OFF -DISC3_WITH_MPI=OFF >/dev/null

@@ -14,6 +14,11 @@
 //     Asserted: the deterministic policy's expected discounted return (Monte Carlo, common random
 //     numbers) ≥ 0.9 of the Riccati policy's, and its least-squares gain over x ∈ [−1, 1] within 25 % of K*.
 //     (Within 10 % is met by most seeds, not all: docs/rl.md, "Known-optimum tests".)
+//   skip-error bandit (D3QN with the mirror feature, [agents] update_features = "mirror"): one step per
+//     episode; the fourth feature e ~ U(0, 2) is the error the Tx expects if it skips, the paper's three are
+//     noise; sending pays e − 1, skipping 0. The optimum sends iff e > 1 (mean reward ¼). Asserted: the
+//     four-input D3QN's greedy policy ≥ 0.9 of it; the same D3QN on the paper's three features (it cannot
+//     see e, so its best is 0) ≤ 0.2 of it.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -432,5 +437,58 @@ TEST(KnownOptimum, PpoGaussianHeadReachesNinetyPercentOfTheLqrOptimum) {
     }
     const LqrResult learned = lqr_result(policy);
     expect_lqr("PPO", seed, untrained, learned, 0.25, ", log sigma " + std::to_string(agent.log_std()));
+  }
+}
+
+namespace {
+// Mean reward of the greedy policy on the skip-error bandit over a grid of e (the noise features at 0),
+// after training a D3QN with `dim` features (4: with e; 3: the paper's, without it).
+double skip_error_bandit(uint64_t seed, int dim) {
+  Rng init = Rng::stream(seed, "skip-init"), env = Rng::stream(seed, "skip-env"),
+      explore = Rng::stream(seed, "skip-explore"), sample_rng = Rng::stream(seed, "skip-replay");
+  D3qn agent({.gamma = kGamma, .lr = 1e-3, .hidden = kSmallHidden, .obs_dim = dim}, init);
+  ReplayBuffer replay(4000, dim);
+  Batch batch;
+  auto obs = [dim](double m, double tau, double e) {
+    UpdateObsF o(dim);
+    o.head<3>() << float(m), float(tau), 0.f;
+    if (dim == 4) o[3] = float(e);
+    return o;
+  };
+  for (int t = 0; t < 4000; ++t) {
+    const double m = env.uniform(-1, 1), tau = env.uniform(0, 1), e = env.uniform(0, 2);
+    const double eps = std::max(0.1, 1.0 - t / 1500.0);
+    const int a = explore.bernoulli(eps) ? int(explore.below(2)) : agent.greedy(obs(m, tau, e));
+    Transition tr;
+    tr.su = obs(m, tau, e);
+    tr.a = a;
+    tr.r_update = float(a ? e - 1.0 : 0.0);
+    tr.su_next = tr.su;
+    tr.done = true;
+    replay.add(tr);
+    if (replay.size() >= 64) {
+      replay.sample(64, sample_rng, batch);
+      agent.update(batch);
+      agent.update_target();
+    }
+  }
+  constexpr int kGrid = 400;
+  double reward = 0;
+  for (int i = 0; i < kGrid; ++i) {
+    const double e = 2.0 * (i + 0.5) / kGrid;
+    reward += agent.greedy(obs(0, 0.5, e)) * (e - 1.0);
+  }
+  return reward / kGrid;
+}
+}  // namespace
+
+TEST(KnownOptimum, D3qnWithTheMirrorFeatureSendsWhenSkippingCostsMore) {
+  constexpr double kOptimum = 0.25;
+  for (uint64_t seed : kSeeds) {
+    const double with = skip_error_bandit(seed, 4), without = skip_error_bandit(seed, 3);
+    std::printf("skip-error bandit seed %llu: %.3f with the feature, %.3f without, optimum %.3f\n",
+                (unsigned long long)seed, with, without, kOptimum);
+    EXPECT_GE(with, 0.9 * kOptimum) << "seed " << seed;
+    EXPECT_LE(without, 0.2 * kOptimum) << "seed " << seed;
   }
 }

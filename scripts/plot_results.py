@@ -179,7 +179,8 @@ def plot_error_vs_dc(g, tuning, path):
     plt.close(fig)
 
 
-RATE_VARIANT = re.compile(r"^rate_dc(\d+)/(.+)$")
+# A rate-knob run: rate_dc<D>/<scheme> or rate_<family>_dc<D>/<scheme> (e.g. rate_greedy_dc30/hr-madrl).
+RATE_VARIANT = re.compile(r"^rate_(?:(.+?)_)?dc(\d+)/(.+)$")
 FRONTIER_POINTS = ["case1", "case1:gain=15", "kalman", "kalman_ff", "case3"]
 
 
@@ -199,9 +200,23 @@ def read_bound(path):
     return out
 
 
+def rate_curves(g, p):
+    """The rate knob's runs at PSNR p joined over the target D: {label: [(D, dc mean, se mean)]} sorted by D,
+    one curve per variant family and scheme ("hr-madrl", "hr-madrl (greedy)"), means over training seeds."""
+    curves = defaultdict(list)
+    for name, per in g.items():
+        m = RATE_VARIANT.match(name)
+        if not m or p not in per or not seeds_of(per):
+            continue
+        label = m.group(3) + (f" ({m.group(1)})" if m.group(1) else "")
+        curves[label].append((int(m.group(2)), float(np.mean([r["dc"] for r in per[p]])),
+                              float(np.mean([r["se"] for r in per[p]]))))
+    return {label: sorted(pts) for label, pts in curves.items()}
+
+
 def plot_frontier(g, tuning, bound, path):
     """Per PSNR: error versus DC of the tuned baselines (lines), a few fixed points, every learned scheme's
-    training seeds (small) and seed mean (large), the rate knob's runs (rate_dc<D>/<scheme>) joined over D,
+    training seeds (small) and seed mean (large), the rate knob's runs joined over D (rate_curves),
     and the receiver references of scripts/receiver_bound.py (estimation error only, without the robot:
     the best constant-velocity Kalman filter on every S-th sample or on an event trigger, a reference
     for a receiver of that kind, not a bound on every scheme)."""
@@ -218,7 +233,6 @@ def plot_frontier(g, tuning, bound, path):
             dc = mean_ci([r["dc"] for r in g[name][p]])[0]
             se = mean_ci([r["se"] for r in g[name][p]])[0]
             ax.plot([dc], [se], "osD^v"[i % 5], color="0.2", markerfacecolor="none", markersize=7, label=name)
-        rate = defaultdict(list)  # scheme -> [(D, dc mean, se mean)]
         for name, per in g.items():
             if p not in per or not seeds_of(per):
                 continue
@@ -227,13 +241,10 @@ def plot_frontier(g, tuning, bound, path):
             dcs, ses = [r["dc"] for r in per[p]], [r["se"] for r in per[p]]
             ax.plot(dcs, ses, "o", color=color, alpha=0.4, markersize=3.5)
             ax.plot([np.mean(dcs)], [np.mean(ses)], "o", color=color, markersize=7, label=f"{name} ({len(dcs)} seeds)")
-            m = RATE_VARIANT.match(name)
-            if m:
-                rate[m.group(2)].append((int(m.group(1)), float(np.mean(dcs)), float(np.mean(ses))))
-        for scheme, pts in rate.items():
-            pts.sort()
-            ax.plot([d for _, d, _ in pts], [s for _, _, s in pts], "-", color="C3", lw=1.5, alpha=0.8,
-                    label=f"{scheme} over target DC")
+        for k, (label, pts) in enumerate(sorted(rate_curves(g, p).items())):
+            if len(pts) > 1:
+                ax.plot([d for _, d, _ in pts], [s for _, _, s in pts], "-", color=("C3", "C1", "C4")[k % 3], lw=1.5,
+                        alpha=0.8, label=f"{label} over target DC")
         if bound and p in bound:
             for kind, st, label in (("every", "k--", "Kalman receiver, every S-th (no robot)"),
                                     ("trigger", "k:", "Kalman receiver, event trigger (no robot)"),

@@ -295,9 +295,9 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     for (const auto& s : scheme_catalog()) known += (known.empty() ? "" : ", ") + s.name;
     throw Error("scheme \"" + spec + "\": unknown (known: " + known + ")");
   }
-  // trust=delta on a learned gain: keep it within ±delta of the fixed gain's (or the schedule's) action.
-  const bool learned_gain = base == "case3" || base == "case4" || base == "case6" || base == "case7" ||
-                            base == "hr-madrl" || base == "hr-madrl_ff";
+  // trust=delta on a learned gain (a trained network): keep it within ±delta of the fixed gain's (or the
+  // schedule's) action. On other schemes the parameter is left unused and refused below.
+  const bool learned_gain = dynamic_cast<const NetGainPolicy*>(b.modules.gain.get()) != nullptr;
   if (learned_gain && p.has("trust")) {
     const double delta = p.get("trust", 0.0);
     if (!(delta >= 0 && delta <= 2)) throw Error("scheme \"" + spec + "\": trust must be in [0, 2] (action units)");

@@ -564,44 +564,31 @@ TEST(Trainer, ModelCardHasNoAbsolutePaths) {
   EXPECT_NE(card.find("case5 20\n```"), std::string::npos) << card;
 }
 
-// With [control] gain_schedule the TD3 prior is the schedule's action for each state's σ² (the 5th,
-// normalised feature); without one it is control.fixed_gain's action for every state.
-// The rate knob needs an update agent of the off-policy loop; elsewhere it is an error that says so.
-TEST(Trainer, RefusesTheRateKnobWithoutAnOffPolicyUpdateAgent) {
-  for (Scheme scheme : {Scheme::Case3, Scheme::Case7}) {
-    Config cfg = small_rl_config();
-    cfg.agents.target_dc = 0.2;
-    TrainerOptions o;
-    o.scheme = scheme;
-    o.progress = false;
-    o.out_dir = (fs::temp_directory_path() / ("isc3_test_rl_dc_" + scheme_name(scheme))).string();
-    try {
-      HrMadrlTrainer(cfg, o).run();
-      ADD_FAILURE() << scheme_name(scheme) << " trained with target_dc";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("target_dc"), std::string::npos) << e.what();
+// The rate knob and the mirror feature need the D3QN update agent of the off-policy loop; Case 3 (always
+// sending) and Case 7 (PPO) refuse each by its key.
+TEST(Trainer, RefusesTheRateKnobAndTheMirrorFeatureWithoutAD3qnUpdateAgent) {
+  struct Option {
+    std::string key;
+    void (*set)(Config&);
+  };
+  const Option options[] = {{"target_dc", [](Config& c) { c.agents.target_dc = 0.2; }},
+                            {"update_features", [](Config& c) { c.agents.update_features = "mirror"; }}};
+  for (const Option& option : options) {
+    for (Scheme scheme : {Scheme::Case3, Scheme::Case7}) {
+      Config cfg = small_rl_config();
+      option.set(cfg);
+      TrainerOptions o;
+      o.scheme = scheme;
+      o.progress = false;
+      o.out_dir = (fs::temp_directory_path() / ("isc3_test_rl_refuses_" + scheme_name(scheme))).string();
+      try {
+        HrMadrlTrainer(cfg, o).run();
+        ADD_FAILURE() << scheme_name(scheme) << " trained with " << option.key;
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find(option.key), std::string::npos) << e.what();
+      }
+      fs::remove_all(o.out_dir);
     }
-    fs::remove_all(o.out_dir);
-  }
-}
-
-// The mirror feature is an input of the D3QN update agent; Case 3 (always sending) and Case 7 (PPO)
-// refuse it by its key.
-TEST(Trainer, RefusesTheMirrorFeatureWithoutAD3qnUpdateAgent) {
-  for (Scheme scheme : {Scheme::Case3, Scheme::Case7}) {
-    Config cfg = small_rl_config();
-    cfg.agents.update_features = "mirror";
-    TrainerOptions o;
-    o.scheme = scheme;
-    o.progress = false;
-    o.out_dir = (fs::temp_directory_path() / ("isc3_test_rl_mirror_" + scheme_name(scheme))).string();
-    try {
-      HrMadrlTrainer(cfg, o).run();
-      ADD_FAILURE() << scheme_name(scheme) << " trained with the mirror feature";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("update_features"), std::string::npos) << e.what();
-    }
-    fs::remove_all(o.out_dir);
   }
 }
 
@@ -644,6 +631,8 @@ TEST(PolicyFiles, TheMirrorFeatureRoundTripsAndNeedsTheCopy) {
   fs::remove_all(dir);
 }
 
+// With [control] gain_schedule the TD3 prior is the schedule's action for each state's σ² (the 5th,
+// normalised feature); without one it is control.fixed_gain's action for every state.
 TEST(Td3Options, ThePriorFollowsTheGainSchedule) {
   Config cfg;
   cfg.control.gain_schedule_psnr_db = {10, 30, 50};

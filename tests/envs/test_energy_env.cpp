@@ -8,20 +8,13 @@
 #include "core/error.hpp"
 #include "core/signal.hpp"
 #include "envs/teleop_env.hpp"
+#include "tests/support/circle.hpp"
 
 using namespace isc3;
 
 namespace {
 
-// A circle in the Touch box at 100 mm/s (Touch mm), 120 Hz.
-Trajectory circle(long n) {
-  Trajectory t;
-  for (long i = 0; i < n; ++i) {
-    const double s = double(i) / 120.0;
-    t.push(s, {79.0 + 60.0 * std::cos(s * 100.0 / 60.0), 25.0 + 60.0 * std::sin(s * 100.0 / 60.0), -60.0});
-  }
-  return t;
-}
+using test_support::circle;
 
 Config case1_config(const std::string& power_model, double d) {
   Config c;

@@ -9,21 +9,13 @@
 #include "core/signal.hpp"
 #include "envs/teleop_env.hpp"
 #include "envs/vector_env.hpp"
+#include "tests/support/circle.hpp"
 
 using namespace isc3;
 
 namespace {
 
-// A circle drawn in the Touch box at 100 mm/s (Touch mm), 120 Hz.
-Trajectory circle(long n, double radius_mm = 60.0, double speed_mm_s = 100.0) {
-  Trajectory t;
-  const double w = speed_mm_s / radius_mm;
-  for (long i = 0; i < n; ++i) {
-    const double s = double(i) / 120.0;
-    t.push(s, {79.0 + radius_mm * std::cos(w * s), 25.0 + radius_mm * std::sin(w * s), -60.0});
-  }
-  return t;
-}
+using test_support::circle;
 
 Config small_config() {
   Config c;

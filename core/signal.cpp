@@ -55,7 +55,10 @@ double UpdateReward::operator()(int a, double e) const {
 }
 
 Channel::Channel(const ChannelConfig& cfg, double sigma_mm, Rng rng, double committed_dc)
-    : cfg_(cfg), sigma_mm_(sigma_mm * std::sqrt(packet_noise_factor(cfg, committed_dc))), rng_(rng) {}
+    : cfg_(cfg),
+      sigma_mm_(sigma_mm * std::sqrt(packet_noise_factor(cfg, committed_dc))),
+      rng_(rng),
+      in_flight_(static_cast<size_t>(std::max<int64_t>(cfg.delay_slots, 0)) + 1) {}
 
 bool Channel::drop() {
   if (cfg_.loss_model == "bernoulli") return rng_.bernoulli(cfg_.loss_p);
@@ -74,12 +77,18 @@ std::optional<Channel::Packet> Channel::step(bool send, const Vec3& x) {
     const Vec3 noise(rng_.normal(), rng_.normal(), rng_.normal());
     Packet p{x + sigma_mm_ * noise, slot_};
     if (drop()) ++lost_;
-    else in_flight_.emplace_back(slot_ + cfg_.delay_slots, p);
+    else {
+      // Packets sent in the last delay_slots slots are under way, and this one: never more than the ring holds.
+      if (in_flight_count_ == in_flight_.size()) throw Error("Channel: more packets in flight than the delay allows");
+      in_flight_[(in_flight_head_ + in_flight_count_) % in_flight_.size()] = {slot_ + cfg_.delay_slots, p};
+      ++in_flight_count_;
+    }
   }
   std::optional<Packet> out;
-  while (!in_flight_.empty() && in_flight_.front().first <= slot_) {
-    out = in_flight_.front().second;  // with a constant delay at most one arrives per slot
-    in_flight_.pop_front();
+  while (in_flight_count_ > 0 && in_flight_[in_flight_head_].first <= slot_) {
+    out = in_flight_[in_flight_head_].second;  // with a constant delay at most one arrives per slot
+    in_flight_head_ = (in_flight_head_ + 1) % in_flight_.size();
+    --in_flight_count_;
   }
   ++slot_;
   return out;

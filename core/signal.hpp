@@ -3,7 +3,6 @@
 // packet loss and delay, the Huber error, the update reward and the evaluation metrics.
 // Positions here are in millimetres (Panda space unless a name says touch).
 #include <cstdint>
-#include <deque>
 #include <optional>
 #include <vector>
 
@@ -89,7 +88,10 @@ class Channel {
   bool bad_ = false;
   int64_t slot_ = 0;
   int64_t lost_ = 0;
-  std::deque<std::pair<int64_t, Packet>> in_flight_;  // (arrival slot, packet)
+  // Packets under way, (arrival slot, packet), oldest at in_flight_head_: a ring of delay_slots + 1 entries,
+  // as many as a constant delay can have in flight at once, so a slot allocates nothing.
+  std::vector<std::pair<int64_t, Packet>> in_flight_;
+  size_t in_flight_head_ = 0, in_flight_count_ = 0;
 };
 
 // Sensing: x̂ = x + ε_s, ε_s ~ N(0, σ_s² I) (Touch mm).

@@ -89,6 +89,11 @@ Eigen::Isometry3d ArmKinematics::forward(const Eigen::VectorXd& q, std::vector<E
 
 Eigen::Isometry3d ArmKinematics::forward_and_jacobian(const Eigen::VectorXd& q, Matrix6Xd& jacobian) const {
   std::vector<Eigen::Isometry3d> frames;
+  return forward_and_jacobian(q, jacobian, frames);
+}
+
+Eigen::Isometry3d ArmKinematics::forward_and_jacobian(const Eigen::VectorXd& q, Matrix6Xd& jacobian,
+                                                      std::vector<Eigen::Isometry3d>& frames) const {
   const Eigen::Isometry3d tool = forward(q, &frames);
   jacobian.setZero(6, dof_);
   const Eigen::Vector3d p = tool.translation();
@@ -135,9 +140,15 @@ void ArmKinematics::gravity_torque(const Eigen::VectorXd& q, const Eigen::Vector
 }
 
 Eigen::MatrixXd ArmKinematics::mass_matrix(const Eigen::VectorXd& q) const {
-  thread_local std::vector<Eigen::Isometry3d> frames;
+  std::vector<Eigen::Isometry3d> frames;
+  Eigen::MatrixXd m;
+  mass_matrix(q, m, frames);
+  return m;
+}
+
+void ArmKinematics::mass_matrix(const Eigen::VectorXd& q, Eigen::MatrixXd& m, std::vector<Eigen::Isometry3d>& frames) const {
   forward(q, &frames);
-  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(dof_, dof_);
+  m.setZero(dof_, dof_);
   for (int k = 0; k < dof_; ++k) {
     const Eigen::Vector3d c = frames[k] * segments_[k].com;
     // Fixed-capacity columns: no heap allocation for arms up to 16 joints (the drive calls this per slot).
@@ -158,7 +169,6 @@ Eigen::MatrixXd ArmKinematics::mass_matrix(const Eigen::VectorXd& q) const {
     m.noalias() += segments_[k].mass * (jv.transpose() * jv);
     m.noalias() += jw.transpose() * (inertia_world * jw);
   }
-  return m;
 }
 
 Eigen::VectorXd ArmKinematics::damped_least_squares(const Matrix6Xd& jacobian, const Vector6d& twist, double lambda) {
@@ -168,8 +178,14 @@ Eigen::VectorXd ArmKinematics::damped_least_squares(const Matrix6Xd& jacobian, c
 }
 
 void ArmKinematics::drop_rotation_about(const Eigen::Vector3d& z, Matrix6Xd& jacobian) {
+  Eigen::Matrix3Xd angular_rows;
+  drop_rotation_about(z, jacobian, angular_rows);
+}
+
+void ArmKinematics::drop_rotation_about(const Eigen::Vector3d& z, Matrix6Xd& jacobian, Eigen::Matrix3Xd& angular_rows) {
   const Eigen::Matrix3d projection = Eigen::Matrix3d::Identity() - z * z.transpose();
-  jacobian.bottomRows<3>() = projection * jacobian.bottomRows<3>();
+  angular_rows.noalias() = projection * jacobian.bottomRows<3>();
+  jacobian.bottomRows<3>() = angular_rows;
 }
 
 Eigen::Vector3d ArmKinematics::rotation_error(const Eigen::Matrix3d& to, const Eigen::Matrix3d& from) {

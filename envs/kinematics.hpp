@@ -44,6 +44,9 @@ class ArmKinematics {
   Matrix6Xd jacobian(const Eigen::VectorXd& q) const;
   // Both at once (one forward pass).
   Eigen::Isometry3d forward_and_jacobian(const Eigen::VectorXd& q, Matrix6Xd& jacobian) const;
+  // The same with the segment frames left in frames: no allocation once jacobian and frames have their sizes.
+  Eigen::Isometry3d forward_and_jacobian(const Eigen::VectorXd& q, Matrix6Xd& jacobian,
+                                         std::vector<Eigen::Isometry3d>& frames) const;
   // Joint torques that hold the arm still against gravity g (base frame, m/s^2).
   Eigen::VectorXd gravity_torque(const Eigen::VectorXd& q, const Eigen::Vector3d& g) const;
   // The same without allocating once tau and frames have their sizes (the drive calls it every substep).
@@ -51,6 +54,8 @@ class ArmKinematics {
                       std::vector<Eigen::Isometry3d>& frames) const;
   // Joint-space inertia matrix M(q) (dof x dof), from the segment inertias.
   Eigen::MatrixXd mass_matrix(const Eigen::VectorXd& q) const;
+  // The same into m, without allocating once m and frames have their sizes (the drive calls it every slot).
+  void mass_matrix(const Eigen::VectorXd& q, Eigen::MatrixXd& m, std::vector<Eigen::Isometry3d>& frames) const;
 
   // Damped least squares: dq = J^T (J J^T + lambda^2 W)^-1 x_dot, with J the 6 x dof Jacobian.
   static Eigen::VectorXd damped_least_squares(const Matrix6Xd& jacobian, const Vector6d& twist, double lambda);
@@ -72,6 +77,8 @@ class ArmKinematics {
   // For pointing tasks: removes the rotation about the tool axis z (unit, base frame) from the angular
   // rows of a Jacobian; the pointing error is then z x z_target.
   static void drop_rotation_about(const Eigen::Vector3d& z, Matrix6Xd& jacobian);
+  // The same with the projected rows evaluated in angular_rows (no allocation once it has its size).
+  static void drop_rotation_about(const Eigen::Vector3d& z, Matrix6Xd& jacobian, Eigen::Matrix3Xd& angular_rows);
 
   // Rotation vector (axis * angle, base frame) that turns `from` into `to`.
   static Eigen::Vector3d rotation_error(const Eigen::Matrix3d& to, const Eigen::Matrix3d& from);

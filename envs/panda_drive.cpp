@@ -70,14 +70,28 @@ struct PandaDrive::Impl {
   DriveStats stats;
   bool healthy = true;
 
-  // Scratch (no allocation per substep).
-  Matrix6Xd jacobian;
-  std::vector<Eigen::Isometry3d> frames;
-  Eigen::VectorXd tau_gravity, dq_ref, accel_ref;
-  Matrix6Xd jacobian_free;
-  Eigen::VectorXd stop_lo, stop_hi, held, pull_free;
-  std::vector<bool> held_mask;
-  Eigen::MatrixXd inertia;
+  // Everything a slot computes into, sized once in the constructor: step_slot allocates nothing.
+  struct Workspace {
+    std::vector<Eigen::Isometry3d> frames;  // segment frames (forward kinematics, gravity, inertia)
+    Matrix6Xd jacobian;                     // of the TCP at the pose of update_hand
+    Eigen::Matrix3Xd angular_rows;          // drop_rotation_about's projected rows
+    Eigen::Matrix<double, Eigen::Dynamic, 3> walls_u;  // joint velocity per unit hand velocity (apply_walls)
+    Matrix6Xd jacobian_free;                // the Jacobian without the held joints' columns
+    Eigen::VectorXd stop_lo, stop_hi;       // joint velocities that reach the stops in one slot
+    Eigen::VectorXd held;                   // velocities of the joints held at their stops
+    std::vector<bool> held_mask;
+    Eigen::VectorXd pull, pull_free;        // null-space pull to the home posture (all, free joints)
+    Eigen::VectorXd pull_projected;         // the pull with its task-space part removed
+    Eigen::VectorXd dq_new, change;         // the new velocity target; its change from the last one
+    Eigen::MatrixXd inertia;                // M(q), once per slot
+    Eigen::VectorXd tau_gravity, dq_ref, accel_ref;  // per substep
+
+    explicit Workspace(int n)
+        : frames(n), jacobian(6, n), angular_rows(3, n), walls_u(n, 3), jacobian_free(6, n), stop_lo(n), stop_hi(n),
+          held(n), held_mask(n), pull(n), pull_free(n), pull_projected(n), dq_new(n), change(n), inertia(n, n),
+          tau_gravity(n), dq_ref(n), accel_ref(n) {}
+  };
+  Workspace ws;
 
   Impl(const Config& config, const RobotModel& model, const DriveParams& p)
       : params(p), kin(model, kToolLink), arm(model, kin, [&] {
@@ -85,7 +99,8 @@ struct PandaDrive::Impl {
           o.table = p.table;
           o.table_height_m = p.table_height_m;
           return o;
-        }()) {
+        }()),
+        ws(kin.dof()) {
     n = kin.dof();
     if (n != 7) throw Error("PandaDrive: the model has " + std::to_string(n) + " movable joints, the Panda has 7");
     if (!(p.slot_hz > 0) || p.substeps < 1) throw Error("PandaDrive: slot_hz must be > 0 and substeps >= 1");
@@ -93,7 +108,6 @@ struct PandaDrive::Impl {
     h_s = slot_s / p.substeps;
     origin_m = Eigen::Vector3d(config.spaces.workspace_origin_m[0], config.spaces.workspace_origin_m[1],
                                config.spaces.workspace_origin_m[2]);
-    stop_lo.resize(n), stop_hi.resize(n);
     lower.resize(n), upper.resize(n), dq_max.resize(n), ddq_max.resize(n), tau_max.resize(n);
     for (int i = 0; i < n; ++i) {
       const JointModel& j = *kin.joints()[i];
@@ -102,8 +116,8 @@ struct PandaDrive::Impl {
       if (!(dq_max[i] > 0) || !(tau_max[i] > 0))
         throw Error("PandaDrive: joint '" + j.name + "' needs positive velocity and effort limits");
     }
-    const Eigen::Isometry3d tool0 = kin.forward(Eigen::VectorXd::Zero(n), &frames);
-    tcp_in_last = frames[n - 1].inverse() * tool0.translation();
+    const Eigen::Isometry3d tool0 = kin.forward(Eigen::VectorXd::Zero(n), &ws.frames);
+    tcp_in_last = ws.frames[n - 1].inverse() * tool0.translation();
     if (!(p.hand_tilt_length_m > 0)) throw Error("PandaDrive: hand_tilt_length_m must be > 0 (inf: straight down)");
 
     // Home: TCP on the workspace origin, pointing down, the redundancy resolved towards "ready".
@@ -162,8 +176,8 @@ struct PandaDrive::Impl {
   }
 
   void update_hand() {
-    hand = kin.forward_and_jacobian(q, jacobian);
-    hand_velocity = jacobian.topRows<3>() * dq;
+    hand = kin.forward_and_jacobian(q, ws.jacobian, ws.frames);
+    hand_velocity = ws.jacobian.topRows<3>() * dq;
   }
 
   // Largest speed towards a wall d metres away with which the hand can still stop before it, given
@@ -201,14 +215,19 @@ struct PandaDrive::Impl {
   // moves the hand somewhere else, and at the stretched-arm edge of the workspace that let the
   // orientation error grow and the arm fold over under its own weight.
   void solve_ik(Eigen::Vector3d& v) {
+    Matrix6Xd &jacobian = ws.jacobian, &jacobian_free = ws.jacobian_free;
+    Eigen::VectorXd &stop_lo = ws.stop_lo, &stop_hi = ws.stop_hi, &held = ws.held;
+    Eigen::VectorXd &pull = ws.pull, &pull_free = ws.pull_free, &dq_new = ws.dq_new, &change = ws.change;
+    std::vector<bool>& held_mask = ws.held_mask;
     Vector6d twist;
-    if (!params.hold_yaw) ArmKinematics::drop_rotation_about(hand.linear().col(2), jacobian);
+    if (!params.hold_yaw) ArmKinematics::drop_rotation_about(hand.linear().col(2), jacobian, ws.angular_rows);
     {
       Eigen::Matrix<double, 6, 6> a = jacobian * jacobian.transpose();
       a.diagonal().array() += params.ik_damping * params.ik_damping;
       Eigen::Matrix<double, 6, 3> unit = Eigen::Matrix<double, 6, 3>::Zero();
       unit.topRows<3>().setIdentity();
-      apply_walls(v, jacobian.transpose() * a.llt().solve(unit));
+      ws.walls_u.noalias() = jacobian.transpose() * a.llt().solve(unit);
+      apply_walls(v, ws.walls_u);
     }
     // The axis target moves with the hand; its rate is not fed forward (the orientation loop follows
     // at orientation_gain_s; feeding it forward cut the gain trade-off's ringing at K_max by a third).
@@ -224,8 +243,7 @@ struct PandaDrive::Impl {
       stop_lo[i] = std::min(0.0, (lo - q_ref[i]) / slot_s);
       stop_hi[i] = std::max(0.0, (hi - q_ref[i]) / slot_s);
     }
-    const Eigen::VectorXd pull = params.nullspace_gain_s * (q_home - q);
-    Eigen::VectorXd dq_new(n);
+    pull = params.nullspace_gain_s * (q_home - q);
     held.setZero(n);
     held_mask.assign(n, false);
     for (int pass = 0; pass < n; ++pass) {
@@ -236,13 +254,14 @@ struct PandaDrive::Impl {
       Eigen::Matrix<double, 6, 6> a = jacobian_free * jacobian_free.transpose();
       a.diagonal().array() += params.ik_damping * params.ik_damping;
       const Vector6d rest = twist - jacobian * held;
-      dq_new = jacobian_free.transpose() * a.llt().solve(rest);
+      dq_new.noalias() = jacobian_free.transpose() * a.llt().solve(rest);
       // Null-space pull towards the home posture. Its projection uses an almost undamped inverse: the
       // task-space leak of a damped projector is lambda^2 (J J^T + lambda^2)^-1 J pull, which would
       // make a still hand creep by centimetres over seconds.
       Eigen::Matrix<double, 6, 6> a_exact = jacobian_free * jacobian_free.transpose();
       a_exact.diagonal().array() += 1e-10;
-      dq_new += pull_free - jacobian_free.transpose() * a_exact.ldlt().solve(jacobian_free * pull_free);
+      ws.pull_projected.noalias() = pull_free - jacobian_free.transpose() * a_exact.ldlt().solve(jacobian_free * pull_free);
+      dq_new += ws.pull_projected;
       dq_new += held;
       bool changed = false;
       for (int i = 0; i < n; ++i) {
@@ -260,7 +279,7 @@ struct PandaDrive::Impl {
       scale = std::min(scale, params.velocity_fraction * dq_max[i] / std::max(std::abs(dq_new[i]), 1e-12));
     dq_new *= scale;
     // Acceleration limits, again as one scale on the change.
-    Eigen::VectorXd change = dq_new - dq_target;
+    change = dq_new - dq_target;
     double accel_scale = 1.0;
     for (int i = 0; i < n; ++i)
       accel_scale = std::min(accel_scale, ddq_max[i] * slot_s / std::max(std::abs(change[i]), 1e-12));
@@ -284,24 +303,25 @@ struct PandaDrive::Impl {
     v = v_prev + dv;
     solve_ik(v);
     v_prev = v;
-    inertia = kin.mass_matrix(q);
+    kin.mass_matrix(q, ws.inertia, ws.frames);
     const Eigen::Vector3d& g = arm.gravity();
     const int substeps = params.substeps;
     for (int k = 1; k <= substeps; ++k) {
       // The joint reference ramps from the last slot's velocity target to this one's (the smooth
       // command a 1 kHz joint interface expects) and integrates into the position reference.
       const double alpha = static_cast<double>(k) / substeps;
+      Eigen::VectorXd& dq_ref = ws.dq_ref;
       dq_ref = dq_target_prev + alpha * (dq_target - dq_target_prev);
       q_ref += dq_ref * h_s;
       for (int i = 0; i < n; ++i) {
         q_ref[i] = std::clamp(q_ref[i], q[i] - params.max_tracking_error_rad, q[i] + params.max_tracking_error_rad);
         q_ref[i] = std::clamp(q_ref[i], lower[i] + 0.5 * params.limit_margin_rad, upper[i] - 0.5 * params.limit_margin_rad);
       }
-      kin.gravity_torque(q, g, tau_gravity, frames);
-      accel_ref = kp_s2 * (q_ref - q) + kd_s * (dq_ref - dq);
-      tau_gravity.noalias() += inertia * accel_ref;
+      kin.gravity_torque(q, g, ws.tau_gravity, ws.frames);
+      ws.accel_ref = kp_s2 * (q_ref - q) + kd_s * (dq_ref - dq);
+      ws.tau_gravity.noalias() += ws.inertia * ws.accel_ref;
       for (int i = 0; i < n; ++i) {
-        const double t = tau_gravity[i];
+        const double t = ws.tau_gravity[i];
         tau[i] = std::clamp(t, -tau_max[i], tau_max[i]);
         if (tau[i] != t) ++stats.torque_saturations;
         stats.max_torque_ratio = std::max(stats.max_torque_ratio, std::abs(tau[i]) / tau_max[i]);

@@ -174,6 +174,27 @@ TEST(Channel, ConstantDelay) {
   }
 }
 
+// Every packet arrives delay_slots after it was sent, in order, with the ring of packets in flight full
+// (sent every slot) and wrapping many times, with gaps in the sending, and with no delay.
+TEST(Channel, ConstantDelayOverManySlots) {
+  for (const int64_t delay : {0, 1, 4}) {
+    ChannelConfig cc;
+    cc.delay_slots = delay;
+    Channel ch(cc, 0.0, Rng(1));
+    int arrived = 0;
+    const auto sent = [](int slot) { return slot >= 0 && (slot < 100 || slot % 3 == 0); };  // 133 of 200
+    for (int i = 0; i < 200; ++i) {
+      auto p = ch.step(sent(i), Vec3(i, 0, 0));
+      ASSERT_EQ(p.has_value(), sent(i - int(delay))) << "delay " << delay << ", slot " << i;
+      if (!p) continue;
+      ++arrived;
+      EXPECT_EQ(p->sent_slot, i - delay);
+      EXPECT_EQ(p->value_mm[0], double(i - delay));
+    }
+    EXPECT_EQ(arrived, delay == 4 ? 132 : 133) << "delay " << delay;  // with delay 4 the last one is still under way
+  }
+}
+
 TEST(Huber, Values) {
   EXPECT_DOUBLE_EQ(huber(0.0, 5.0), 0.0);
   EXPECT_DOUBLE_EQ(huber(2.0, 5.0), 2.0);

@@ -1,5 +1,6 @@
-// The batch-1 inference paths allocate nothing, and neither do the learned modules of a slot. Counted in this test binary by a replaced global
-// operator new and by interposing malloc & co. (Eigen allocates with malloc, not operator new), both
+// The batch-1 inference paths allocate nothing, and neither do the learned modules of a slot, the plant's
+// drive or a whole env slot. Counted in this test binary by a replaced global operator new and by
+// interposing malloc & co. (Eigen allocates with malloc, not operator new), both
 // forwarding to glibc's allocator.
 #include <gtest/gtest.h>
 
@@ -17,6 +18,8 @@
 #include "agents/sfr_lstm.hpp"
 #include "core/nn/nn.hpp"
 #include "core/rng.hpp"
+#include "core/robot/robot_model.hpp"
+#include "envs/panda_drive.hpp"
 
 // AddressSanitizer owns malloc and operator new: interposing them as below crashes an ASan build
 // before main (scripts/sanitize.sh). There the counting tests are replaced by one skipped test; the
@@ -196,9 +199,10 @@ TEST(NnAllocations, LearnedSlotModulesAllocateNothing) {
   EXPECT_EQ(sfr.predict(), sfr_copy->predict());  // a clone steps the same way
 }
 
-// A whole hr-madrl slot against a plain one (built-in policies, distance SFE, hold at the Rx) in the same
-// env: the learned stack adds no allocation per slot (the plant's own, a few per slot, are in both).
-TEST(NnAllocations, LearnedEnvSlotAllocatesNoMoreThanPlain) {
+// A whole slot allocates nothing, plant included: an hr-madrl env (the committed models) and a plain one
+// (built-in policies, distance SFE, hold at the Rx), each over 500 slots after 50 warm-up slots (the
+// drive evaluates into its workspace, the channel keeps packets in flight in a fixed ring).
+TEST(NnAllocations, EnvSlotAllocatesNothing) {
   Config c;
   c.env.psnr_mode = "fixed";
   auto learned = EnvBuilder::for_scheme("hr-madrl", c, std::string(ISC3_SOURCE_DIR) + "/assets/models").make();
@@ -213,8 +217,36 @@ TEST(NnAllocations, LearnedEnvSlotAllocatesNoMoreThanPlain) {
       for (int k = 0; k < 500; ++k) env.step_auto();
     });
   };
-  const long n_learned = count(*learned), n_plain = count(*plain);
-  EXPECT_LT(n_learned, n_plain + 50) << "learned " << n_learned << ", plain " << n_plain << " allocations in 500 slots";
+  EXPECT_EQ(count(*learned), 0);
+  EXPECT_EQ(count(*plain), 0);
+}
+
+// The drive alone at its edges: with the software walls off, 450 slots of full-speed commands stretch the
+// arm until joints pass the IK's stop margin (held at their stops, the task solved again with the other
+// joints), with a push on the TCP in a sixth of them; with the yaw free and held. Nothing is allocated.
+// (Table contacts are not part of it: ODE grows its own step and contact arenas the first time a world
+// has that many contacts, and the software floor keeps the arm off the table.)
+TEST(NnAllocations, DriveSlotAllocatesNothingAtItsLimits) {
+  static const RobotModel model = RobotModel::load_urdf(std::string(ISC3_SOURCE_DIR) + "/assets/panda/panda.urdf");
+  const Config cfg;
+  const Eigen::Vector3d commands[] = {{-1.7, 0, 0}, {1.7, 0, 0}, {1, 1, -1}};
+  for (const bool hold_yaw : {false, true}) {
+    DriveParams p = DriveParams::from_config(cfg);
+    p.hold_yaw = hold_yaw;
+    p.walls_lo_m.setConstant(-INFINITY);
+    p.walls_hi_m.setConstant(INFINITY);
+    PandaDrive drive(cfg, model, p);
+    drive.step_slot(Eigen::Vector3d::Zero());
+    EXPECT_EQ(allocations_during([&] {
+                for (int k = 0; k < 450; ++k)
+                  drive.step_slot(commands[k / 150], k % 60 < 10 ? Eigen::Vector3d(0, 0, -20) : Eigen::Vector3d::Zero());
+              }),
+              0)
+        << "hold_yaw " << hold_yaw;
+    EXPECT_TRUE(drive.healthy());
+    EXPECT_EQ(drive.stats().contact_substeps, 0);
+    EXPECT_LT(drive.stats().min_limit_distance_rad, p.limit_margin_rad) << "hold_yaw " << hold_yaw;
+  }
 }
 
 }  // namespace

@@ -104,7 +104,11 @@ BanditResult train_bandit(uint64_t seed, bool use_cost) {
   SendCost cost(kBanditTarget, 0.2, 10, 50, 5, kRange);
   ReplayBuffer replay(5000);
   Batch batch;
-  auto obs = [](int c, double u) { return Eigen::Vector3f(float(2 * u - 1), 0.f, feature_of(kPsnr[size_t(c)])); };
+  auto obs = [](int c, double u) {
+    UpdateObsF o(kUpdateObsDim);
+    o << float(2 * u - 1), 0.f, feature_of(kPsnr[size_t(c)]);
+    return o;
+  };
   for (int e = 0; e < kEpisodes; ++e) {
     const int c = e % 2;
     const double eps = std::max(0.1, 1.0 - e / 60.0);

@@ -302,13 +302,14 @@ struct HrMadrlTrainer::Impl {
                  fingerprint_of(c)) {
     if (opt.out_dir.empty()) throw Error("train " + scheme_name(opt.scheme) + ": no output directory");
     if (opt.episodes < 0) opt.episodes = c.agents.episodes;
-    // The rate knob prices the sends of a D3QN update agent in the off-policy loop (agents/send_cost.hpp).
-    if (c.agents.target_dc > 0 && opt.scheme != Scheme::HrMadrl && opt.scheme != Scheme::Case5 && opt.scheme != Scheme::Case6)
+    // The rate knob prices the sends of a D3QN update agent in the off-policy loop (agents/send_cost.hpp),
+    // and the mirror feature is one of its inputs (agents/replay_buffer.hpp UpdateFeatures): Case 3 always
+    // sends, Case 7's update agent is PPO's.
+    const bool d3qn_update_agent = opt.scheme == Scheme::HrMadrl || opt.scheme == Scheme::Case5 || opt.scheme == Scheme::Case6;
+    if (c.agents.target_dc > 0 && !d3qn_update_agent)
       throw Error("[agents] target_dc: the send cost needs the D3QN update agent of hr-madrl, case5 or case6, not " +
                   scheme_name(opt.scheme));
-    // So does the mirror feature (agents/replay_buffer.hpp UpdateFeatures): Case 3 always sends.
-    if (update_features_of(c) == UpdateFeatures::Mirror && opt.scheme != Scheme::HrMadrl && opt.scheme != Scheme::Case5 &&
-        opt.scheme != Scheme::Case6)
+    if (update_features_of(c) == UpdateFeatures::Mirror && !d3qn_update_agent)
       throw Error("[agents] update_features = \"mirror\": the feature is for the D3QN update agent of hr-madrl, case5 or "
                   "case6, not " + scheme_name(opt.scheme));
     loop = opt.scheme == Scheme::Case7 ? make_on_policy_loop(c, opt) : make_off_policy_loop(c, opt);

@@ -222,13 +222,12 @@ int64_t ReplayBuffer::save_into(nn::TensorFileWriter& out, const std::string& lo
     put(bytes, uint32_t(cols_));
   }
   const int64_t first = std::max(logged_, added_ - capacity_);  // the older ones are overwritten
-  const int64_t row_bytes = cols_ * int64_t(sizeof(float));
   if (added_ > first) {
-    bytes.reserve(bytes.size() + size_t(kSegmentHeaderBytes + (added_ - first) * row_bytes));
+    bytes.reserve(bytes.size() + size_t(kSegmentHeaderBytes + (added_ - first) * row_bytes()));
     put(bytes, uint64_t(first));
     put(bytes, uint64_t(added_ - first));
     for (int64_t i = first; i < added_; ++i)
-      bytes.append(reinterpret_cast<const char*>(data_.data() + (i % capacity_) * cols_), size_t(row_bytes));
+      bytes.append(reinterpret_cast<const char*>(data_.data() + (i % capacity_) * cols_), size_t(row_bytes()));
   }
   write_at(log_path, log_bytes_, bytes);
   log_bytes_ += int64_t(bytes.size());
@@ -276,7 +275,6 @@ void ReplayBuffer::load_from(const nn::TensorFileReader& in, const std::string& 
     throw mismatch("log version " + std::to_string(version) + " with " + std::to_string(cols) +
                    " floats per transition, expected version " + std::to_string(kLogVersion) + " with " +
                    std::to_string(cols_));
-  const int64_t row_bytes = cols_ * int64_t(sizeof(float));
   // Transition i goes to ring slot i mod capacity; only the last min(added, capacity) are kept.
   const int64_t kept = std::min(added, capacity_), keep_from = added - kept;
   std::vector<float> data(size_t(kept * cols_));
@@ -294,7 +292,7 @@ void ReplayBuffer::load_from(const nn::TensorFileReader& in, const std::string& 
     if (first > end) contiguous_from = first;
     for (int64_t i = first; i < first + n; ++i) {
       float* row = i >= keep_from ? data.data() + (i % capacity_) * cols_ : scratch.data();
-      if (!log.take(row, row_bytes)) throw mismatch("the segment at byte " + std::to_string(at) + " is cut");
+      if (!log.take(row, row_bytes())) throw mismatch("the segment at byte " + std::to_string(at) + " is cut");
     }
     end = first + n;
   }

@@ -92,6 +92,7 @@ class ReplayBuffer {
   int64_t total_added() const { return added_; }
   int update_dim() const { return update_dim_; }
   int cols() const { return cols_; }  // floats per transition: 2 (update_dim + kGainObsDim) + 5
+  int64_t row_bytes() const { return cols_ * int64_t(sizeof(float)); }  // a transition in the log
   // B indices uniform in [0, size) with replacement, drawn from rng.
   void sample(int batch, Rng& rng, Batch& out) const;
   Transition at(int64_t i) const;  // i in [0, size), storage order

@@ -126,6 +126,13 @@ std::string semantic_file(const std::string& scheme, const std::string& dir, con
   return env_key_value.empty() ? require_model(scheme, dir, {file}, what) : env_key_value;
 }
 
+// The SFR selector at the Rx, from env.sfr_model or the models directory; returns the file used.
+std::string set_sfr_rx(SchemeBuild& b, const std::string& scheme, const std::string& dir) {
+  const std::string p = semantic_file(scheme, dir, b.cfg.env.sfr_model, "sfr_lstm.isc3nn", "the SFR (LSTM) model");
+  b.modules.rx = std::make_shared<const SelectorReceiver>(load_sfr(p, b.cfg));
+  return p;
+}
+
 // T and F of a trained case, and the SI modules it runs with.
 std::string load_learned(SchemeBuild& b, const std::string& scheme, const std::string& case_name, bool update,
                          bool gain, bool sfr, const std::string& dir) {
@@ -149,9 +156,7 @@ std::string load_learned(SchemeBuild& b, const std::string& scheme, const std::s
     mods += " SFE=" + p;
   }
   if (sfr) {
-    const std::string p = semantic_file(scheme, dir, b.cfg.env.sfr_model, "sfr_lstm.isc3nn", "the SFR (LSTM) model");
-    b.modules.rx = std::make_shared<const SelectorReceiver>(load_sfr(p, b.cfg));
-    mods += " SFR=" + p;
+    mods += " SFR=" + set_sfr_rx(b, scheme, dir);
   } else {
     b.modules.rx = std::make_shared<const SelectorReceiver>(std::make_unique<HoldReconstructor>());
     mods += " Rx=hold";
@@ -209,20 +214,18 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     mods << "Tx=every " << long(S) << " Rx=hold " << gain_text();
   } else if (base == "every_s_sfr") {
     const double S = send_interval(4);
-    const std::string path = semantic_file(spec, dir, b.cfg.env.sfr_model, "sfr_lstm.isc3nn", "the SFR (LSTM) model");
+    const std::string sfr = set_sfr_rx(b, spec, dir);
     b.modules.update = std::make_unique<EverySSend>(long(S));
     b.modules.gain = fixed_gain();
-    b.modules.rx = std::make_shared<const SelectorReceiver>(load_sfr(path, b.cfg));
-    mods << "Tx=every " << long(S) << " SFR=" << path << " " << gain_text();
+    mods << "Tx=every " << long(S) << " SFR=" << sfr << " " << gain_text();
   } else if (base == "skip_error") {
     const double thr = p.get("thr", 5.0);
     if (!(thr >= 0) || thr > 1e4) throw Error("scheme \"" + spec + "\": thr must be in [0, 10000] mm");
-    const std::string path = semantic_file(spec, dir, b.cfg.env.sfr_model, "sfr_lstm.isc3nn", "the SFR (LSTM) model");
+    const std::string sfr = set_sfr_rx(b, spec, dir);
+    // The trigger asks for the Tx's copy of the Rx (needs_rx_mirror), so the env keeps one.
     b.modules.update = std::make_unique<SkipErrorTrigger>(thr);
     b.modules.gain = fixed_gain();
-    b.modules.rx = std::make_shared<const SelectorReceiver>(load_sfr(path, b.cfg));
-    b.cfg.env.tx_mirror = true;
-    mods << "Tx=skip_error(thr=" << thr << "mm, mirror of the SFR) SFR=" << path << " " << gain_text();
+    mods << "Tx=skip_error(thr=" << thr << "mm, mirror of the SFR) SFR=" << sfr << " " << gain_text();
   } else if (base == "deadband_hold" || base == "deadband_pred" || base == "send_on_delta" || base == "mirror") {
     TriggerRule rule;
     std::unique_ptr<RxPredictor> pred;

@@ -56,7 +56,8 @@ class OffPolicyLoop final : public RlLoop {
     if (opt.scheme == Scheme::Case6) sac_.emplace(sac_options(cfg), init_rng_);
     if (a_.target_dc > 0) {  // the trainer admits it only with a D3QN update agent
       send_cost_.emplace(a_.target_dc, a_.target_dc_step, cfg.channel.train_psnr_lo_db, cfg.channel.train_psnr_hi_db,
-                         int(a_.target_dc_knots), panda_range_sq_mm2(cfg.spaces));
+                         int(a_.target_dc_knots), panda_range_sq_mm2(cfg.spaces),
+                         a_.target_dc_mode == "set" ? SendCost::Kind::SetPoint : SendCost::Kind::Cap);
     }
   }
 

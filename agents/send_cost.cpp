@@ -10,8 +10,9 @@
 
 namespace isc3 {
 
-SendCost::SendCost(double target_dc, double step, double psnr_lo_db, double psnr_hi_db, int knots, double range_sq_mm2)
-    : target_(target_dc), step_(step), range_sq_(range_sq_mm2) {
+SendCost::SendCost(double target_dc, double step, double psnr_lo_db, double psnr_hi_db, int knots, double range_sq_mm2,
+                   Kind kind)
+    : target_(target_dc), step_(step), range_sq_(range_sq_mm2), kind_(kind) {
   if (!(target_dc > 0 && target_dc <= 1)) throw Error("send cost: target duty cycle " + std::to_string(target_dc) + " outside (0, 1]");
   if (!(step > 0)) throw Error("send cost: dual step " + std::to_string(step) + " must be > 0");
   if (!(psnr_hi_db > psnr_lo_db)) throw Error("send cost: PSNR range [" + std::to_string(psnr_lo_db) + ", " + std::to_string(psnr_hi_db) + "] is empty");
@@ -53,7 +54,7 @@ void SendCost::observe(double psnr, double dc) {
   bracket(psnr, &lo, &w);
   const double g = step_ * (dc - target_);
   for (auto [i, wi] : {std::pair{lo, 1 - w}, std::pair{lo + 1, w}})
-    lambda_[size_t(i)] = std::clamp(lambda_[size_t(i)] + wi * g, 0.0, kMaxCost);
+    lambda_[size_t(i)] = std::clamp(lambda_[size_t(i)] + wi * g, min_cost(), kMaxCost);
 }
 
 void SendCost::penalise(Batch& b) const {
@@ -65,7 +66,8 @@ void SendCost::set_costs(const std::vector<double>& costs) {
   if (costs.size() != lambda_.size())
     throw Error("send cost: " + std::to_string(costs.size()) + " costs, expected one per knot (" + std::to_string(lambda_.size()) + ")");
   for (double c : costs)
-    if (!(c >= 0 && c <= kMaxCost)) throw Error("send cost: cost " + std::to_string(c) + " outside [0, " + std::to_string(kMaxCost) + "]");
+    if (!(c >= min_cost() && c <= kMaxCost))
+      throw Error("send cost: cost " + std::to_string(c) + " outside [" + std::to_string(min_cost()) + ", " + std::to_string(kMaxCost) + "]");
   lambda_ = costs;
 }
 

@@ -3,7 +3,10 @@
 // adapts so that the update agent's duty cycle meets a target D at every PSNR of the training range.
 // Constrained RL by Lagrangian relaxation: maximise E[Σ r_i] subject to DC ≤ D becomes maximise
 // E[Σ (r_i − λ a_i)] over the policy, with λ ≥ 0 moved by dual ascent after each episode,
-// λ ← clamp(λ + η (DC − D), 0, λ_max).
+// λ ← clamp(λ + η (DC − D), 0, λ_max). That is a cap: where the reward alone sends less than D, λ stays
+// at 0 and the duty cycle stays below D. As a set point (DC = D, an equality constraint) λ takes
+// either sign, clamp(·, −λ_max, λ_max): a negative cost is a bonus per send that raises the duty cycle
+// where the reward alone would send less.
 //
 // The best duty cycle differs across the PSNR range, so there is one λ per knot of PSNR (knots evenly
 // spaced over the training range, linear interpolation between them, constant beyond the ends): an
@@ -21,11 +24,15 @@ struct Batch;
 class SendCost {
  public:
   static constexpr double kMaxCost = 10.0;  // λ_max (scaled reward units)
+  enum class Kind { Cap, SetPoint };        // DC ≤ D with λ ≥ 0, or DC = D with λ of either sign
   // target_dc in (0, 1]; step η > 0; psnr_lo_db < psnr_hi_db; knots >= 2; range_sq_mm2: the PSNR's
   // signal range (panda_range_sq_mm2). Throws isc3::Error naming the bad argument.
-  SendCost(double target_dc, double step, double psnr_lo_db, double psnr_hi_db, int knots, double range_sq_mm2);
+  SendCost(double target_dc, double step, double psnr_lo_db, double psnr_hi_db, int knots, double range_sq_mm2,
+           Kind kind = Kind::Cap);
 
   double target() const { return target_; }
+  Kind kind() const { return kind_; }
+  double min_cost() const { return kind_ == Kind::Cap ? 0.0 : -kMaxCost; }
   // The PSNR a normalised σ² feature stands for (the inverse of normalise_sigma2 and sigma2_from_psnr).
   double psnr_of_feature(double sigma2_feature) const;
   double at_psnr(double psnr_db) const;
@@ -44,6 +51,7 @@ class SendCost {
   // The two knots around psnr and the weight of the upper one.
   void bracket(double psnr_db, int* lo, double* w_hi) const;
   double target_, step_, range_sq_;
+  Kind kind_;
   std::vector<double> knots_db_, lambda_;
 };
 

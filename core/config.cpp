@@ -123,6 +123,9 @@ void visit(Config& c, V& v) {
            "expects if it skips, from its noise-free copy of the Rx (mirror; docs/rl.md \"What the Tx can know\")");
   v.field("agents", "target_dc", a.target_dc, 0.0, 1.0,
           "rate knob: the update agent's duty cycle target, met by a learned cost per send (0: off, the paper's reward)");
+  v.choice("agents", "target_dc_mode", a.target_dc_mode, {"cap", "set"},
+           "the rate knob's constraint: DC <= target_dc with a cost per send >= 0 (cap), or DC = target_dc with a cost "
+           "of either sign, a bonus per send where the reward alone sends less (set)");
   v.field("agents", "target_dc_step", a.target_dc_step, 1e-6, 10.0, "dual step of the send cost per episode (scaled reward units)");
   v.field("agents", "target_dc_knots", a.target_dc_knots, 2, 100, "PSNR knots of the send cost over the training range");
   v.field("agents", "target_dc_greedy_every", a.target_dc_greedy_every, 0, 1000,

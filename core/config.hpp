@@ -128,6 +128,7 @@ struct AgentsConfig {
   double td3_gain_prior = 0.0;  // w of TD3's prior toward the fixed gain (docs/rl.md "The learned gain"); 0: off
   int64_t d3qn_target_every = 3;     // D3QN target update when j mod this = 0, j = 1..N_u
   double target_dc = 0.0;            // the rate knob: duty cycle the send cost aims at (docs/rl.md "The rate knob"); 0: off
+  std::string target_dc_mode = "cap";  // the knob's constraint: cap (DC ≤ D, λ ≥ 0) | set (DC = D, λ of either sign)
   double target_dc_step = 0.05;      // η: dual step of the send cost per episode
   int64_t target_dc_knots = 5;       // PSNR knots of the send cost over the training range
   int64_t target_dc_greedy_every = 0;  // k > 0: every k-th episode T plays greedily and only those steer the cost

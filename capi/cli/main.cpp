@@ -75,6 +75,8 @@ int main(int argc, char** argv) {
     t->add_flag("--fresh", ta.fresh, "start over even if a checkpoint exists");
     t->add_option("--target-dc", ta.target_dc, "rate knob: duty cycle target of the update agent, met by a learned cost per send ([agents] target_dc)")
         ->check(CLI::Range(0.0, 1.0));
+    t->add_option("--target-dc-mode", ta.target_dc_mode, "the knob's constraint: cap (DC <= D) or set (DC = D) ([agents] target_dc_mode)")
+        ->check(CLI::IsMember({"cap", "set"}));
     t->add_option("--eval-episodes", ta.eval_episodes, "evaluation episodes per PSNR after training (0: none)")->check(CLI::Range(0, 100000));
     t->add_option("--eval-trajectories", ta.eval_trajectories, "held-out trajectories for the evaluation");
     t->add_option("--eval-psnr", ta.eval_psnr, "evaluation PSNRs in dB");

@@ -78,10 +78,12 @@ def main():
         '[channel]\nloss_model = "gilbert_elliott"\nloss_p = 0.1\ndelay_slots = 2\ndisturbance = true\n')
     put("config_toml", "inline.toml", 'env = { psnr_mode = "fixed", every_s = 1 }\nspaces.touch_lo_mm = [-1.0, -2.0, -3.0]\n')
     put("config_toml", "empty.toml", "")
-    keys, sections = [], set()
+    keys, sections, choices = [], set(), set()
     section = ""
     for line in defaults.splitlines():
-        if line.startswith("["):
+        if line.startswith("#") and "; one of " in line:  # a choice field's values, from its comment
+            choices.update(line.split("; one of ", 1)[1].split())
+        elif line.startswith("["):
             section = line.strip("[]")
             sections.add(section)
         elif "=" in line and not line.startswith("#"):
@@ -92,9 +94,10 @@ def main():
             f.write('"[%s]"\n' % s)
         for k in sorted(set(keys)):
             f.write('"%s"\n' % k)
-        for tok in ("true", "false", "nan", "inf", "-inf", "1e308", "\\x22synthetic\\x22", "\\x22fixed\\x22",
-                    "\\x22windowed\\x22", "\\x22gilbert_elliott\\x22", "\\x22bernoulli\\x22", "\\x22d3qn\\x22"):
+        for tok in ("true", "false", "nan", "inf", "-inf", "1e308"):
             f.write('"%s"\n' % tok)
+        for c in sorted(choices | {"synthetic", "fixed", "d3qn"}):  # string values, quoted
+            f.write('"\\x22%s\\x22"\n' % c)
 
     # ---- model files: flags byte (bit 0 fix size, bit 1 fix checksum) + image
     put("model_file", "tiny.bin", b"\x03" + tensor_file("tiny", [("w", 4, 2, 2, floats(4)), ("b", 8, 1, 1, doubles([1.0]))]))

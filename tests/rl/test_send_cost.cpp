@@ -9,6 +9,11 @@
 //     Asserted on 3 seeds: the greedy duty cycle within 0.05 of D and λ within 10 % of λ*_p in both
 //     contexts, the mean reward ≥ 0.9 of the constrained optimum; without the send cost the same
 //     D3QN sends (almost) always (seed 1).
+//   the set-point bandit: the same with sending paying s_p (u − 0.8), so the reward alone sends iff
+//     u > 0.8 (DC 0.2). A set point DC = 0.5 sends iff u > 0.5, with a negative multiplier (a bonus per
+//     send) λ*_p = s_p (1 − D − 0.8) = −0.3 s_p. Asserted on 3 seeds: DC within 0.05 of 0.5, λ within
+//     0.05 s_p of λ*_p (the threshold on u it sets within 0.05 of the optimal one), and the greedy choice the optimal one on ≥ 90 % of a grid of u; the cap on the same
+//     bandit keeps λ = 0 and the reward's own DC 0.2 (seed 1).
 #include <gtest/gtest.h>
 
 #include <array>
@@ -56,6 +61,20 @@ TEST(SendCost, DualStepRaisesTheCostAboveTheTargetAndNeverBelowZero) {
   EXPECT_DOUBLE_EQ(c.costs()[4], SendCost::kMaxCost);
 }
 
+TEST(SendCost, ASetPointTakesACostOfEitherSign) {
+  SendCost c(0.2, 0.1, 10, 50, 5, kRange, SendCost::Kind::SetPoint);
+  c.observe(20, 0.0);  // below the target: the cost turns into a bonus per send
+  EXPECT_NEAR(c.costs()[1], -0.02, 1e-12);
+  c.observe(20, 0.6);
+  EXPECT_NEAR(c.costs()[1], 0.02, 1e-12);
+  for (int i = 0; i < 1000; ++i) c.observe(10, 0.0);
+  EXPECT_DOUBLE_EQ(c.costs()[0], -SendCost::kMaxCost);
+  c.set_costs({-1, 0, 1, -2, 3});  // a set point's checkpoint restores negative costs; a cap's refuses them
+  EXPECT_DOUBLE_EQ(c.at_psnr(35), -0.5);
+  EXPECT_THROW(c.set_costs({-11, 0, 0, 0, 0}), Error);
+  EXPECT_THROW(five_knots().set_costs({-1, 0, 0, 0, 0}), Error);
+}
+
 TEST(SendCost, PenalisesOnlyTheSendsOfABatchAtTheirOwnPsnr) {
   SendCost c = five_knots();
   c.set_costs({0, 0.5, 1, 1.5, 2});
@@ -87,21 +106,29 @@ TEST(SendCost, GreedyDutyCycleAndBadArguments) {
 }
 
 namespace {
-// The constrained bandit: its target DC, its contexts' PSNRs and reward scales s_p.
-constexpr double kBanditTarget = 0.3;
+// The constrained bandits: their contexts' PSNRs and reward scales s_p; a send pays s_p (u − offset).
+constexpr double kBanditTarget = 0.3, kSetTarget = 0.5, kSetOffset = 0.8;
 constexpr std::array<double, 2> kPsnr{20, 40}, kScale{1.0, 0.4};
 
 struct BanditResult {
   std::array<double, 2> dc, cost, reward;  // per context: greedy DC, λ, mean reward of the greedy policy
+  std::array<double, 2> optimal;           // share of the grid of u where the greedy choice sends iff u > 1 − D
 };
 
-// D3QN on the constrained bandit, with (use_cost) or without the send cost; D = 0.3.
-BanditResult train_bandit(uint64_t seed, bool use_cost) {
+struct BanditSetup {
+  bool use_cost = true;
+  double target = kBanditTarget, offset = 0;
+  SendCost::Kind kind = SendCost::Kind::Cap;
+};
+
+// D3QN on a constrained bandit, with (use_cost) or without the send cost.
+BanditResult train_bandit(uint64_t seed, const BanditSetup& b) {
+  const bool use_cost = b.use_cost;
   constexpr int kEpisodes = 240, kSteps = 100;  // an episode: kSteps bandit draws in one context
   Rng init = Rng::stream(seed, "bandit-init"), env = Rng::stream(seed, "bandit-env"),
       explore = Rng::stream(seed, "bandit-explore"), sample_rng = Rng::stream(seed, "bandit-replay");
   D3qn agent({.gamma = 0.9, .lr = 1e-3, .hidden = {64, 64}}, init);
-  SendCost cost(kBanditTarget, 0.2, 10, 50, 5, kRange);
+  SendCost cost(b.target, 0.2, 10, 50, 5, kRange, b.kind);
   ReplayBuffer replay(5000);
   Batch batch;
   auto obs = [](int c, double u) {
@@ -126,7 +153,7 @@ BanditResult train_bandit(uint64_t seed, bool use_cost) {
       Transition tr;
       tr.su = obs(c, u);
       tr.a = a;
-      tr.r_update = float(a ? kScale[size_t(c)] * u : 0.0);
+      tr.r_update = float(a ? kScale[size_t(c)] * (u - b.offset) : 0.0);
       tr.su_next = tr.su;
       tr.done = true;
       replay.add(tr);
@@ -145,15 +172,17 @@ BanditResult train_bandit(uint64_t seed, bool use_cost) {
   BanditResult r;
   for (int c = 0; c < 2; ++c) {  // the greedy policy on a grid of u
     constexpr int kGrid = 400;
-    double sends = 0, reward = 0;
+    double sends = 0, reward = 0, optimal = 0;
     for (int i = 0; i < kGrid; ++i) {
       const double u = (i + 0.5) / kGrid;
       const int a = agent.greedy(obs(c, u));
       sends += a;
-      reward += a * kScale[size_t(c)] * u;
+      reward += a * kScale[size_t(c)] * (u - b.offset);
+      optimal += a == int(u > 1 - b.target);
     }
     r.dc[size_t(c)] = sends / kGrid;
     r.reward[size_t(c)] = reward / kGrid;
+    r.optimal[size_t(c)] = optimal / kGrid;
     r.cost[size_t(c)] = cost.at_psnr(kPsnr[size_t(c)]);
   }
   return r;
@@ -163,8 +192,8 @@ BanditResult train_bandit(uint64_t seed, bool use_cost) {
 TEST(KnownOptimum, D3qnWithTheSendCostMeetsTheDutyCycleOfTheConstrainedBandit) {
   for (uint64_t seed : {1, 2, 3}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
-    const BanditResult with = train_bandit(seed, true);
-    const BanditResult without = seed == 1 ? train_bandit(seed, false) : BanditResult{};  // one seed shows it
+    const BanditResult with = train_bandit(seed, {});
+    const BanditResult without = seed == 1 ? train_bandit(seed, {.use_cost = false}) : BanditResult{};  // one seed shows it
     for (int c = 0; c < 2; ++c) {
       const double optimum = kScale[size_t(c)] * (1 - (1 - kBanditTarget) * (1 - kBanditTarget)) / 2;
       const double lambda_star = kScale[size_t(c)] * (1 - kBanditTarget);
@@ -176,6 +205,30 @@ TEST(KnownOptimum, D3qnWithTheSendCostMeetsTheDutyCycleOfTheConstrainedBandit) {
       EXPECT_GE(with.reward[size_t(c)], 0.9 * optimum) << "context " << c;
       if (seed == 1) {
         EXPECT_GT(without.dc[size_t(c)], 0.9) << "context " << c;
+      }
+    }
+  }
+}
+
+TEST(KnownOptimum, D3qnWithASetPointRaisesTheDutyCycleWhereTheRewardSendsLess) {
+  const BanditSetup set{.target = kSetTarget, .offset = kSetOffset, .kind = SendCost::Kind::SetPoint};
+  for (uint64_t seed : {1, 2, 3}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const BanditResult with = train_bandit(seed, set);
+    BanditSetup cap = set;
+    cap.kind = SendCost::Kind::Cap;
+    const BanditResult capped = seed == 1 ? train_bandit(seed, cap) : BanditResult{};  // one seed shows it
+    for (int c = 0; c < 2; ++c) {
+      const double lambda_star = kScale[size_t(c)] * (1 - kSetTarget - kSetOffset);
+      std::printf("set-point bandit seed %llu context %d: DC %.3f, cost %.3f (λ* %.3f), optimal choice on %.3f\n",
+                  (unsigned long long)seed, c, with.dc[size_t(c)], with.cost[size_t(c)], lambda_star, with.optimal[size_t(c)]);
+      if (seed == 1) std::printf("set-point bandit seed 1 context %d as a cap: DC %.3f, cost %.3f\n", c, capped.dc[size_t(c)], capped.cost[size_t(c)]);
+      EXPECT_NEAR(with.dc[size_t(c)], kSetTarget, 0.05) << "context " << c;
+      EXPECT_NEAR(with.cost[size_t(c)], lambda_star, 0.05 * kScale[size_t(c)]) << "context " << c;
+      EXPECT_GE(with.optimal[size_t(c)], 0.9) << "context " << c;
+      if (seed == 1) {
+        EXPECT_NEAR(capped.dc[size_t(c)], 1 - kSetOffset, 0.05) << "context " << c;
+        EXPECT_DOUBLE_EQ(capped.cost[size_t(c)], 0) << "context " << c;
       }
     }
   }

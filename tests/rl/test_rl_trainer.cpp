@@ -268,19 +268,22 @@ TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
     double target_dc;
     int greedy_every;  // [agents] target_dc_greedy_every
     bool mirror = false;  // [agents] update_features = "mirror"
+    bool set_point = false;  // [agents] target_dc_mode = "set"
   };
   for (const Case& c : {Case{Scheme::HrMadrl, 0.0, 0}, Case{Scheme::Case6, 0.0, 0}, Case{Scheme::Case7, 0.0, 0},
-                        Case{Scheme::HrMadrl, 0.2, 0}, Case{Scheme::Case5, 0.2, 2}, Case{Scheme::HrMadrl, 0.0, 0, true}}) {
+                        Case{Scheme::HrMadrl, 0.2, 0}, Case{Scheme::Case5, 0.2, 2}, Case{Scheme::HrMadrl, 0.0, 0, true},
+                        Case{Scheme::HrMadrl, 0.95, 2, false, true}}) {
     const Scheme scheme = c.scheme;
     const double target_dc = c.target_dc;
     Config cfg = small_rl_config();
     cfg.agents.target_dc = target_dc;
     cfg.agents.target_dc_greedy_every = c.greedy_every;
     if (c.mirror) cfg.agents.update_features = "mirror";
+    if (c.set_point) cfg.agents.target_dc_mode = "set";
     if (target_dc > 0) cfg.agents.eps_start = 0.3;  // greedy choices from the first episode on
     const fs::path base = fs::temp_directory_path() /
                           ("isc3_test_rl_resume_" + scheme_name(scheme) + (target_dc > 0 ? "_dc" + std::to_string(c.greedy_every) : "") +
-                           (c.mirror ? "_mirror" : ""));
+                           (c.mirror ? "_mirror" : "") + (c.set_point ? "_set" : ""));
     fs::remove_all(base);
     TrainerOptions o;
     o.scheme = scheme;
@@ -310,10 +313,16 @@ TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
     }
     // The learning did something: the policy files differ from a fresh network's.
     EXPECT_GT(straight.gradient_updates, 0);
-    double max_cost = 0;
-    for (const EpisodeRecord& r : straight.curve) max_cost = std::max(max_cost, r.send_cost);
-    if (target_dc > 0) {
+    double max_cost = 0, min_cost = 0;
+    for (const EpisodeRecord& r : straight.curve) {
+      max_cost = std::max(max_cost, r.send_cost);
+      min_cost = std::min(min_cost, r.send_cost);
+    }
+    if (c.set_point) {  // a duty cycle below the set point turns the cost into a bonus, restored on resume
+      EXPECT_LT(min_cost, 0) << "the send cost went below 0";
+    } else if (target_dc > 0) {
       EXPECT_GT(max_cost, 0) << "the send cost moved";
+      EXPECT_EQ(min_cost, 0) << "a cap's cost is never negative";
     } else {
       EXPECT_EQ(max_cost, 0);
     }

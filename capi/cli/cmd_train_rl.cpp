@@ -1,6 +1,8 @@
 // `isc3 train hr-madrl|case3|case5|case6|case7`: paper Algorithm 3 (agents/hr_madrl_trainer.hpp), then
 // the evaluation harness (agents/evaluation.hpp) on the trained scheme, from the run's output directory
 // as models directory, and Case 1 on held-out trajectories. `isc3 curve`: a curve.csv per PSNR band.
+// `isc3 critic`: a run's gain critic; `isc3 sendmap`: an update policy's decisions.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -10,8 +12,12 @@
 #include "agents/curve_bands.hpp"
 #include "agents/evaluation.hpp"
 #include "agents/hr_madrl_trainer.hpp"
+#include "agents/policy_models.hpp"
+#include "agents/send_map.hpp"
 #include "capi/cli/commands.hpp"
 #include "core/dataset.hpp"
+#include "core/error.hpp"
+#include "core/signal.hpp"
 #include "core/fsutil.hpp"
 
 namespace isc3::cli {
@@ -87,6 +93,24 @@ int critic_probe(const Global& g, const CriticArgs& a) {
   const std::vector<CriticProbeRow> rows =
       probe_gain_critic(a.run_dir, a.scheme, cfg, parse_numbers(a.psnr, "--psnr"), a.episodes, cfg.seed);
   std::fputs(critic_probe_table(rows).c_str(), stdout);
+  return 0;
+}
+
+int send_map(const Global& g, const SendMapArgs& a) {
+  Config cfg = g.load_config();
+  cfg.validate();
+  std::unique_ptr<UpdatePolicy> policy = load_update_policy(a.policy, cfg);
+  std::vector<int> tau;
+  for (double t : parse_numbers(a.tau, "--tau")) {
+    if (t < 0 || t != std::floor(t) || t > 1e6) throw Error("--tau: " + std::to_string(t) + " is not a count of slots (0, 1, 2, ...)");
+    tau.push_back(int(t));
+  }
+  const std::vector<double> m = parse_numbers(a.m, "--m"), e = parse_numbers(a.e_skip, "--e-skip");
+  std::printf("%s (%s)\n\n", a.policy.c_str(), policy->name().c_str());
+  for (double psnr : parse_numbers(a.psnr, "--psnr")) {
+    std::fputs(send_map_table(isc3::send_map(*policy, psnr, panda_range_sq_mm2(cfg.spaces), m, tau, e)).c_str(), stdout);
+    std::printf("\n");
+  }
   return 0;
 }
 

@@ -125,4 +125,13 @@ struct CriticArgs {
 };
 int critic_probe(const Global& g, const CriticArgs& a);  // `isc3 critic`: agents/critic_probe.hpp
 
+struct SendMapArgs {
+  std::string policy;
+  std::string psnr = "20,40";
+  std::string m = "-1,-0.5,0,0.5,1,2";
+  std::string tau = "0,1,2,3,5,7,10,20,40";
+  std::string e_skip = "0,2,4,6,8,10,12,16,20,24,28,32,40,48,64";
+};
+int send_map(const Global& g, const SendMapArgs& a);  // `isc3 sendmap`: agents/send_map.hpp
+
 }  // namespace isc3::cli

@@ -156,6 +156,13 @@ int main(int argc, char** argv) {
   critic->add_option("--trajectories", ca.trajectories, "trajectory CSV files or directory (default: the config's)");
   critic->add_option("--psnr", ca.psnr, "comma list of PSNRs in dB")->capture_default_str();
   critic->add_option("--episodes", ca.episodes, "episodes per PSNR")->capture_default_str()->check(CLI::Range(1, 1000));
+  auto* sendmap = app.add_subcommand("sendmap", "a trained update policy's send decision over its observation, per PSNR (docs/rl.md)");
+  cli::SendMapArgs sm;
+  sendmap->add_option("policy", sm.policy, "update policy file of isc3 train (e.g. RUN/hr-madrl_update.isc3nn)")->required()->check(CLI::ExistingFile);
+  sendmap->add_option("--psnr", sm.psnr, "comma list of PSNRs in dB")->capture_default_str();
+  sendmap->add_option("--m", sm.m, "comma list of the SFE's m_i")->capture_default_str();
+  sendmap->add_option("--tau", sm.tau, "comma list of slots since the last send")->capture_default_str();
+  sendmap->add_option("--e-skip", sm.e_skip, "comma list of expected skip errors in mm (policies with the mirror feature)")->capture_default_str();
 
   // render: simulate a scheme on a trajectory and draw it
   auto* render = app.add_subcommand("render", "simulate a scheme on a trajectory and render it (MP4 video or PNG)");
@@ -209,6 +216,7 @@ int main(int argc, char** argv) {
     if (baselines->parsed()) return cli::baselines_list();
     if (curve->parsed()) return cli::curve_bands(curve_files);
     if (critic->parsed()) return cli::critic_probe(g, ca);
+    if (sendmap->parsed()) return cli::send_map(g, sm);
   } catch (const Error& e) {
     std::fprintf(stderr, "isc3: %s\n", e.what());
     return 1;

@@ -1,5 +1,5 @@
 // `isc3 data generate` and `isc3 data stats` end to end: exit codes (0 ok, 1 failure, 2 usage),
-// one-line errors, the files written and the statistics printed.
+// one-line errors, the files written and the statistics printed; `isc3 sendmap` on a committed policy.
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -89,4 +89,26 @@ TEST_F(CliData, BadUsageExitsWith2) {
   EXPECT_EQ(run_isc3("data stats").code, 2);
   EXPECT_EQ(run_isc3("data generate --help").code, 0);
   EXPECT_FALSE(fs::exists(path("x")));
+}
+
+TEST(CliSendMap, PrintsOneRowPerMAndRefusesABadTau) {
+  const std::string policy = std::string(ISC3_SOURCE_DIR) + "/assets/models/hr-madrl_update.isc3nn";
+  const CliRun r = run_isc3("sendmap " + policy + " --psnr 20,40 --m -1,0,1 --tau 0,1,5,40");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* h : {"send (S) or skip (.) at 20.0 dB", "send (S) or skip (.) at 40.0 dB", "| m \\ tau | 0 | 1 | 5 | 40 |"})
+    EXPECT_NE(r.out.find(h), std::string::npos) << h << "\n" << r.out;
+  int rows = 0;
+  for (size_t at = r.out.find("\n| "); at != std::string::npos; at = r.out.find("\n| ", at + 1)) {
+    const size_t end = r.out.find('\n', at + 1);
+    const std::string line = r.out.substr(at + 1, end - at - 1);
+    if (line.rfind("| m", 0) == 0) continue;
+    ++rows;
+    EXPECT_EQ(std::count(line.begin(), line.end(), '|'), 6) << line;  // m and 4 decisions
+    EXPECT_EQ(std::count(line.begin(), line.end(), 'S') + std::count(line.begin(), line.end(), '.') - 1, 4) << line;
+  }
+  EXPECT_EQ(rows, 6) << "3 values of m at 2 PSNRs\n" << r.out;
+  const CliRun bad = run_isc3("sendmap " + policy + " --tau 0,1.5");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("--tau"), std::string::npos) << bad.err;
+  EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
 }

@@ -11,7 +11,10 @@
 #  4. the rate knob (docs/rl.md "The rate knob"): its training runs and their evaluation on the test split
 #     (scripts/sweeps/rate_knob.toml), on fast handwriting (rate_unseen.toml) and under the energy view
 #     (energy_rate.toml; about 15 more trainings), the receiver bound (scripts/receiver_bound.py) and
-#     `isc3 report --bound` into OUT/rate/report (its frontier.png is docs/results/frontier.png).
+#     `isc3 report --bound` into OUT/rate/report;
+#  5. the rate knob as a set point beside the cap (scripts/sweeps/rate_set.toml, 12 more trainings) on the
+#     test split and on fast handwriting (rate_set_unseen.toml), then `isc3 report --bound` into
+#     OUT/rate_set/report (its frontier.png is docs/results/frontier.png).
 #   scripts/make_results.sh            (writes out/results/)
 # Environment: ISC3_BIN (build/bin/isc3), EFFECT (out/effect/effect.csv).
 set -euo pipefail
@@ -43,4 +46,8 @@ mkdir -p "$OUT/bound"
     --every 1,2,3,4,5,7,10,14 --triggers 0.1,0.3,0.5,1 --out "$OUT/bound/bound.csv"
 "$BIN" report --results "$OUT/rate/results.csv" --tuning "$OUT/rate/results.tuning.csv" --bound "$OUT/bound/bound.csv" \
   --out "$OUT/rate/report"
-echo "wrote $OUT/results.csv, $OUT/unseen/results.csv, $OUT/rate/results.csv and their reports"
+"$BIN" --progress sweep scripts/sweeps/rate_set.toml
+"$BIN" --progress sweep scripts/sweeps/rate_set_unseen.toml
+"$BIN" report --results "$OUT/rate_set/results.csv" --tuning "$OUT/rate_set/results.tuning.csv" --bound "$OUT/bound/bound.csv" \
+  --out "$OUT/rate_set/report"
+echo "wrote $OUT/results.csv, $OUT/unseen/results.csv, $OUT/rate/results.csv, $OUT/rate_set/results.csv and their reports"

@@ -243,8 +243,9 @@ def plot_frontier(g, tuning, bound, path):
             ax.plot([np.mean(dcs)], [np.mean(ses)], "o", color=color, markersize=7, label=f"{name} ({len(dcs)} seeds)")
         for k, (label, pts) in enumerate(sorted(rate_curves(g, p).items())):
             if len(pts) > 1:
-                ax.plot([d for _, d, _ in pts], [s for _, _, s in pts], "-", color=("C3", "C1", "C4")[k % 3], lw=1.5,
-                        alpha=0.8, label=f"{label} over target DC")
+                # dash-dot in dark colours of their own, apart from the variants' dots (the colour cycle)
+                ax.plot([d for _, d, _ in pts], [s for _, _, s in pts], "-.", color=("crimson", "darkorange", "darkviolet")[k % 3],
+                        lw=1.6, alpha=0.9, label=f"{label} over target DC")
         if bound and p in bound:
             for kind, st, label in (("every", "k--", "Kalman receiver, every S-th (no robot)"),
                                     ("trigger", "k:", "Kalman receiver, event trigger (no robot)"),

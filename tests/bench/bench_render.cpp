@@ -2,7 +2,9 @@
 // through a pose sequence, 2 s of pen and hand trails, transmitted markers, the text overlay.
 // Cases: the project's meshes (assets/panda) and the official Franka meshes (if found) at full detail
 // (134 924 triangles, mesh_cell_m = 0) and simplified (the mesh_cell_m < 0 option), without and with 4x
-// MSAA, rendering alone and rendering plus H.264 encoding through ffmpeg.
+// MSAA, rendering alone and rendering plus H.264 encoding through ffmpeg. The encoding cases at full
+// detail come in the video writer's four ways: frames converted to yuv420p here or sent as RGBA for
+// ffmpeg to convert, through the writer thread's queue or sent by the rendering thread ("blocking").
 // The cases run interleaved: every round times one block of frames of each case in turn, so that load
 // swings on the shared machine hit all cases alike; the table gives the median and the best block.
 // Target: >= 60 fps with the official meshes at full detail, encoding included. Reference: issue 9
@@ -86,9 +88,10 @@ struct Case {
   double mesh_cell_m;  // RenderOptions::mesh_cell_m: 0 full detail, < 0 simplified for the default view
   int msaa;
   bool encode;
+  VideoOptions video;
   RobotModel robot;
   std::unique_ptr<Renderer> renderer;  // built once: loading meshes is not what is measured
-  std::vector<double> ms_per_frame, cpu_ms, ffmpeg_ms;  // one entry per round
+  std::vector<double> ms_per_frame, cpu_ms, ffmpeg_ms, add_frame_ms;  // one entry per round
 };
 
 // One block: `frames` frames rendered (and read back as the C ABI's rgb_array does), or rendered and
@@ -97,11 +100,14 @@ void time_block(Case& c, int frames, int first_frame) {
   std::vector<uint8_t> rgb(size_t(kWidth) * kHeight * 3);
   const std::string path = (fs::temp_directory_path() / "isc3_bench_render.mp4").string();
   const double wall0 = wall_s(), cpu0 = process_cpu_s(), child0 = children_cpu_s();
+  double in_add_frame_s = 0;
   if (c.encode) {
-    VideoWriter video(path, kWidth, kHeight, 30);
+    VideoWriter video(path, kWidth, kHeight, 30, c.video);
     for (int f = 0; f < frames; ++f) {
       c.renderer->draw(frame_state(c.robot, first_frame + f));
+      const double t0 = wall_s();
       video.add_frame_rgba(c.renderer->rgba_bottom_up());
+      in_add_frame_s += wall_s() - t0;
     }
     video.finish();
   } else {
@@ -113,6 +119,7 @@ void time_block(Case& c, int frames, int first_frame) {
   c.ms_per_frame.push_back(1e3 * (wall_s() - wall0) / frames);
   c.cpu_ms.push_back(1e3 * (process_cpu_s() - cpu0) / frames);
   c.ffmpeg_ms.push_back(1e3 * (children_cpu_s() - child0) / frames);
+  c.add_frame_ms.push_back(1e3 * in_add_frame_s / frames);
   if (c.encode) fs::remove(path);
 }
 
@@ -149,7 +156,7 @@ int main(int argc, char** argv) {
     if (official_dir.empty()) official_dir = test_support::franka_meshes_dir(ISC3_SOURCE_DIR);
     else if (!test_support::holds_franka_meshes(official_dir)) throw std::runtime_error("no visual/link0.dae under --official " + official_dir);
     std::vector<Case> cases;
-    auto add = [&](std::string name, bool official, double cell, int msaa, bool encode) {
+    auto add = [&](std::string name, bool official, double cell, int msaa, bool encode, VideoOptions video = {}) {
       bool wanted = only.empty();
       for (size_t from = 0; !wanted && from <= only.size();) {  // alternatives separated by '|'
         const size_t bar = std::min(only.find('|', from), only.size());
@@ -158,12 +165,18 @@ int main(int argc, char** argv) {
       }
       if (!wanted) return;
       if (official && official_dir.empty()) return;
-      cases.push_back({std::move(name), official, cell, msaa, encode, {}, nullptr, {}, {}, {}});
+      cases.push_back({std::move(name), official, cell, msaa, encode, video, {}, nullptr, {}, {}, {}, {}});
     };
+    VideoOptions rgba_blocking, rgba_queued, yuv_blocking;  // the default: yuv420p through the queue
+    rgba_blocking.convert_to_yuv = rgba_queued.convert_to_yuv = false;
+    rgba_blocking.queue_frames = yuv_blocking.queue_frames = 0;
     add("project meshes", false, -1, 0, false);
     add("project meshes, encode", false, -1, 0, true);
     add("official full detail", true, 0, 0, false);
     add("official full detail, encode", true, 0, 0, true);
+    add("official full detail, encode (rgba, blocking)", true, 0, 0, true, rgba_blocking);
+    add("official full detail, encode (rgba, queued)", true, 0, 0, true, rgba_queued);
+    add("official full detail, encode (yuv, blocking)", true, 0, 0, true, yuv_blocking);
     add("official simplified", true, -1, 0, false);
     add("official simplified, encode", true, -1, 0, true);
     add("official 4x MSAA, full detail", true, 0, 4, false);
@@ -195,15 +208,31 @@ int main(int argc, char** argv) {
                                                                : official_dir.c_str());
     for (int r = 0; r < rounds; ++r)
       for (Case& c : cases) time_block(c, frames, r * frames);
-    std::printf("\n%-40s %9s %11s %9s %9s %11s %14s\n", "case", "triangles", "ms/frame", "fps", "best fps", "cpu ms", "ffmpeg cpu ms");
-    std::printf("%-40s %9s %11s %9s %9s %11s %14s\n", "", "", "(median)", "(median)", "", "(median)", "(median)");
+    std::printf("\n%-47s %9s %9s %9s %9s %9s %10s %10s\n", "case", "triangles", "ms/frame", "fps", "best fps", "cpu ms", "ffmpeg", "add_frame");
+    std::printf("%-47s %9s %9s %9s %9s %9s %10s %10s\n", "", "", "(median)", "(median)", "", "(median)", "cpu ms", "ms");
     for (const Case& c : cases) {
       const double ms = median(c.ms_per_frame), best = *std::min_element(c.ms_per_frame.begin(), c.ms_per_frame.end());
-      std::printf("%-40s %9zu %11.2f %9.1f %9.1f %11.2f %14.2f\n", c.name.c_str(), c.renderer->robot_triangles(), ms, 1e3 / ms,
-                  1e3 / best, median(c.cpu_ms), c.encode ? median(c.ffmpeg_ms) : 0.0);
+      std::printf("%-47s %9zu %9.2f %9.1f %9.1f %9.2f %10.2f %10.2f\n", c.name.c_str(), c.renderer->robot_triangles(), ms, 1e3 / ms,
+                  1e3 / best, median(c.cpu_ms), c.encode ? median(c.ffmpeg_ms) : 0.0, c.encode ? median(c.add_frame_ms) : 0.0);
     }
     std::printf("\nfps: frames over wall time of a block, the median and the best of %d blocks; cpu ms: this process's\n"
-                "CPU per frame over all threads (llvmpipe's rasteriser threads included), ffmpeg's in its column.\n", rounds);
+                "CPU per frame over all threads (llvmpipe's rasteriser threads included), ffmpeg's in its column;\n"
+                "add_frame ms: wall time per frame in VideoWriter::add_frame_rgba (conversion, copy, waiting).\n", rounds);
+    if (rounds > 1) {  // per-round fps ratios of the encoding cases to the "(rgba, blocking)" one of the same scene
+      for (const Case& c : cases) {
+        if (!c.encode) continue;
+        const Case* base = nullptr;
+        for (const Case& b : cases)
+          if (b.encode && b.name.find("(rgba, blocking)") != std::string::npos && b.official == c.official && b.mesh_cell_m == c.mesh_cell_m &&
+              b.msaa == c.msaa)
+            base = &b;
+        if (!base || base == &c) continue;
+        std::vector<double> ratio;
+        for (size_t r = 0; r < c.ms_per_frame.size(); ++r) ratio.push_back(base->ms_per_frame[r] / c.ms_per_frame[r]);
+        std::printf("fps ratio %s / %s: median %.3f, min %.3f, max %.3f\n", c.name.c_str(), base->name.c_str(), median(ratio),
+                    *std::min_element(ratio.begin(), ratio.end()), *std::max_element(ratio.begin(), ratio.end()));
+      }
+    }
   } catch (const std::exception& e) {
     std::cerr << "bench_render: " << e.what() << "\n";
     return 1;

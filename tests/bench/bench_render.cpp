@@ -218,20 +218,21 @@ int main(int argc, char** argv) {
     std::printf("\nfps: frames over wall time of a block, the median and the best of %d blocks; cpu ms: this process's\n"
                 "CPU per frame over all threads (llvmpipe's rasteriser threads included), ffmpeg's in its column;\n"
                 "add_frame ms: wall time per frame in VideoWriter::add_frame_rgba (conversion, copy, waiting).\n", rounds);
-    if (rounds > 1) {  // per-round fps ratios of the encoding cases to the "(rgba, blocking)" one of the same scene
-      for (const Case& c : cases) {
-        if (!c.encode) continue;
-        const Case* base = nullptr;
-        for (const Case& b : cases)
-          if (b.encode && b.name.find("(rgba, blocking)") != std::string::npos && b.official == c.official && b.mesh_cell_m == c.mesh_cell_m &&
-              b.msaa == c.msaa)
-            base = &b;
-        if (!base || base == &c) continue;
-        std::vector<double> ratio;
-        for (size_t r = 0; r < c.ms_per_frame.size(); ++r) ratio.push_back(base->ms_per_frame[r] / c.ms_per_frame[r]);
-        std::printf("fps ratio %s / %s: median %.3f, min %.3f, max %.3f\n", c.name.c_str(), base->name.c_str(), median(ratio),
-                    *std::min_element(ratio.begin(), ratio.end()), *std::max_element(ratio.begin(), ratio.end()));
-      }
+    if (rounds > 1) {  // per-round fps ratios of the encoding cases to the blocking ones of the same scene
+      for (const char* blocking : {"(rgba, blocking)", "(yuv, blocking)"})
+        for (const Case& c : cases) {
+          const Case* base = nullptr;
+          for (const Case& b : cases)
+            if (b.encode && b.name.find(blocking) != std::string::npos && b.official == c.official && b.mesh_cell_m == c.mesh_cell_m &&
+                b.msaa == c.msaa)
+              base = &b;
+          const bool both_blocking = c.name.find("blocking") != std::string::npos;  // such a pair is printed once
+          if (!c.encode || !base || base == &c || (both_blocking && c.name < base->name)) continue;
+          std::vector<double> ratio;
+          for (size_t r = 0; r < c.ms_per_frame.size(); ++r) ratio.push_back(base->ms_per_frame[r] / c.ms_per_frame[r]);
+          std::printf("fps ratio %s / %s: median %.3f, min %.3f, max %.3f\n", c.name.c_str(), base->name.c_str(), median(ratio),
+                      *std::min_element(ratio.begin(), ratio.end()), *std::max_element(ratio.begin(), ratio.end()));
+        }
     }
   } catch (const std::exception& e) {
     std::cerr << "bench_render: " << e.what() << "\n";

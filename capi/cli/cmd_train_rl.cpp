@@ -102,7 +102,11 @@ int send_map(const Global& g, const SendMapArgs& a) {
   std::unique_ptr<UpdatePolicy> policy = load_update_policy(a.policy, cfg);
   std::vector<int> tau;
   for (double t : parse_numbers(a.tau, "--tau")) {
-    if (t < 0 || t != std::floor(t) || t > 1e6) throw Error("--tau: " + std::to_string(t) + " is not a count of slots (0, 1, 2, ...)");
+    if (t < 0 || t != std::floor(t) || t > 1e6) {
+      char v[32];
+      std::snprintf(v, sizeof v, "%g", t);
+      throw Error(std::string("--tau: ") + v + " is not a count of slots (0, 1, 2, ... up to 1e6)");
+    }
     tau.push_back(int(t));
   }
   const std::vector<double> m = parse_numbers(a.m, "--m"), e = parse_numbers(a.e_skip, "--e-skip");

@@ -34,6 +34,7 @@
 #include "render/renderer.hpp"
 #include "render/video_writer.hpp"
 #include "tests/support/franka_meshes.hpp"
+#include "tests/support/render_scene.hpp"
 
 namespace fs = std::filesystem;
 using namespace isc3;
@@ -42,32 +43,6 @@ namespace {
 
 constexpr int kWidth = 640, kHeight = 480;
 const std::string kUrdf = std::string(ISC3_SOURCE_DIR) + "/assets/panda/panda.urdf";
-
-// A smooth joint-space motion around the Panda's ready pose (hand above the workspace, pointing down).
-Eigen::VectorXd pose_at(int frame) {
-  const double t = frame / 30.0;
-  Eigen::VectorXd q(7);
-  q << 0.4 * std::sin(0.7 * t), -0.5 + 0.25 * std::sin(0.9 * t), 0.2 * std::sin(0.5 * t),
-      -2.2 + 0.3 * std::sin(1.1 * t), 0.1 * std::sin(0.6 * t), 1.75 + 0.2 * std::sin(0.8 * t), 0.785;
-  return q;
-}
-
-FrameState frame_state(const RobotModel& robot, int frame) {
-  FrameState s;
-  s.link_poses = robot.link_poses(pose_at(frame));
-  const int trail_slots = 240;  // 2 s at 120 Hz
-  for (int i = 0; i < trail_slots; ++i) {
-    const double t = (frame * 4 + i) / 120.0;
-    const Eigen::Vector3d pen(0.45 + 0.15 * std::cos(t), 0.15 * std::sin(1.3 * t), 0.25 + 0.1 * std::sin(0.7 * t));
-    s.pen_trail.points_m.push_back(pen);
-    s.hand_trail.points_m.push_back(pen + Eigen::Vector3d(0.004 * std::sin(9 * t), 0.004, -0.003));
-    const bool sent = (i % 5) == 0;
-    s.hand_trail.predicted.push_back(sent ? 0 : (i / 20) % 3 == 2);
-    if (sent) s.sent_markers_m.push_back(pen);
-  }
-  s.overlay_lines = {"scheme isc3   PSNR 30.0 dB", "DC 0.21   error 2.84 mm   slot " + std::to_string(frame * 4)};
-  return s;
-}
 
 double wall_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 // CPU time of this process (all llvmpipe threads) and of finished children (ffmpeg), seconds.
@@ -104,7 +79,7 @@ void time_block(Case& c, int frames, int first_frame) {
   if (c.encode) {
     VideoWriter video(path, kWidth, kHeight, 30, c.video);
     for (int f = 0; f < frames; ++f) {
-      c.renderer->draw(frame_state(c.robot, first_frame + f));
+      c.renderer->draw(test_support::moving_panda_frame(c.robot, first_frame + f));
       const double t0 = wall_s();
       video.add_frame_rgba(c.renderer->rgba_bottom_up());
       in_add_frame_s += wall_s() - t0;
@@ -112,7 +87,7 @@ void time_block(Case& c, int frames, int first_frame) {
     video.finish();
   } else {
     for (int f = 0; f < frames; ++f) {
-      c.renderer->draw(frame_state(c.robot, first_frame + f));
+      c.renderer->draw(test_support::moving_panda_frame(c.robot, first_frame + f));
       c.renderer->read_rgb(rgb.data());
     }
   }
@@ -189,7 +164,7 @@ int main(int argc, char** argv) {
       o.mesh_cell_m = c.mesh_cell_m;
       c.renderer = std::make_unique<Renderer>(kWidth, kHeight, o);
       c.renderer->set_robot(c.robot);
-      c.renderer->draw(frame_state(c.robot, 0));  // compiles the shaders llvmpipe builds on first use
+      c.renderer->draw(test_support::moving_panda_frame(c.robot, 0));  // compiles the shaders llvmpipe builds on first use
       if (!snapshot_dir.empty() && !c.encode) {
         fs::create_directories(snapshot_dir);
         std::string file = c.name;

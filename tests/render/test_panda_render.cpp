@@ -13,6 +13,7 @@
 #include "render/renderer.hpp"
 #include "render/trajectory_video.hpp"
 #include "tests/support/franka_meshes.hpp"
+#include "tests/support/render_scene.hpp"
 
 namespace fs = std::filesystem;
 using namespace isc3;
@@ -28,12 +29,6 @@ Eigen::VectorXd ready_pose() {
   return q;
 }
 
-std::string out_dir() {
-  const char* env = std::getenv("ISC3_RENDER_TEST_OUT");
-  fs::path dir = env && *env ? fs::path(env) : fs::temp_directory_path() / "isc3_test_render";
-  fs::create_directories(dir);
-  return dir.string();
-}
 
 // Every visual of every link painted one flat colour, so that "arm pixels" are easy to recognise.
 RobotModel painted(RobotModel robot, const Eigen::Vector4d& rgba) {
@@ -56,7 +51,7 @@ void expect_links_where_kinematics_say(const std::string& mesh_dir, const std::s
   FrameState s;
   s.link_poses = robot.link_poses(ready_pose());
   r.draw(s);
-  r.save_png(out_dir() + "/" + png_name);
+  r.save_png(test_support::render_test_out_dir() + "/" + png_name);
   std::vector<uint8_t> rgb(640 * 480 * 3);
   r.read_rgb(rgb.data());
   auto near_arm = [&](const Eigen::Vector3d& px) {
@@ -177,7 +172,7 @@ TEST(PandaRender, TrajectoryFrameMapsPandaSpaceToTheBaseFrame) {
   EXPECT_NE(s.overlay_lines[1].find("error 20.00 mm"), std::string::npos) << s.overlay_lines[1];
 
   // In the picture: the pen trail's colour near the projection of its newest points.
-  const std::string png = out_dir() + "/trajectory_frame.png";
+  const std::string png = test_support::render_test_out_dir() + "/trajectory_frame.png";
   render_trajectory_png(robot, series, 200, png, o);
   const RgbImage image = read_png_rgb(png);
   Renderer probe(o.width, o.height);
@@ -208,7 +203,7 @@ TEST(PandaRender, TrajectoryVideoHasOneFramePerFrameInterval) {
   o.fps = 24;
   int64_t last_progress = 0;
   o.progress = [&](int64_t frame, int64_t) { last_progress = frame; };
-  const std::string path = out_dir() + "/trajectory.mp4";
+  const std::string path = test_support::render_test_out_dir() + "/trajectory.mp4";
   EXPECT_EQ(render_trajectory_video(robot, series, path, o), 24);
   EXPECT_EQ(last_progress, 24);
   ASSERT_TRUE(fs::exists(path));
@@ -279,7 +274,7 @@ TEST(PandaRender, GridOfPanelsIsDeterministicAndShowsEachRun) {
   o.top_view = true;
   const Eigen::Vector2i size = grid_frame_size(panels.size(), 2, o);
   EXPECT_EQ(size, Eigen::Vector2i(640, 320));
-  const std::string a = out_dir() + "/grid_a.png", b = out_dir() + "/grid_b.png";
+  const std::string a = test_support::render_test_out_dir() + "/grid_a.png", b = test_support::render_test_out_dir() + "/grid_b.png";
   render_grid_png(robot, panels, 2, 179, a, o);
   render_grid_png(robot, panels, 2, 179, b, o);  // other renderers, same state: the same bytes
   const RgbImage ia = read_png_rgb(a), ib = read_png_rgb(b);

@@ -15,6 +15,7 @@
 #include "render/stroke_font.hpp"
 #include "render/video_writer.hpp"
 #include "tests/support/franka_meshes.hpp"
+#include "tests/support/render_scene.hpp"
 
 namespace fs = std::filesystem;
 using namespace isc3;
@@ -117,12 +118,6 @@ bool near_colour(Rgb c, const std::array<float, 4>& want, int tol) {
          std::abs(c.b - int(want[2] * 255)) <= tol;
 }
 
-std::string out_dir() {
-  const char* env = std::getenv("ISC3_RENDER_TEST_OUT");  // keep the images to look at them
-  fs::path dir = env && *env ? fs::path(env) : fs::temp_directory_path() / "isc3_test_render";
-  fs::create_directories(dir);
-  return dir.string();
-}
 
 }  // namespace
 
@@ -263,7 +258,7 @@ TEST(Render, TrailsAndMarkersAppearWhereTheTrajectoryIs) {
   s.sent_markers_m = {{0.3, 0.3, 0.1}, {-0.3, 0.3, 0.1}};
   r.draw(s);
   const auto rgb = rgb_of(r);
-  r.save_png(out_dir() + "/trails.png");
+  r.save_png(test_support::render_test_out_dir() + "/trails.png");
   int pen_hits = 0, actual_hits = 0, predicted_hits = 0, checked = 0;
   for (int i = 5; i < n - 5; i += 7) {  // skip the ends, where the head markers sit
     Eigen::Vector3d px;
@@ -299,7 +294,7 @@ TEST(Render, OverlayTextDrawsOnlyInTheTopLeftCorner) {
   s.overlay_lines = {"PSNR 30.0 dB", "DC 0.25  err 3.1 mm"};
   r.draw(s);
   const auto text = rgb_of(r);
-  r.save_png(out_dir() + "/overlay.png");
+  r.save_png(test_support::render_test_out_dir() + "/overlay.png");
   int changed = 0, changed_outside = 0;
   for (int y = 0; y < kHeight; ++y)
     for (int x = 0; x < kWidth; ++x) {
@@ -333,15 +328,15 @@ TEST(Render, PngRoundTripAndAtomicWrite) {
   FrameState s;
   s.link_poses = bar_poses(1.0);
   r.draw(s);
-  const std::string path = out_dir() + "/bar.png";
+  const std::string path = test_support::render_test_out_dir() + "/bar.png";
   r.save_png(path);
   const RgbImage image = read_png_rgb(path);
   EXPECT_EQ(image.width, kWidth);
   EXPECT_EQ(image.height, kHeight);
   EXPECT_EQ(image.rgb, rgb_of(r));
-  for (const auto& entry : fs::directory_iterator(out_dir()))  // no temporary of this file left behind
+  for (const auto& entry : fs::directory_iterator(test_support::render_test_out_dir()))  // no temporary of this file left behind
     EXPECT_NE(entry.path().filename().string().rfind("bar.png.", 0), 0u) << entry.path();
-  EXPECT_THROW(read_png_rgb(out_dir() + "/missing.png"), Error);
+  EXPECT_THROW(read_png_rgb(test_support::render_test_out_dir() + "/missing.png"), Error);
   EXPECT_THROW(r.save_png("/proc/not/writable.png"), Error);
 }
 
@@ -385,7 +380,7 @@ TEST(Render, UnitPrimitivesAreClosedAndCentred) {
 
 // A box of size (0.2, 0.12, 0.3) as an OBJ with one normal per face (as the official meshes store them).
 std::string write_faceted_box_obj() {
-  const std::string path = out_dir() + "/faceted_box.obj";
+  const std::string path = test_support::render_test_out_dir() + "/faceted_box.obj";
   std::ofstream f(path);
   for (int k = 0; k < 8; ++k) f << "v " << (k & 1 ? 0.1 : -0.1) << " " << (k & 2 ? 0.06 : -0.06) << " " << (k & 4 ? 0.15 : -0.15) << "\n";
   f << "vn -1 0 0\nvn 1 0 0\nvn 0 -1 0\nvn 0 1 0\nvn 0 0 -1\nvn 0 0 1\n";
@@ -542,7 +537,7 @@ TEST(Render, OfficialColladaMeshesApplyNodeTransformsAndMaterials) {
 }
 
 TEST(Render, VideoWriterProducesAnMp4) {
-  const std::string path = out_dir() + "/bar.mp4";
+  const std::string path = test_support::render_test_out_dir() + "/bar.mp4";
   fs::remove(path);
   Renderer r(kWidth, kHeight);
   r.set_robot(make_bar_robot());
@@ -566,7 +561,7 @@ TEST(Render, VideoWriterProducesAnMp4) {
 }
 
 TEST(Render, VideoWriterReportsFfmpegFailures) {
-  const std::string dir = out_dir();
+  const std::string dir = test_support::render_test_out_dir();
   EXPECT_THROW(VideoWriter(dir + "/odd.mp4", 321, 240, 30), Error);
   EXPECT_THROW(VideoWriter(dir + "/zero.mp4", 320, 240, 0), Error);
   VideoOptions missing;
@@ -597,7 +592,7 @@ TEST(Render, VideoWriterReportsFfmpegFailures) {
 TEST(Render, VideoFramesDecodeBackToTheRenderedImageUprightAndInOrder) {
   // Decoding the MP4 with ffmpeg must give back the rendered frames (not upside down, not shuffled),
   // up to H.264's loss.
-  const std::string path = out_dir() + "/decode.mp4";
+  const std::string path = test_support::render_test_out_dir() + "/decode.mp4";
   Renderer r(kWidth, kHeight);
   r.set_robot(make_bar_robot());
   std::vector<std::vector<uint8_t>> rendered;

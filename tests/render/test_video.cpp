@@ -21,11 +21,13 @@
 #include <tuple>
 
 #include "core/error.hpp"
+#include "core/fsutil.hpp"
 #include "core/robot/robot_model.hpp"
 #include "render/renderer.hpp"
 #include "render/video_writer.hpp"
 #include "render/yuv.hpp"
 #include "tests/support/franka_meshes.hpp"
+#include "tests/support/render_scene.hpp"
 
 namespace fs = std::filesystem;
 using namespace isc3;
@@ -34,13 +36,6 @@ namespace {
 
 const std::string kUrdf = std::string(ISC3_SOURCE_DIR) + "/assets/panda/panda.urdf";
 const std::string kOfficialMeshes = test_support::franka_meshes_dir(ISC3_SOURCE_DIR);  // empty: absent
-
-std::string out_dir() {
-  const char* env = std::getenv("ISC3_RENDER_TEST_OUT");
-  fs::path dir = env && *env ? fs::path(env) : fs::temp_directory_path() / "isc3_test_render";
-  fs::create_directories(dir);
-  return dir.string();
-}
 
 // Runs body; if it has not returned after limit_s, ends the test program (a hung writer must fail the
 // suite at once, not stall it until ctest's timeout).
@@ -77,26 +72,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// A smooth motion of the Panda with 2 s of trails, markers and the overlay (the benchmark's scene).
-FrameState panda_frame(const RobotModel& robot, int frame) {
-  const double t = frame / 30.0;
-  Eigen::VectorXd q(7);
-  q << 0.4 * std::sin(0.7 * t + 0.3), -0.5 + 0.25 * std::sin(0.9 * t), 0.2 * std::sin(0.5 * t),
-      -2.2 + 0.3 * std::sin(1.1 * t), 0.1 * std::sin(0.6 * t), 1.75 + 0.2 * std::sin(0.8 * t), 0.785;
-  FrameState s;
-  s.link_poses = robot.link_poses(q);
-  for (int i = 0; i < 240; ++i) {
-    const double u = (frame * 4 + i) / 120.0;
-    const Eigen::Vector3d pen(0.45 + 0.15 * std::cos(u), 0.15 * std::sin(1.3 * u), 0.25 + 0.1 * std::sin(0.7 * u));
-    s.pen_trail.points_m.push_back(pen);
-    s.hand_trail.points_m.push_back(pen + Eigen::Vector3d(0.004 * std::sin(9 * u), 0.004, -0.003));
-    s.hand_trail.predicted.push_back(i % 5 != 0 && (i / 20) % 3 == 2);
-    if (i % 5 == 0) s.sent_markers_m.push_back(pen);
-  }
-  s.overlay_lines = {"scheme isc3   PSNR 30.0 dB", "DC 0.21   error 2.84 mm   frame " + std::to_string(frame)};
-  return s;
-}
-
 // Frames rendered once per size for the whole file: RGBA bottom-up (what the writer takes) and RGB top-down.
 struct Frames {
   int width = 0, height = 0;
@@ -112,7 +87,7 @@ const Frames& panda_frames(int width, int height, int count) {
   f.width = width;
   f.height = height;
   for (int k = 0; k < count; ++k) {
-    r.draw(panda_frame(robot, 3 * k));
+    r.draw(test_support::moving_panda_frame(robot, 3 * k));
     f.rgba.emplace_back(r.rgba_bottom_up(), r.rgba_bottom_up() + size_t(width) * height * 4);
     f.rgb.emplace_back(size_t(width) * height * 3);
     r.read_rgb(f.rgb.back().data());
@@ -180,13 +155,6 @@ std::vector<std::vector<uint8_t>> decode_rgb(const std::string& path, int w, int
   return frames;
 }
 
-std::string file_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 void encode(const std::string& path, const Frames& f, const VideoOptions& options) {
   VideoWriter video(path, f.width, f.height, 30, options);
   for (const auto& rgba : f.rgba) video.add_frame_rgba(rgba.data());
@@ -202,7 +170,7 @@ VideoOptions pixels_and_queue(bool convert_to_yuv, int queue_frames) {
 
 // A stand-in for ffmpeg: a shell script that writes its pid to pid_file and then runs body.
 std::string fake_ffmpeg(const std::string& name, const std::string& body, const std::string& pid_file) {
-  const std::string path = out_dir() + "/" + name;
+  const std::string path = test_support::render_test_out_dir() + "/" + name;
   {
     std::ofstream f(path);
     f << "#!/bin/sh\necho $$ > '" << pid_file << "'\n" << body << "\n";
@@ -274,7 +242,7 @@ TEST(Video, YuvConversionMatchesFfmpegs) {
   std::vector<uint8_t> yuv(yuv420p_bytes(640, 480));
   rgba_to_yuv420p(f.rgba[0].data(), 640, 480, true, yuv.data());
   const Planes got = split(yuv.data(), 640, 480);
-  const std::string raw = out_dir() + "/frame.rgba";
+  const std::string raw = test_support::render_test_out_dir() + "/frame.rgba";
   {
     std::ofstream out(raw, std::ios::binary);
     out.write(reinterpret_cast<const char*>(f.rgba[0].data()), std::streamsize(f.rgba[0].size()));
@@ -307,7 +275,7 @@ TEST(Video, YuvConversionMatchesFfmpegs) {
 TEST(Video, EncodedVideoDecodesUprightCloseToTheRenderedFrames) {
   const Frames& f = panda_frames(640, 480, 6);
   for (const bool yuv : {true, false}) {
-    const std::string path = out_dir() + (yuv ? "/upright_yuv.mp4" : "/upright_rgba.mp4");
+    const std::string path = test_support::render_test_out_dir() + (yuv ? "/upright_yuv.mp4" : "/upright_rgba.mp4");
     encode(path, f, pixels_and_queue(yuv, 3));
     const auto decoded = decode_rgb(path, 640, 480);
     ASSERT_EQ(decoded.size(), f.rgb.size()) << path;
@@ -328,13 +296,13 @@ TEST(Video, EncodedVideoDecodesUprightCloseToTheRenderedFrames) {
 // frames agree closely.
 TEST(Video, SameFramesGiveTheSameBytes) {
   const Frames& f = panda_frames(320, 240, 8);
-  const std::string dir = out_dir();
+  const std::string dir = test_support::render_test_out_dir();
   std::map<std::string, std::string> bytes;
   for (const bool yuv : {true, false})
     for (const int queue : {0, 3, 2}) {
       const std::string name = std::string(yuv ? "yuv" : "rgba") + "_queue" + std::to_string(queue);
       encode(dir + "/same_" + name + ".mp4", f, pixels_and_queue(yuv, queue));
-      bytes[name] = file_bytes(dir + "/same_" + name + ".mp4");
+      bytes[name] = read_file(dir + "/same_" + name + ".mp4");
       ASSERT_GT(bytes[name].size(), 1000u) << name;
     }
   EXPECT_EQ(bytes["yuv_queue3"], bytes["yuv_queue0"]);
@@ -342,7 +310,7 @@ TEST(Video, SameFramesGiveTheSameBytes) {
   EXPECT_EQ(bytes["rgba_queue3"], bytes["rgba_queue0"]);
   EXPECT_EQ(bytes["rgba_queue2"], bytes["rgba_queue0"]);
   encode(dir + "/same_again.mp4", f, VideoOptions{});
-  EXPECT_EQ(file_bytes(dir + "/same_again.mp4"), bytes["yuv_queue3"]);
+  EXPECT_EQ(read_file(dir + "/same_again.mp4"), bytes["yuv_queue3"]);
   EXPECT_NE(bytes["yuv_queue3"], bytes["rgba_queue3"]);
   const auto from_yuv = decode_rgb(dir + "/same_yuv_queue3.mp4", 320, 240);
   const auto from_rgba = decode_rgb(dir + "/same_rgba_queue3.mp4", 320, 240);
@@ -357,7 +325,7 @@ TEST(Video, KilledFfmpegGivesAnErrorNotAHang) {
   const Frames& f = panda_frames(320, 240, 4);
   for (const bool yuv : {true, false})
     for (const int queue : {3, 0}) {
-      const std::string pid_file = out_dir() + "/killed.pid", path = out_dir() + "/killed.mp4";
+      const std::string pid_file = test_support::render_test_out_dir() + "/killed.pid", path = test_support::render_test_out_dir() + "/killed.mp4";
       fs::remove(pid_file);
       fs::remove(path);
       VideoOptions o = pixels_and_queue(yuv, queue);
@@ -393,7 +361,7 @@ TEST(Video, KilledFfmpegGivesAnErrorNotAHang) {
 TEST(Video, FfmpegQuittingMidStreamIsReportedWithItsMessage) {
   const Frames& f = panda_frames(320, 240, 4);
   for (const int queue : {3, 0}) {
-    const std::string pid_file = out_dir() + "/quits.pid", path = out_dir() + "/quits.mp4";
+    const std::string pid_file = test_support::render_test_out_dir() + "/quits.pid", path = test_support::render_test_out_dir() + "/quits.mp4";
     VideoOptions o = pixels_and_queue(true, queue);
     o.ffmpeg = fake_ffmpeg("ffmpeg_that_quits.sh", "head -c 400000 > /dev/null\necho 'fake ffmpeg: No space left on device' >&2\nexit 1",
                            pid_file);
@@ -421,7 +389,7 @@ TEST(Video, FfmpegQuittingMidStreamIsReportedWithItsMessage) {
 TEST(Video, DestructorDoesNotHangOnAStuckFfmpeg) {
   const int w = 3840, h = 2160;
   const std::vector<uint8_t> frame(size_t(w) * h * 4, 90);
-  const std::string pid_file = out_dir() + "/stuck.pid", path = out_dir() + "/stuck.mp4";
+  const std::string pid_file = test_support::render_test_out_dir() + "/stuck.pid", path = test_support::render_test_out_dir() + "/stuck.mp4";
   fs::remove(pid_file);
   VideoOptions o;
   o.ffmpeg = fake_ffmpeg("ffmpeg_stuck.sh", "trap '' TERM\nwhile :; do sleep 1; done", pid_file);
@@ -441,7 +409,7 @@ TEST(Video, DestructorDoesNotHangOnAStuckFfmpeg) {
   expect_no_files(path);
 
   // A working ffmpeg stopped mid-stream the same way ends at once.
-  const std::string path2 = out_dir() + "/abandoned.mp4";
+  const std::string path2 = test_support::render_test_out_dir() + "/abandoned.mp4";
   o.ffmpeg = fake_ffmpeg("ffmpeg_abandoned.sh", "exec ffmpeg \"$@\"", pid_file);
   fs::remove(pid_file);
   const Frames& f = panda_frames(320, 240, 4);

@@ -31,7 +31,6 @@ class SendCost {
            Kind kind = Kind::Cap);
 
   double target() const { return target_; }
-  Kind kind() const { return kind_; }
   double min_cost() const { return kind_ == Kind::Cap ? 0.0 : -kMaxCost; }
   // The PSNR a normalised σ² feature stands for (the inverse of normalise_sigma2 and sigma2_from_psnr).
   double psnr_of_feature(double sigma2_feature) const;

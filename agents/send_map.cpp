@@ -42,7 +42,6 @@ SendMap send_map(UpdatePolicy& policy, double psnr_db, double range_sq_mm2, cons
   for (double mi : map.m)
     for (int t : map.tau)
       for (double e : map.e_skip_mm) {
-        tx.slot = t;
         tx.x_hat_b_mm = Eigen::Vector3d(e, 0, 0);  // the copy's skip value at the origin
         policy.reset();
         map.sends.push_back(uint8_t(policy.act(UpdateObs(mi, double(t), s2), tx) != 0));

@@ -17,8 +17,8 @@
 #include "capi/cli/commands.hpp"
 #include "core/dataset.hpp"
 #include "core/error.hpp"
-#include "core/signal.hpp"
 #include "core/fsutil.hpp"
+#include "core/signal.hpp"
 
 namespace isc3::cli {
 

@@ -36,9 +36,9 @@ D3qn::Mat D3qn::dueling_backward(const Mat& dq) {
 D3qn::Mat D3qn::q_values(const Mat& s) { return dueling_combine(online_.forward(s)); }
 D3qn::Mat D3qn::target_q_values(const Mat& s) { return dueling_combine(target_.forward(s)); }
 
-int D3qn::greedy(const UpdateObsF& s) {
+double D3qn::q_gap(const UpdateObsF& s) {
   const auto& h = online_.infer(s);
-  return h[2] > h[1] ? 1 : 0;  // V and the baseline cancel in the comparison
+  return double(h[2]) - double(h[1]);
 }
 
 Eigen::RowVectorXf D3qn::td_target(const Batch& b) {

@@ -39,7 +39,9 @@ class D3qn {
 
   Mat q_values(const Mat& s);          // online network, 2 x B
   Mat target_q_values(const Mat& s);   // target network, 2 x B
-  int greedy(const UpdateObsF& s);
+  int greedy(const UpdateObsF& s) { return q_gap(s) > 0 ? 1 : 0; }
+  // Q(s, 1) − Q(s, 0) of the online network (= A_1 − A_0: V and the baseline cancel).
+  double q_gap(const UpdateObsF& s);
   // Double-DQN target Y (1 x B) for a batch.
   Eigen::RowVectorXf td_target(const Batch& b);
   // One gradient step on the TD loss; returns the loss.

@@ -309,6 +309,9 @@ struct HrMadrlTrainer::Impl {
     if (c.agents.target_dc > 0 && !d3qn_update_agent)
       throw Error("[agents] target_dc: the send cost needs the D3QN update agent of hr-madrl, case5 or case6, not " +
                   scheme_name(opt.scheme));
+    if (c.agents.send_temperature > 0 && !d3qn_update_agent)
+      throw Error("[agents] send_temperature: the soft send is for the D3QN update agent of hr-madrl, case5 or case6, not " +
+                  scheme_name(opt.scheme));
     if (update_features_of(c) == UpdateFeatures::Mirror && !d3qn_update_agent)
       throw Error("[agents] update_features = \"mirror\": the feature is for the D3QN update agent of hr-madrl, case5 or "
                   "case6, not " + scheme_name(opt.scheme));
@@ -325,7 +328,7 @@ struct HrMadrlTrainer::Impl {
                              ", episodes " + std::to_string(episode);
     int64_t bytes = 0;
     for (const PolicyOut& p : loop->policies()) {
-      save_policy(policy_path(p.role), p.kind, *p.net, obs_scale_of(cfg), note);
+      save_policy(policy_path(p.role), p.kind, *p.net, obs_scale_of(cfg), note, p.send_temperature);
       bytes += int64_t(std::filesystem::file_size(policy_path(p.role)));
     }
     return bytes;

@@ -13,6 +13,8 @@
 // the current cost per send, and each episode ends with a dual step on that cost: from the duty cycle
 // of the episode's greedy choices, or, with target_dc_greedy_every = k, only after every k-th episode,
 // which T plays without exploring (its duty cycle then is the one an evaluation measures).
+// With [agents] send_temperature = T > 0, T's own choices (not exploration's) are the soft send of
+// agents/soft_send.hpp, σ(ΔQ / T) by error diffusion, and its policy file carries T.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -24,6 +26,7 @@
 #include "agents/rl_loop.hpp"
 #include "agents/sac.hpp"
 #include "agents/send_cost.hpp"
+#include "agents/soft_send.hpp"
 #include "agents/td3.hpp"
 #include "core/rng.hpp"
 #include "core/signal.hpp"
@@ -49,6 +52,7 @@ class OffPolicyLoop final : public RlLoop {
         sample_rng_(Rng::stream(cfg.seed, "rl-replay")),
         update_rng_(Rng::stream(cfg.seed, "rl-update")),
         env_(make_rl_env(cfg)),
+        soft_send_(a_.send_temperature),
         eps_(a_.eps_start),
         noise_var_(a_.td3_expl_var) {
     if (opt.scheme != Scheme::Case3) d3qn_.emplace(d3qn_options(cfg, opt.huber_td), init_rng_);
@@ -98,7 +102,7 @@ class OffPolicyLoop final : public RlLoop {
 
   std::vector<PolicyOut> policies() const override {
     std::vector<PolicyOut> p;
-    if (d3qn_) p.push_back({"update", PolicyKind::D3qnUpdate, &d3qn_->online()});
+    if (d3qn_) p.push_back({"update", PolicyKind::D3qnUpdate, &d3qn_->online(), soft_send_.temperature()});
     if (td3_) p.push_back({"gain", PolicyKind::Td3Gain, &td3_->actor()});
     if (sac_) p.push_back({"gain", PolicyKind::SacGain, &sac_->actor()});
     return p;
@@ -142,7 +146,7 @@ class OffPolicyLoop final : public RlLoop {
       return 1;
     }
     if (!greedy_episode_ && explore_rng_.bernoulli(eps_)) return explore_rng_.bernoulli(a_.p_a) ? 1 : 0;
-    const int a = d3qn_->greedy(su);
+    const int a = soft_send_.decide(d3qn_->q_gap(su));
     ++counts_.greedy;
     counts_.greedy_sends += a;
     return a;
@@ -163,6 +167,7 @@ class OffPolicyLoop final : public RlLoop {
   long collect(uint64_t seed) {
     UpdateObsF su = normalise_update_obs(env_->reset(seed), env_->tx_view(), scale_, features_);
     counts_ = {.sigma2_feature = su[2]};
+    soft_send_.reset();
     const double reward_scale = learning_reward_scale(cfg_, *env_);
     std::optional<Transition> pending;
     long slots = 0;
@@ -234,6 +239,7 @@ class OffPolicyLoop final : public RlLoop {
   FixedGain fixed_gain_ = fixed_gain_of(cfg_);
   std::optional<Sac> sac_;
   std::optional<SendCost> send_cost_;  // the rate knob, when [agents] target_dc > 0
+  SoftSend soft_send_;                 // T's own choices: argmax Q, or the soft send ([agents] send_temperature)
   bool greedy_episode_ = false;        // this episode T does not explore (target_dc_greedy_every)
   struct EpisodeCounts {
     double sigma2_feature = 0;  // the episode's normalised σ²

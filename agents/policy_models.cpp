@@ -31,6 +31,7 @@ struct Loaded {
   PolicyKind kind;
   nn::Mlp<float> net;
   ObsScale scale;
+  double send_temperature = 0;
 };
 
 Loaded load_any(const std::string& path) {
@@ -60,7 +61,15 @@ Loaded load_any(const std::string& path) {
   double sc[2];
   in.read("obs_scale", 2, 1, sc);
   if (!(sc[0] > 0) || !(sc[1] > 0)) throw Error(path + ": obs_scale must be positive");
-  return {*kind, std::move(net), ObsScale{sc[0], sc[1]}};
+  double temperature = 0;
+  if (in.has("send_temperature")) {
+    if (*kind != PolicyKind::D3qnUpdate)
+      throw Error(path + ": send_temperature is for a D3QN update policy, not " + policy_kind_name(*kind));
+    in.read("send_temperature", 1, 1, &temperature);
+    if (!(temperature > 0) || !std::isfinite(temperature))
+      throw Error(path + ": send_temperature must be a finite number > 0, got " + std::to_string(temperature));
+  }
+  return {*kind, std::move(net), ObsScale{sc[0], sc[1]}, temperature};
 }
 }  // namespace
 
@@ -76,7 +85,10 @@ std::string policy_kind_name(PolicyKind k) {
 }
 
 void save_policy(const std::string& path, PolicyKind kind, const nn::Mlp<float>& net, const ObsScale& scale,
-                 const std::string& note) {
+                 const std::string& note, double send_temperature) {
+  if (send_temperature != 0 && (kind != PolicyKind::D3qnUpdate || !(send_temperature > 0) || !std::isfinite(send_temperature)))
+    throw Error("save_policy: send_temperature " + std::to_string(send_temperature) +
+                " needs a D3QN update policy and a finite value > 0");
   const int in = net.sizes().empty() ? 0 : net.sizes().front();
   const int update_dim = kind == PolicyKind::D3qnUpdate && in == kMaxUpdateFeatures ? in : kUpdateObsDim;
   if (net.sizes() != sizes_for(kind, update_dim))
@@ -89,20 +101,31 @@ void save_policy(const std::string& path, PolicyKind kind, const nn::Mlp<float>&
     const double dim = update_dim;
     out.add("update_features", &dim, 1, 1);
   }
+  if (send_temperature > 0) out.add("send_temperature", &send_temperature, 1, 1);
   out.write(path);
 }
 
-NetUpdatePolicy::NetUpdatePolicy(PolicyKind kind, std::shared_ptr<const nn::Mlp<float>> net, ObsScale scale)
+NetUpdatePolicy::NetUpdatePolicy(PolicyKind kind, std::shared_ptr<const nn::Mlp<float>> net, ObsScale scale,
+                                 double send_temperature)
     : kind_(kind),
       features_(update_features_of_dim(net ? net->sizes().front() : 0, "update policy")),
       net_(std::move(net)),
       buffers_(net_->make_buffers()),
-      scale_(scale) {}
+      scale_(scale),
+      soft_send_(send_temperature) {
+  if (send_temperature > 0 && kind != PolicyKind::D3qnUpdate)
+    throw Error("update policy: the soft send (send_temperature) is for a D3QN policy, not " + policy_kind_name(kind));
+}
+
+double NetUpdatePolicy::preference(const UpdateObs& obs, const TxView& tx) {
+  const auto& h = net_->infer(normalise_update_obs(obs, tx, scale_, features_), buffers_);
+  // D3QN head is [V, A0, A1]: Q(s, 1) − Q(s, 0) = A1 − A0. PPO head is [logit0, logit1].
+  return kind_ == PolicyKind::D3qnUpdate ? double(h[2]) - double(h[1]) : double(h[1]) - double(h[0]);
+}
 
 int NetUpdatePolicy::act(const UpdateObs& obs, const TxView& tx) {
-  const auto& h = net_->infer(normalise_update_obs(obs, tx, scale_, features_), buffers_);
-  // D3QN head is [V, A0, A1]: argmax Q = argmax A. PPO head is [logit0, logit1].
-  return kind_ == PolicyKind::D3qnUpdate ? (h[2] > h[1] ? 1 : 0) : (h[1] > h[0] ? 1 : 0);
+  if (tx.warmup) return 1;
+  return soft_send_.decide(preference(obs, tx));
 }
 
 std::string NetUpdatePolicy::name() const { return kind_ == PolicyKind::D3qnUpdate ? "d3qn" : "ppo"; }
@@ -127,7 +150,8 @@ std::unique_ptr<UpdatePolicy> load_update_policy(const std::string& path, const 
   Loaded l = load_any(path);
   if (!is_update(l.kind))
     throw Error(path + ": holds a " + policy_kind_name(l.kind) + " policy, not an update policy (env.update_model)");
-  return std::make_unique<NetUpdatePolicy>(l.kind, std::make_shared<const nn::Mlp<float>>(std::move(l.net)), l.scale);
+  return std::make_unique<NetUpdatePolicy>(l.kind, std::make_shared<const nn::Mlp<float>>(std::move(l.net)), l.scale,
+                                           l.send_temperature);
 }
 
 std::unique_ptr<GainPolicy> load_gain_policy(const std::string& path, const Config&) {

@@ -6,12 +6,15 @@
 //   "isc3-policy gain sac"    | "isc3-policy gain ppo"
 // and holds the network under "net." plus "obs_scale" (T and δ_u used to normalise observations, see
 // agents/replay_buffer.hpp). An update network with the mirror feature (4 inputs) also holds
-// "update_features" = [4]; without it the input is the paper's 3. Evaluation is deterministic: D3QN argmax Q, PPO argmax logits, TD3 μ(s),
-// SAC tanh(mean), PPO clip(mean, −1, 1).
+// "update_features" = [4]; without it the input is the paper's 3. A D3QN update policy trained with the
+// soft send also holds "send_temperature" = [T] (agents/soft_send.hpp). Evaluation is deterministic:
+// D3QN argmax Q (or its soft send, drawn by error diffusion), PPO argmax logits, TD3 μ(s), SAC
+// tanh(mean), PPO clip(mean, −1, 1).
 #include <memory>
 #include <string>
 
 #include "agents/replay_buffer.hpp"
+#include "agents/soft_send.hpp"
 #include "core/config.hpp"
 #include "core/nn/mlp.hpp"
 #include "envs/policies.hpp"
@@ -22,15 +25,21 @@ enum class PolicyKind { D3qnUpdate, PpoUpdate, Td3Gain, SacGain, PpoGain };
 std::string policy_kind_name(PolicyKind k);  // "update d3qn", ...
 
 // Writes a policy file atomically (the network is copied, not referenced).
+// send_temperature > 0 only for a D3QN update policy.
 void save_policy(const std::string& path, PolicyKind kind, const nn::Mlp<float>& net, const ObsScale& scale,
-                 const std::string& note = {});
+                 const std::string& note = {}, double send_temperature = 0);
 
 // The weights are immutable and shared by every clone (one copy for all the envs of a vector env);
 // each clone owns its activations.
 class NetUpdatePolicy final : public UpdatePolicy {
  public:
-  NetUpdatePolicy(PolicyKind kind, std::shared_ptr<const nn::Mlp<float>> net, ObsScale scale);
+  NetUpdatePolicy(PolicyKind kind, std::shared_ptr<const nn::Mlp<float>> net, ObsScale scale, double send_temperature = 0);
+  void reset() override { soft_send_.reset(); }
+  // In a warm-up slot (the env sends anyway) 1, without moving the soft send's accumulator.
   int act(const UpdateObs& obs, const TxView& tx) override;
+  // D3QN: Q(s, 1) − Q(s, 0); PPO: the logit difference. Its sign is the greedy decision.
+  double preference(const UpdateObs& obs, const TxView& tx);
+  double send_temperature() const { return soft_send_.temperature(); }
   std::unique_ptr<UpdatePolicy> clone() const override { return std::make_unique<NetUpdatePolicy>(*this); }
   std::string name() const override;
   bool needs_rx_mirror() const override { return features_ == UpdateFeatures::Mirror; }
@@ -41,6 +50,7 @@ class NetUpdatePolicy final : public UpdatePolicy {
   std::shared_ptr<const nn::Mlp<float>> net_;
   nn::Mlp<float>::Buffers buffers_;
   ObsScale scale_;
+  SoftSend soft_send_;
 };
 
 class NetGainPolicy final : public GainPolicy {

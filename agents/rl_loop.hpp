@@ -22,6 +22,7 @@ struct PolicyOut {
   std::string role;             // "update" (T) or "gain" (F)
   PolicyKind kind;
   const nn::Mlp<float>* net;    // owned by the loop
+  double send_temperature = 0;  // a D3QN update policy's soft send (agents/soft_send.hpp); 0: argmax
 };
 
 // One episode of a loop: its curve row and where the time went.

@@ -131,6 +131,9 @@ void visit(Config& c, V& v) {
   v.field("agents", "target_dc_greedy_every", a.target_dc_greedy_every, 0, 1000,
           "k > 0: every k-th episode the update agent plays greedily and the send cost steps on its duty cycle only; "
           "0: on the greedy choices of every episode");
+  v.field("agents", "send_temperature", a.send_temperature, 0.0, 10.0,
+          "T > 0: the D3QN update agent sends with probability sigmoid((Q(s,1) - Q(s,0)) / T), drawn by error diffusion, "
+          "in training and in its policy file; 0: argmax Q (scaled reward units)");
   v.field("agents", "d3qn_target_every", a.d3qn_target_every, 1, 1000, "D3QN target update every this many updates after an episode");
   v.field("agents", "ppo_gae_lambda", a.ppo_gae_lambda, 0.0, 1.0, "Case 7 (PPO): GAE lambda");
   v.field("agents", "ppo_clip", a.ppo_clip, 0.0, 1.0, "PPO clipped-objective epsilon");

@@ -77,6 +77,9 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(0.0, 1.0));
     t->add_option("--target-dc-mode", ta.target_dc_mode, "the knob's constraint: cap (DC <= D) or set (DC = D) ([agents] target_dc_mode)")
         ->check(CLI::IsMember({"cap", "set"}));
+    t->add_option("--send-temperature", ta.send_temperature,
+                  "T > 0: the update agent sends with probability sigmoid(dQ / T), by error diffusion ([agents] send_temperature)")
+        ->check(CLI::Range(0.0, 10.0));
     t->add_option("--eval-episodes", ta.eval_episodes, "evaluation episodes per PSNR after training (0: none)")->check(CLI::Range(0, 100000));
     t->add_option("--eval-trajectories", ta.eval_trajectories, "held-out trajectories for the evaluation");
     t->add_option("--eval-psnr", ta.eval_psnr, "evaluation PSNRs in dB");

@@ -261,14 +261,15 @@ TEST(PolicyFiles, RoundTripAndWrongAgentIsRefused) {
 
 // A run interrupted after its last checkpoint (the episodes after it are lost, as with kill -9) and
 // resumed ends bit-identical to a run that was never interrupted.
-// Each family of loops, and the off-policy loop with the rate knob (its send cost is in the checkpoint).
+// Each family of loops, and the off-policy loop with the rate knob (its send cost is in the checkpoint);
+// the set-point case with the soft send, whose policy file carries its temperature.
 TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
   struct Case {
     Scheme scheme;
     double target_dc;
     int greedy_every;  // [agents] target_dc_greedy_every
     bool mirror = false;  // [agents] update_features = "mirror"
-    bool set_point = false;  // [agents] target_dc_mode = "set"
+    bool set_point = false;  // [agents] target_dc_mode = "set", with [agents] send_temperature = 0.02
   };
   for (const Case& c : {Case{Scheme::HrMadrl, 0.0, 0}, Case{Scheme::Case6, 0.0, 0}, Case{Scheme::Case7, 0.0, 0},
                         Case{Scheme::HrMadrl, 0.2, 0}, Case{Scheme::Case5, 0.2, 2}, Case{Scheme::HrMadrl, 0.0, 0, true},
@@ -279,7 +280,10 @@ TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
     cfg.agents.target_dc = target_dc;
     cfg.agents.target_dc_greedy_every = c.greedy_every;
     if (c.mirror) cfg.agents.update_features = "mirror";
-    if (c.set_point) cfg.agents.target_dc_mode = "set";
+    if (c.set_point) {
+      cfg.agents.target_dc_mode = "set";
+      cfg.agents.send_temperature = 0.02;
+    }
     if (target_dc > 0) cfg.agents.eps_start = 0.3;  // greedy choices from the first episode on
     const fs::path base = fs::temp_directory_path() /
                           ("isc3_test_rl_resume_" + scheme_name(scheme) + (target_dc > 0 ? "_dc" + std::to_string(c.greedy_every) : "") +
@@ -334,6 +338,10 @@ TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
     if (c.mirror) {  // the trained update policy takes the fourth feature and asks the env for the copy
       const auto u = load_update_policy(straight.update_policy_path, cfg);
       EXPECT_TRUE(u->needs_rx_mirror());
+    }
+    if (c.set_point) {  // the soft send is in the policy file
+      const auto u = load_update_policy(straight.update_policy_path, cfg);
+      EXPECT_DOUBLE_EQ(dynamic_cast<const NetUpdatePolicy&>(*u).send_temperature(), 0.02);
     }
     fs::remove_all(base);
   }

@@ -24,6 +24,7 @@
 #include "agents/d3qn.hpp"
 #include "agents/replay_buffer.hpp"
 #include "agents/send_cost.hpp"
+#include "agents/soft_send.hpp"
 #include "core/error.hpp"
 #include "core/rng.hpp"
 #include "core/signal.hpp"
@@ -113,12 +114,15 @@ constexpr std::array<double, 2> kPsnr{20, 40}, kScale{1.0, 0.4};
 struct BanditResult {
   std::array<double, 2> dc, cost, reward;  // per context: greedy DC, λ, mean reward of the greedy policy
   std::array<double, 2> optimal;           // share of the grid of u where the greedy choice sends iff u > 1 − D
+  std::array<std::vector<double>, 2> last_dc;  // per context: the DC of the policy's own choices in each of the last 40 episodes
 };
 
 struct BanditSetup {
   bool use_cost = true;
   double target = kBanditTarget, offset = 0;
   SendCost::Kind kind = SendCost::Kind::Cap;
+  double temperature = 0;  // the policy's choices: argmax Q (0) or the soft send at this T
+  double fixed_u = -1;     // >= 0: every draw has this u (one state per context)
 };
 
 // D3QN on a constrained bandit, with (use_cost) or without the send cost.
@@ -131,6 +135,8 @@ BanditResult train_bandit(uint64_t seed, const BanditSetup& b) {
   SendCost cost(b.target, 0.2, 10, 50, 5, kRange, b.kind);
   ReplayBuffer replay(5000);
   Batch batch;
+  SoftSend soft(b.temperature);
+  BanditResult r;
   auto obs = [](int c, double u) {
     UpdateObsF o(kUpdateObsDim);
     o << float(2 * u - 1), 0.f, feature_of(kPsnr[size_t(c)]);
@@ -140,13 +146,15 @@ BanditResult train_bandit(uint64_t seed, const BanditSetup& b) {
     const int c = e % 2;
     const double eps = std::max(0.1, 1.0 - e / 60.0);
     long greedy = 0, greedy_sends = 0;
+    soft.reset();
     for (int t = 0; t < kSteps; ++t) {
-      const double u = env.uniform(0, 1);
+      const double draw = env.uniform(0, 1);
+      const double u = b.fixed_u >= 0 ? b.fixed_u : draw;
       int a;
       if (explore.bernoulli(eps)) {
         a = int(explore.below(2));
       } else {
-        a = agent.greedy(obs(c, u));
+        a = soft.decide(agent.q_gap(obs(c, u)));
         ++greedy;
         greedy_sends += a;
       }
@@ -164,18 +172,17 @@ BanditResult train_bandit(uint64_t seed, const BanditSetup& b) {
         agent.update_target();
       }
     }
-    if (use_cost) {
-      const double dc = greedy_duty_cycle(kSteps, 0, greedy, greedy_sends);
-      if (dc >= 0) cost.observe(kPsnr[size_t(c)], dc);
-    }
+    const double dc = greedy_duty_cycle(kSteps, 0, greedy, greedy_sends);
+    if (use_cost && dc >= 0) cost.observe(kPsnr[size_t(c)], dc);
+    if (e >= kEpisodes - 40) r.last_dc[size_t(c)].push_back(dc);
   }
-  BanditResult r;
-  for (int c = 0; c < 2; ++c) {  // the greedy policy on a grid of u
+  for (int c = 0; c < 2; ++c) {  // the policy on a grid of u
     constexpr int kGrid = 400;
     double sends = 0, reward = 0, optimal = 0;
+    soft.reset();
     for (int i = 0; i < kGrid; ++i) {
-      const double u = (i + 0.5) / kGrid;
-      const int a = agent.greedy(obs(c, u));
+      const double u = b.fixed_u >= 0 ? b.fixed_u : (i + 0.5) / kGrid;
+      const int a = soft.decide(agent.q_gap(obs(c, u)));
       sends += a;
       reward += a * kScale[size_t(c)] * (u - b.offset);
       optimal += a == int(u > 1 - b.target);
@@ -229,6 +236,42 @@ TEST(KnownOptimum, D3qnWithASetPointRaisesTheDutyCycleWhereTheRewardSendsLess) {
       if (seed == 1) {
         EXPECT_NEAR(capped.dc[size_t(c)], 1 - kSetOffset, 0.05) << "context " << c;
         EXPECT_DOUBLE_EQ(capped.cost[size_t(c)], 0) << "context " << c;
+      }
+    }
+  }
+}
+
+// The soft send on the indifferent bandit: one state per context (u = 0.5) where a send pays
+// s_p (0.5 − 0.4) = 0.1 s_p, and a set point DC = 0.3. Every policy with DC 0.3 is optimal; a
+// deterministic one sends in every slot or in none, so it cannot be one. With the soft send at T the
+// dual step finds the cost λ*_p = 0.1 s_p − T logit(0.3) at which σ((0.1 s_p − λ) / T) = 0.3.
+// Asserted on 3 seeds: in each of the last 40 episodes of each context the DC of the policy's own choices
+// is within 0.05 of 0.3, and λ within 0.02 of λ*_p. argmax Q on the same bandit (seed 1) sends in all
+// or none of a context's slots in most of those episodes (asserted: at most a quarter within 0.1 of D).
+TEST(KnownOptimum, TheSoftSendMeetsASetPointThatNoDeterministicPolicyCan) {
+  constexpr double kT = 0.05, kD = 0.3;
+  BanditSetup soft{.target = kD, .offset = 0.4, .kind = SendCost::Kind::SetPoint, .temperature = kT, .fixed_u = 0.5};
+  for (uint64_t seed : {1, 2, 3}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const BanditResult with = train_bandit(seed, soft);
+    BanditSetup greedy = soft;
+    greedy.temperature = 0;
+    const BanditResult argmax = seed == 1 ? train_bandit(seed, greedy) : BanditResult{};
+    for (int c = 0; c < 2; ++c) {
+      const double lambda_star = 0.1 * kScale[size_t(c)] - kT * std::log(kD / (1 - kD));
+      double worst = 0;
+      for (double dc : with.last_dc[size_t(c)]) worst = std::max(worst, std::abs(dc - kD));
+      std::printf("indifferent bandit seed %llu context %d: soft send's DC off by at most %.3f over the last 40 "
+                  "episodes, cost %.4f (λ* %.4f)\n",
+                  (unsigned long long)seed, c, worst, with.cost[size_t(c)], lambda_star);
+      EXPECT_LE(worst, 0.05) << "context " << c;
+      EXPECT_NEAR(with.cost[size_t(c)], lambda_star, 0.02) << "context " << c;
+      if (seed == 1) {
+        int near = 0;
+        for (double dc : argmax.last_dc[size_t(c)]) near += std::abs(dc - kD) <= 0.1;
+        std::printf("indifferent bandit seed 1 context %d with argmax Q: %d of 40 episodes within 0.1 of D, cost %.4f\n", c,
+                    near, argmax.cost[size_t(c)]);
+        EXPECT_LE(near, 10) << "context " << c;
       }
     }
   }

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <limits>
 
+#include "agents/policy_models.hpp"
+#include "agents/soft_send.hpp"
 #include "core/error.hpp"
 #include "core/signal.hpp"
 
@@ -36,6 +38,8 @@ SendMap send_map(UpdatePolicy& policy, double psnr_db, double range_sq_mm2, cons
   map.e_skip_mm = map.mirror ? e_skip_mm : std::vector<double>{0.0};
   if (map.e_skip_mm.empty()) throw Error("send map: the policy reads the Rx copy; the e_skip grid must not be empty");
   const double s2 = sigma2_from_psnr(psnr_db, range_sq_mm2);
+  auto* net = dynamic_cast<NetUpdatePolicy*>(&policy);
+  const SoftSend soft(net ? net->send_temperature() : 0.0);
   TxView tx;
   tx.sigma2_mm2 = s2;
   tx.has_rx_mirror = map.mirror;
@@ -44,7 +48,9 @@ SendMap send_map(UpdatePolicy& policy, double psnr_db, double range_sq_mm2, cons
       for (double e : map.e_skip_mm) {
         tx.x_hat_b_mm = Eigen::Vector3d(e, 0, 0);  // the copy's skip value at the origin
         policy.reset();
-        map.sends.push_back(uint8_t(policy.act(UpdateObs(mi, double(t), s2), tx) != 0));
+        const UpdateObs obs(mi, double(t), s2);
+        map.sends.push_back(uint8_t(policy.act(obs, tx) != 0));
+        if (soft.temperature() > 0) map.probability.push_back(soft.probability(net->preference(obs, tx)));
       }
   return map;
 }
@@ -53,7 +59,8 @@ std::string send_map_table(const SendMap& map) {
   std::string out;
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.1f", map.psnr_db);
-  out += map.mirror ? "threshold on the expected skip error (mm) at " : "send (S) or skip (.) at ";
+  const bool soft = !map.mirror && !map.probability.empty();
+  out += map.mirror ? "threshold on the expected skip error (mm) at " : soft ? "send probability at " : "send (S) or skip (.) at ";
   out += buf;
   out += " dB, m by tau (slots since the last send)\n\n| m \\ tau |";
   for (int t : map.tau) {
@@ -67,6 +74,11 @@ std::string send_map_table(const SendMap& map) {
     std::snprintf(buf, sizeof buf, "| %+.2f |", map.m[im]);
     out += buf;
     for (size_t it = 0; it < map.tau.size(); ++it) {
+      if (soft) {
+        std::snprintf(buf, sizeof buf, " %.2f |", map.probability[im * map.tau.size() + it]);
+        out += buf;
+        continue;
+      }
       if (!map.mirror) {
         out += map.send(im, it) ? " S |" : " . |";
         continue;

@@ -18,6 +18,10 @@ struct SendMap {
   std::vector<int> tau;        // columns: τ̂, slots since the last send
   std::vector<double> e_skip_mm;  // the third axis with the mirror feature; {0} without
   std::vector<uint8_t> sends;  // 1 = send, at ((i_m * tau.size()) + i_tau) * e_skip_mm.size() + i_e
+  // With the soft send (a policy file with send_temperature, agents/soft_send.hpp): the send probability
+  // σ(ΔQ / T) per cell, in the order of `sends` (which then holds p ≥ ½: the first decision from reset).
+  // Empty for a greedy policy.
+  std::vector<double> probability;
 
   bool send(size_t i_m, size_t i_tau, size_t i_e = 0) const {
     return sends[(i_m * tau.size() + i_tau) * e_skip_mm.size() + i_e] != 0;
@@ -35,8 +39,9 @@ struct SendMap {
 SendMap send_map(UpdatePolicy& policy, double psnr_db, double range_sq_mm2, const std::vector<double>& m,
                  const std::vector<int>& tau, const std::vector<double>& e_skip_mm);
 
-// As Markdown: without the mirror feature one table of S (send) and . (skip), m by τ̂; with it one table of
-// the thresholds on ê_skip in mm ("never" / "not monotone"), m by τ̂.
+// As Markdown: without the mirror feature one table of S (send) and . (skip), m by τ̂ (with the soft send,
+// of the send probabilities); with it one table of the thresholds on ê_skip in mm ("never" / "not
+// monotone"), m by τ̂.
 std::string send_map_table(const SendMap& map);
 
 }  // namespace isc3

@@ -3,11 +3,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <string>
 
+#include "agents/d3qn.hpp"
+#include "agents/policy_models.hpp"
 #include "agents/send_map.hpp"
+#include "agents/soft_send.hpp"
 #include "core/error.hpp"
+#include "core/rng.hpp"
 #include "core/signal.hpp"
 
 using namespace isc3;
@@ -91,4 +96,37 @@ TEST(SendMap, RefusesEmptyGridsAndNegativeTau) {
   EXPECT_THROW(send_map(p, 30, kRange, {0}, {}, {0}), Error);
   EXPECT_THROW(send_map(p, 30, kRange, {0}, {-1}, {0}), Error);
   EXPECT_THROW(send_map(p, 30, kRange, {0}, {0}, {}), Error);
+}
+
+// A policy file with the soft send: the map holds its send probabilities σ(ΔQ / T), its decisions are
+// p ≥ ½, and the table prints the probabilities. A greedy file's map has none.
+TEST(SendMap, ReadsTheSendProbabilitiesOfTheSoftSend) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "isc3_test_send_map_soft";
+  fs::create_directories(dir);
+  Rng rng(7);
+  D3qn q({}, rng);
+  const std::string path = (dir / "soft.isc3nn").string(), plain_path = (dir / "plain.isc3nn").string();
+  save_policy(path, PolicyKind::D3qnUpdate, q.online(), ObsScale{}, "", 0.05);
+  save_policy(plain_path, PolicyKind::D3qnUpdate, q.online(), ObsScale{});
+  const auto soft = load_update_policy(path, Config{});
+  const auto plain = load_update_policy(plain_path, Config{});
+  const std::vector<double> m{-1, 0, 1};
+  const std::vector<int> tau{0, 2, 10, 40};
+  const SendMap map = send_map(*soft, 30, kRange, m, tau, {0});
+  ASSERT_EQ(map.probability.size(), m.size() * tau.size());
+  const SoftSend ref(0.05);
+  const double s2 = sigma2_from_psnr(30, kRange);
+  int between = 0;
+  for (size_t i = 0; i < m.size(); ++i)
+    for (size_t j = 0; j < tau.size(); ++j) {
+      const double p = ref.probability(q.q_gap(normalise_update_obs(UpdateObs(m[i], double(tau[j]), s2), ObsScale{})));
+      EXPECT_NEAR(map.probability[i * tau.size() + j], p, 1e-12) << i << "," << j;
+      EXPECT_EQ(map.send(i, j), p >= 0.5) << i << "," << j;
+      between += p > 0.01 && p < 0.99;
+    }
+  EXPECT_GT(between, 0);  // the probabilities are not all 0 or 1
+  EXPECT_NE(send_map_table(map).find("send probability at 30.0 dB"), std::string::npos);
+  EXPECT_TRUE(send_map(*plain, 30, kRange, m, tau, {0}).probability.empty());
+  fs::remove_all(dir);
 }

@@ -14,7 +14,10 @@
 #     `isc3 report --bound` into OUT/rate/report;
 #  5. the rate knob as a set point beside the cap (scripts/sweeps/rate_set.toml, 12 more trainings) on the
 #     test split and on fast handwriting (rate_set_unseen.toml), then `isc3 report --bound` into
-#     OUT/rate_set/report (its frontier.png is docs/results/frontier.png).
+#     OUT/rate_set/report (its frontier.png is docs/results/frontier.png);
+#  6. the set point with the soft send (scripts/sweeps/rate_soft.toml, 18 more trainings) on the test split
+#     and on fast handwriting (rate_soft_unseen.toml), then `isc3 report --bound` into OUT/rate_soft/report
+#     (its frontier.png is docs/results/frontier_soft.png).
 #   scripts/make_results.sh            (writes out/results/)
 # Environment: ISC3_BIN (build/bin/isc3), EFFECT (out/effect/effect.csv).
 set -euo pipefail
@@ -50,4 +53,8 @@ mkdir -p "$OUT/bound"
 "$BIN" --progress sweep scripts/sweeps/rate_set_unseen.toml
 "$BIN" report --results "$OUT/rate_set/results.csv" --tuning "$OUT/rate_set/results.tuning.csv" --bound "$OUT/bound/bound.csv" \
   --out "$OUT/rate_set/report"
-echo "wrote $OUT/results.csv, $OUT/unseen/results.csv, $OUT/rate/results.csv, $OUT/rate_set/results.csv and their reports"
+"$BIN" --progress sweep scripts/sweeps/rate_soft.toml
+"$BIN" --progress sweep scripts/sweeps/rate_soft_unseen.toml
+"$BIN" report --results "$OUT/rate_soft/results.csv" --tuning "$OUT/rate_soft/results.tuning.csv" --bound "$OUT/bound/bound.csv" \
+  --out "$OUT/rate_soft/report"
+echo "wrote $OUT/results.csv, $OUT/unseen/results.csv, $OUT/rate/results.csv, $OUT/rate_set/results.csv, $OUT/rate_soft/results.csv and their reports"

@@ -411,3 +411,33 @@ TEST(Sweep, MpiTrainingGridOnTwoRanks) {
   EXPECT_EQ(read_file(dir + "/one/results.csv"), read_file(dir + "/two/results.csv"));
   fs::remove_all(dir);
 }
+
+// Every sweep file the project ships (scripts/sweeps/*.toml) reads, its configuration loads, and each
+// training variant's keys make a valid configuration; the configuration files beside them (those
+// without a top-level `schemes`) load. A misspelt key or a value out of range in a shipped sweep fails
+// here rather than after hours of the sweep before it.
+TEST(Sweep, TheShippedSweepFilesAndTheirVariantsAreValid) {
+  int files = 0, configs = 0, runs = 0;
+  for (const auto& e : std::filesystem::directory_iterator(ISC3_SOURCE_DIR "/scripts/sweeps")) {
+    if (e.path().extension() != ".toml") continue;
+    const std::string path = e.path().string();
+    SCOPED_TRACE(path);
+    const std::string text = read_file(path);
+    if (text.find("\nschemes = ") == std::string::npos && text.rfind("schemes = ", 0) != 0) {
+      EXPECT_NO_THROW(Config::from_file(path));
+      ++configs;
+      continue;
+    }
+    const SweepSpec s = read_sweep_file(path);
+    ++files;
+    const Config base = s.config_path.empty() ? Config{} : Config::from_file(s.config_path);
+    if (!s.has_train) continue;
+    for (const TrainRun& run : s.train.runs()) {
+      EXPECT_NO_THROW(train_run_config(base, s.train, run)) << run.label();
+      ++runs;
+    }
+  }
+  EXPECT_GE(files, 15);
+  EXPECT_GE(configs, 3);
+  EXPECT_GE(runs, 100);
+}

@@ -415,11 +415,26 @@ TEST(Sweep, MpiTrainingGridOnTwoRanks) {
 // Every sweep file the project ships (scripts/sweeps/*.toml) reads, its configuration loads, and each
 // training variant's keys make a valid configuration; the configuration files beside them (those
 // without a top-level `schemes`) load. A misspelt key or a value out of range in a shipped sweep fails
-// here rather than after hours of the sweep before it.
+// here rather than after hours of the sweep before it. The files are read from a copy of the folder
+// beside stand-ins for what the project's scripts generate under out/ (the data splits, one CSV each,
+// and out/rl/train.toml, empty: the defaults), so the test does not depend on a trained tree.
 TEST(Sweep, TheShippedSweepFilesAndTheirVariantsAreValid) {
+  namespace fs = std::filesystem;
+  const fs::path root = temp_dir("shipped");
+  fs::create_directories(root / "scripts/sweeps");
+  for (const char* split : {"out/rl/data/test", "out/rl/data/train", "out/unseen/fast-text/test"}) {
+    fs::create_directories(root / split);
+    write_file_atomic((root / split / "traj_0000.csv").string(), "t,x,y,z\n0,0,0,0\n");
+  }
+  write_file_atomic((root / "out/rl/train.toml").string(), "");
   int files = 0, configs = 0, runs = 0;
-  for (const auto& e : std::filesystem::directory_iterator(ISC3_SOURCE_DIR "/scripts/sweeps")) {
+  for (const auto& e : fs::directory_iterator(ISC3_SOURCE_DIR "/scripts/sweeps")) {
     if (e.path().extension() != ".toml") continue;
+    const std::string text = read_file(e.path().string());
+    const std::string path = (root / "scripts/sweeps" / e.path().filename()).string();
+    write_file_atomic(path, text);
+  }
+  for (const auto& e : fs::directory_iterator(root / "scripts/sweeps")) {
     const std::string path = e.path().string();
     SCOPED_TRACE(path);
     const std::string text = read_file(path);
@@ -440,4 +455,5 @@ TEST(Sweep, TheShippedSweepFilesAndTheirVariantsAreValid) {
   EXPECT_GE(files, 15);
   EXPECT_GE(configs, 3);
   EXPECT_GE(runs, 100);
+  fs::remove_all(root);
 }

@@ -11,6 +11,7 @@
 
 #include "agents/curve_bands.hpp"
 #include "agents/env_builder.hpp"
+#include "agents/gain_hold.hpp"
 #include "agents/resumable_run.hpp"
 #include "agents/rl_loop.hpp"
 #include "agents/semantic_models.hpp"
@@ -142,9 +143,11 @@ D3qnOptions d3qn_options(const Config& cfg, bool huber) {
           .obs_dim = update_feature_dim(update_features_of(cfg))};
 }
 
+double gain_discount(const Config& cfg) { return GainHold(int(cfg.agents.gain_hold), cfg.agents.gamma).discount(); }
+
 Td3Options td3_options(const Config& cfg) {
   const AgentsConfig& a = cfg.agents;
-  Td3Options o{.gamma = a.gamma, .lr = a.lr, .polyak_rho = a.polyak_rho, .policy_noise_var = a.td3_policy_noise_var,
+  Td3Options o{.gamma = gain_discount(cfg), .lr = a.lr, .polyak_rho = a.polyak_rho, .policy_noise_var = a.td3_policy_noise_var,
                .noise_clip = a.td3_noise_clip, .policy_delay = int(a.td3_policy_delay), .prior_weight = a.td3_gain_prior,
                .prior_action = FixedGain::action_of(cfg.control.fixed_gain, cfg.control.k_max)};
   // With a gain schedule the prior is the schedule's action for each state's σ² (its 5th feature).
@@ -160,7 +163,7 @@ Td3Options td3_options(const Config& cfg) {
 
 SacOptions sac_options(const Config& cfg) {
   const AgentsConfig& a = cfg.agents;
-  return {.gamma = a.gamma, .lr = a.lr, .polyak_rho = a.polyak_rho};
+  return {.gamma = gain_discount(cfg), .lr = a.lr, .polyak_rho = a.polyak_rho};
 }
 
 PpoOptions ppo_options(const Config& cfg) {
@@ -312,6 +315,10 @@ struct HrMadrlTrainer::Impl {
     if (c.agents.send_temperature > 0 && !d3qn_update_agent)
       throw Error("[agents] send_temperature: the soft send is for the D3QN update agent of hr-madrl, case5 or case6, not " +
                   scheme_name(opt.scheme));
+    const bool learned_off_policy_gain = opt.scheme == Scheme::HrMadrl || opt.scheme == Scheme::Case3 || opt.scheme == Scheme::Case6;
+    if (c.agents.gain_hold > 1 && !learned_off_policy_gain)
+      throw Error("[agents] gain_hold: a held gain decision is for the TD3 or SAC gain agent of hr-madrl, case3 or case6, not " +
+                  scheme_name(opt.scheme));
     if (update_features_of(c) == UpdateFeatures::Mirror && !d3qn_update_agent)
       throw Error("[agents] update_features = \"mirror\": the feature is for the D3QN update agent of hr-madrl, case5 or "
                   "case6, not " + scheme_name(opt.scheme));
@@ -328,7 +335,7 @@ struct HrMadrlTrainer::Impl {
                              ", episodes " + std::to_string(episode);
     int64_t bytes = 0;
     for (const PolicyOut& p : loop->policies()) {
-      save_policy(policy_path(p.role), p.kind, *p.net, obs_scale_of(cfg), note, p.send_temperature);
+      save_policy(policy_path(p.role), p.kind, *p.net, obs_scale_of(cfg), note, p.send_temperature, p.gain_hold);
       bytes += int64_t(std::filesystem::file_size(policy_path(p.role)));
     }
     return bytes;

@@ -50,6 +50,8 @@ struct TrainerOptions {
 
 // The agents' options from the [agents] config keys (docs/rl.md).
 D3qnOptions d3qn_options(const Config& cfg, bool huber);
+// The gain learner's discount: γ per slot, or γ^N per decision with [agents] gain_hold = N (agents/gain_hold.hpp).
+double gain_discount(const Config& cfg);
 Td3Options td3_options(const Config& cfg);
 SacOptions sac_options(const Config& cfg);
 PpoOptions ppo_options(const Config& cfg);

@@ -15,12 +15,17 @@
 // which T plays without exploring (its duty cycle then is the one an evaluation measures).
 // With [agents] send_temperature = T > 0, T's own choices (not exploration's) are the soft send of
 // agents/soft_send.hpp, σ(ΔQ / T) by error diffusion, and its policy file carries T.
+// With [agents] gain_hold = N > 1, F decides in every N-th slot and holds k (agents/gain_hold.hpp); its
+// learner samples the decisions' macro steps from a buffer of their own, and its policy file carries N.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <optional>
 
+#include <filesystem>
+
 #include "agents/d3qn.hpp"
+#include "agents/gain_hold.hpp"
 #include "agents/replay_buffer.hpp"
 #include "agents/resumable_run.hpp"
 #include "agents/rl_loop.hpp"
@@ -53,11 +58,13 @@ class OffPolicyLoop final : public RlLoop {
         update_rng_(Rng::stream(cfg.seed, "rl-update")),
         env_(make_rl_env(cfg)),
         soft_send_(a_.send_temperature),
+        hold_(int(a_.gain_hold), a_.gamma),
         eps_(a_.eps_start),
         noise_var_(a_.td3_expl_var) {
     if (opt.scheme != Scheme::Case3) d3qn_.emplace(d3qn_options(cfg, opt.huber_td), init_rng_);
     if (opt.scheme == Scheme::HrMadrl || opt.scheme == Scheme::Case3) td3_.emplace(td3_options(cfg), init_rng_);
     if (opt.scheme == Scheme::Case6) sac_.emplace(sac_options(cfg), init_rng_);
+    if (hold_.slots() > 1) gain_replay_.emplace(cfg.agents.replay);  // the trainer admits it only with TD3 or SAC
     if (a_.target_dc > 0) {  // the trainer admits it only with a D3QN update agent
       send_cost_.emplace(a_.target_dc, a_.target_dc_step, cfg.channel.train_psnr_lo_db, cfg.channel.train_psnr_hi_db,
                          int(a_.target_dc_knots), panda_range_sq_mm2(cfg.spaces),
@@ -103,8 +110,8 @@ class OffPolicyLoop final : public RlLoop {
   std::vector<PolicyOut> policies() const override {
     std::vector<PolicyOut> p;
     if (d3qn_) p.push_back({"update", PolicyKind::D3qnUpdate, &d3qn_->online(), soft_send_.temperature()});
-    if (td3_) p.push_back({"gain", PolicyKind::Td3Gain, &td3_->actor()});
-    if (sac_) p.push_back({"gain", PolicyKind::SacGain, &sac_->actor()});
+    if (td3_) p.push_back({"gain", PolicyKind::Td3Gain, &td3_->actor(), 0, hold_.slots()});
+    if (sac_) p.push_back({"gain", PolicyKind::SacGain, &sac_->actor(), 0, hold_.slots()});
     return p;
   }
 
@@ -118,7 +125,9 @@ class OffPolicyLoop final : public RlLoop {
     if (td3_) td3_->save_into(out, "td3.");
     if (sac_) sac_->save_into(out, "sac.");
     if (send_cost_) put_values(out, "off_policy.send_cost", send_cost_->costs());
-    return replay_.save_into(out, replay_log_path(opt_), "replay.");
+    int64_t bytes = replay_.save_into(out, replay_log_path(opt_), "replay.");
+    if (gain_replay_) bytes += gain_replay_->save_into(out, gain_replay_log_path(), "gain_replay.");
+    return bytes;
   }
 
   void load_from(const nn::TensorFileReader& in) override {
@@ -135,6 +144,7 @@ class OffPolicyLoop final : public RlLoop {
     if (sac_) sac_->load_from(in, "sac.");
     if (send_cost_) send_cost_->set_costs(get_values(in, "off_policy.send_cost", int(a_.target_dc_knots)));
     replay_.load_from(in, replay_log_path(opt_), "replay.");
+    if (gain_replay_) gain_replay_->load_from(in, gain_replay_log_path(), "gain_replay.");
   }
 
  private:
@@ -160,6 +170,19 @@ class OffPolicyLoop final : public RlLoop {
     return fixed_gain_.act(obs);
   }
 
+  // F's action in a slot: a new one in every slot, or with gain_hold in every N-th slot, where the
+  // decision before it closes into the gain buffer, and the held one in between.
+  double gain_action(const GainObsF& sg, const GainObs& obs) {
+    if (!gain_replay_) return choose_gain(sg, obs);
+    if (hold_.due())
+      if (std::optional<Transition> t = hold_.decide(sg, float(choose_gain(sg, obs)))) gain_replay_->add(*t);
+    return double(hold_.action());
+  }
+
+  std::string gain_replay_log_path() const {
+    return (std::filesystem::path(replay_log_path(opt_)).parent_path() / "gain_replay.log").string();
+  }
+
   // One env episode into the replay buffer; returns the slots played. A transition is stored when
   // its S' = (ŝ_{i+1}, s_{i+1}) is complete, i.e. after the next slot's update phase. The segment's
   // end is a time limit (the last slot, without S', is dropped) unless segment_end_is_terminal
@@ -168,6 +191,7 @@ class OffPolicyLoop final : public RlLoop {
     UpdateObsF su = normalise_update_obs(env_->reset(seed), env_->tx_view(), scale_, features_);
     counts_ = {.sigma2_feature = su[2]};
     soft_send_.reset();
+    hold_.reset();
     const double reward_scale = learning_reward_scale(cfg_, *env_);
     std::optional<Transition> pending;
     long slots = 0;
@@ -180,10 +204,11 @@ class OffPolicyLoop final : public RlLoop {
         replay_.add(*pending);
         pending.reset();
       }
-      const double k = choose_gain(sg, obs_g);
+      const double k = gain_action(sg, obs_g);
       const SlotInfo info = env_->act_gain(k);
       ++slots;
       if (info.fault) break;
+      if (gain_replay_) hold_.add(reward_scale * info.reward_gain);
       Transition t;
       t.su = su;
       t.sg = sg;
@@ -195,6 +220,8 @@ class OffPolicyLoop final : public RlLoop {
         if (info.terminated && opt_.segment_end_is_terminal) {
           t.done = true;
           replay_.add(t);
+          if (gain_replay_)
+            if (std::optional<Transition> g = hold_.terminal()) gain_replay_->add(*g);
         }
         break;
       }
@@ -216,8 +243,16 @@ class OffPolicyLoop final : public RlLoop {
         *loss_u += d3qn_->update(batch_);
         if (Td3::delayed_update_due(j, int(a_.d3qn_target_every))) d3qn_->update_target();
       }
-      if (td3_) *loss_g += td3_->update(batch_, j, update_rng_).critic_loss;
-      if (sac_) *loss_g += sac_->update(batch_, update_rng_).critic_loss;
+      const Batch* gain_batch = &batch_;  // F learns from the joint batch, or from its own with gain_hold
+      if (gain_replay_) {
+        gain_batch = nullptr;
+        if (gain_replay_->size() >= a_.batch) {
+          gain_replay_->sample(int(a_.batch), sample_rng_, gain_batch_);
+          gain_batch = &gain_batch_;
+        }
+      }
+      if (td3_ && gain_batch) *loss_g += td3_->update(*gain_batch, j, update_rng_).critic_loss;
+      if (sac_ && gain_batch) *loss_g += sac_->update(*gain_batch, update_rng_).critic_loss;
     }
     if (n_u > 0) {
       *loss_u /= n_u;
@@ -240,6 +275,8 @@ class OffPolicyLoop final : public RlLoop {
   std::optional<Sac> sac_;
   std::optional<SendCost> send_cost_;  // the rate knob, when [agents] target_dc > 0
   SoftSend soft_send_;                 // T's own choices: argmax Q, or the soft send ([agents] send_temperature)
+  GainHold hold_;                      // F's decision every gain_hold slots
+  std::optional<ReplayBuffer> gain_replay_;  // F's macro steps, when gain_hold > 1
   bool greedy_episode_ = false;        // this episode T does not explore (target_dc_greedy_every)
   struct EpisodeCounts {
     double sigma2_feature = 0;  // the episode's normalised σ²
@@ -247,7 +284,7 @@ class OffPolicyLoop final : public RlLoop {
   } counts_;
   double eps_, noise_var_;   // ε and δ_a² of the next episode
   int64_t updates_ = 0;      // gradient updates so far
-  Batch batch_;
+  Batch batch_, gain_batch_;
 };
 
 }  // namespace

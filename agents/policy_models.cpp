@@ -26,12 +26,14 @@ std::vector<int> sizes_for(PolicyKind k, int update_dim = kUpdateObsDim) {
 }
 nn::Activation output_for(PolicyKind k) { return k == PolicyKind::Td3Gain ? nn::Activation::Tanh : nn::Activation::Identity; }
 bool is_update(PolicyKind k) { return k == PolicyKind::D3qnUpdate || k == PolicyKind::PpoUpdate; }
+constexpr int kMaxGainHold = 1200;  // [agents] gain_hold's range
 
 struct Loaded {
   PolicyKind kind;
   nn::Mlp<float> net;
   ObsScale scale;
   double send_temperature = 0;
+  int gain_hold = 1;
 };
 
 Loaded load_any(const std::string& path) {
@@ -69,7 +71,15 @@ Loaded load_any(const std::string& path) {
     if (!(temperature > 0) || !std::isfinite(temperature))
       throw Error(path + ": send_temperature must be a finite number > 0, got " + std::to_string(temperature));
   }
-  return {*kind, std::move(net), ObsScale{sc[0], sc[1]}, temperature};
+  double hold = 1;
+  if (in.has("gain_hold")) {
+    if (is_update(*kind)) throw Error(path + ": gain_hold is for a gain policy, not " + policy_kind_name(*kind));
+    in.read("gain_hold", 1, 1, &hold);
+    if (!(hold >= 1 && hold <= kMaxGainHold) || hold != std::floor(hold))
+      throw Error(path + ": gain_hold must be a whole number of slots in [1, " + std::to_string(kMaxGainHold) + "], got " +
+                  std::to_string(hold));
+  }
+  return {*kind, std::move(net), ObsScale{sc[0], sc[1]}, temperature, int(hold)};
 }
 }  // namespace
 
@@ -85,10 +95,13 @@ std::string policy_kind_name(PolicyKind k) {
 }
 
 void save_policy(const std::string& path, PolicyKind kind, const nn::Mlp<float>& net, const ObsScale& scale,
-                 const std::string& note, double send_temperature) {
+                 const std::string& note, double send_temperature, int gain_hold) {
   if (send_temperature != 0 && (kind != PolicyKind::D3qnUpdate || !(send_temperature > 0) || !std::isfinite(send_temperature)))
     throw Error("save_policy: send_temperature " + std::to_string(send_temperature) +
                 " needs a D3QN update policy and a finite value > 0");
+  if (gain_hold != 1 && (is_update(kind) || gain_hold < 1 || gain_hold > kMaxGainHold))
+    throw Error("save_policy: gain_hold " + std::to_string(gain_hold) + " needs a gain policy and a value in [1, " +
+                std::to_string(kMaxGainHold) + "]");
   const int in = net.sizes().empty() ? 0 : net.sizes().front();
   const int update_dim = kind == PolicyKind::D3qnUpdate && in == kMaxUpdateFeatures ? in : kUpdateObsDim;
   if (net.sizes() != sizes_for(kind, update_dim))
@@ -102,6 +115,10 @@ void save_policy(const std::string& path, PolicyKind kind, const nn::Mlp<float>&
     out.add("update_features", &dim, 1, 1);
   }
   if (send_temperature > 0) out.add("send_temperature", &send_temperature, 1, 1);
+  if (gain_hold > 1) {
+    const double hold = gain_hold;
+    out.add("gain_hold", &hold, 1, 1);
+  }
   out.write(path);
 }
 
@@ -130,16 +147,23 @@ int NetUpdatePolicy::act(const UpdateObs& obs, const TxView& tx) {
 
 std::string NetUpdatePolicy::name() const { return kind_ == PolicyKind::D3qnUpdate ? "d3qn" : "ppo"; }
 
-NetGainPolicy::NetGainPolicy(PolicyKind kind, std::shared_ptr<const nn::Mlp<float>> net, ObsScale scale)
-    : kind_(kind), net_(std::move(net)), buffers_(net_->make_buffers()), scale_(scale) {}
+NetGainPolicy::NetGainPolicy(PolicyKind kind, std::shared_ptr<const nn::Mlp<float>> net, ObsScale scale, int gain_hold)
+    : kind_(kind), net_(std::move(net)), buffers_(net_->make_buffers()), scale_(scale), hold_(gain_hold) {
+  if (gain_hold < 1 || gain_hold > kMaxGainHold)
+    throw Error("gain policy: gain_hold must be in [1, " + std::to_string(kMaxGainHold) + "], got " + std::to_string(gain_hold));
+}
 
 double NetGainPolicy::act(const GainObs& obs) {
+  const bool due = slot_ == 0;
+  slot_ = (slot_ + 1) % hold_;
+  if (!due) return held_;
   const auto& y = net_->infer(normalise_gain_obs(obs, scale_), buffers_);
   switch (kind_) {
-    case PolicyKind::Td3Gain: return double(y[0]);
-    case PolicyKind::SacGain: return std::tanh(double(y[0]));
-    default: return std::clamp(double(y[0]), -1.0, 1.0);
+    case PolicyKind::Td3Gain: held_ = double(y[0]); break;
+    case PolicyKind::SacGain: held_ = std::tanh(double(y[0])); break;
+    default: held_ = std::clamp(double(y[0]), -1.0, 1.0);
   }
+  return held_;
 }
 
 std::string NetGainPolicy::name() const {
@@ -158,7 +182,8 @@ std::unique_ptr<GainPolicy> load_gain_policy(const std::string& path, const Conf
   Loaded l = load_any(path);
   if (is_update(l.kind))
     throw Error(path + ": holds a " + policy_kind_name(l.kind) + " policy, not a gain policy (env.gain_model)");
-  return std::make_unique<NetGainPolicy>(l.kind, std::make_shared<const nn::Mlp<float>>(std::move(l.net)), l.scale);
+  return std::make_unique<NetGainPolicy>(l.kind, std::make_shared<const nn::Mlp<float>>(std::move(l.net)), l.scale,
+                                         l.gain_hold);
 }
 
 }  // namespace isc3

@@ -7,7 +7,9 @@
 // and holds the network under "net." plus "obs_scale" (T and δ_u used to normalise observations, see
 // agents/replay_buffer.hpp). An update network with the mirror feature (4 inputs) also holds
 // "update_features" = [4]; without it the input is the paper's 3. A D3QN update policy trained with the
-// soft send also holds "send_temperature" = [T] (agents/soft_send.hpp). Evaluation is deterministic:
+// soft send also holds "send_temperature" = [T] (agents/soft_send.hpp), a gain policy trained with a
+// held decision "gain_hold" = [N] (agents/gain_hold.hpp: it acts in every N-th slot of an episode and
+// holds its k in between). Evaluation is deterministic:
 // D3QN argmax Q (or its soft send, drawn by error diffusion), PPO argmax logits, TD3 μ(s), SAC
 // tanh(mean), PPO clip(mean, −1, 1).
 #include <memory>
@@ -25,9 +27,9 @@ enum class PolicyKind { D3qnUpdate, PpoUpdate, Td3Gain, SacGain, PpoGain };
 std::string policy_kind_name(PolicyKind k);  // "update d3qn", ...
 
 // Writes a policy file atomically (the network is copied, not referenced).
-// send_temperature > 0 only for a D3QN update policy.
+// send_temperature > 0 only for a D3QN update policy, gain_hold > 1 only for a gain policy.
 void save_policy(const std::string& path, PolicyKind kind, const nn::Mlp<float>& net, const ObsScale& scale,
-                 const std::string& note = {}, double send_temperature = 0);
+                 const std::string& note = {}, double send_temperature = 0, int gain_hold = 1);
 
 // The weights are immutable and shared by every clone (one copy for all the envs of a vector env);
 // each clone owns its activations.
@@ -55,8 +57,11 @@ class NetUpdatePolicy final : public UpdatePolicy {
 
 class NetGainPolicy final : public GainPolicy {
  public:
-  NetGainPolicy(PolicyKind kind, std::shared_ptr<const nn::Mlp<float>> net, ObsScale scale);
+  NetGainPolicy(PolicyKind kind, std::shared_ptr<const nn::Mlp<float>> net, ObsScale scale, int gain_hold = 1);
+  void reset() override { slot_ = 0; }
+  // A new k in slots 0, N, 2N, ... after reset(), the held one in between (N = gain_hold).
   double act(const GainObs& obs) override;
+  int gain_hold() const { return hold_; }
   std::unique_ptr<GainPolicy> clone() const override { return std::make_unique<NetGainPolicy>(*this); }
   std::string name() const override;
 
@@ -65,6 +70,9 @@ class NetGainPolicy final : public GainPolicy {
   std::shared_ptr<const nn::Mlp<float>> net_;
   nn::Mlp<float>::Buffers buffers_;
   ObsScale scale_;
+  int hold_;
+  int slot_ = 0;      // slots since reset, modulo hold_
+  double held_ = 0;   // the k of the last decision
 };
 
 // Load a trained policy file. Throws isc3::Error naming the file when it is missing, damaged, of the

@@ -23,6 +23,7 @@ struct PolicyOut {
   PolicyKind kind;
   const nn::Mlp<float>* net;    // owned by the loop
   double send_temperature = 0;  // a D3QN update policy's soft send (agents/soft_send.hpp); 0: argmax
+  int gain_hold = 1;            // a gain policy's slots per decision (agents/gain_hold.hpp)
 };
 
 // One episode of a loop: its curve row and where the time went.

@@ -134,6 +134,9 @@ void visit(Config& c, V& v) {
   v.field("agents", "send_temperature", a.send_temperature, 0.0, 10.0,
           "T > 0: the D3QN update agent sends with probability sigmoid((Q(s,1) - Q(s,0)) / T), drawn by error diffusion, "
           "in training and in its policy file; 0: argmax Q (scaled reward units)");
+  v.field("agents", "gain_hold", a.gain_hold, 1, 1200,
+          "slots per gain decision: the learned gain agent chooses k every N slots and holds it, learning from one "
+          "transition per decision discounted by gamma^N; 1: a decision per slot (the paper)");
   v.field("agents", "d3qn_target_every", a.d3qn_target_every, 1, 1000, "D3QN target update every this many updates after an episode");
   v.field("agents", "ppo_gae_lambda", a.ppo_gae_lambda, 0.0, 1.0, "Case 7 (PPO): GAE lambda");
   v.field("agents", "ppo_clip", a.ppo_clip, 0.0, 1.0, "PPO clipped-objective epsilon");

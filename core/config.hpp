@@ -132,6 +132,7 @@ struct AgentsConfig {
   double target_dc_step = 0.05;      // η: dual step of the send cost per episode
   int64_t target_dc_knots = 5;       // PSNR knots of the send cost over the training range
   int64_t target_dc_greedy_every = 0;  // k > 0: every k-th episode T plays greedily and only those steer the cost
+  int64_t gain_hold = 1;             // N > 1: the gain agent decides every N slots and holds k (docs/rl.md "A gain decision that lasts")
   double send_temperature = 0.0;     // T > 0: D3QN's update agent sends with p = σ(ΔQ / T) by error diffusion (docs/rl.md "The soft send"); 0: argmax
   std::string update_features = "paper";  // the update network's input: paper [m, τ̂, σ²] | mirror (+ ê_skip)
   std::string reward_norm = "sigma"; // rewards enter the learners over 10 δ_l(σ)² (sigma) or over 100 mm² (none)

@@ -14,6 +14,11 @@
 //     Asserted: the deterministic policy's expected discounted return (Monte Carlo, common random
 //     numbers) ≥ 0.9 of the Riccati policy's, and its least-squares gain over x ∈ [−1, 1] within 25 % of K*.
 //     (Within 10 % is met by most seeds, not all: docs/rl.md, "Known-optimum tests".)
+//   held LQR (TD3 with a held decision, [agents] gain_hold; agents/gain_hold.hpp): the scalar LQR with
+//     u chosen every N = 3 steps and held for 3; the learner sees one macro step per decision,
+//     discounted by γ³. The optimum is linear, u = −K₃ x, with K₃ = 0.344 from the Riccati recursion of
+//     the macro step (K* = 0.558 per step). Asserted: ≥ 0.9 of the held optimum's return and the gain
+//     within 25 % of K₃, on every seed; the untrained policy meets neither.
 //   skip-error bandit (D3QN with the mirror feature, [agents] update_features = "mirror"): one step per
 //     episode; the fourth feature e ~ U(0, 2) is the error the Tx expects if it skips, the paper's three are
 //     noise; sending pays e − 1, skipping 0. The optimum sends iff e > 1 (mean reward ¼). Asserted: the
@@ -30,6 +35,7 @@
 #include <vector>
 
 #include "agents/d3qn.hpp"
+#include "agents/gain_hold.hpp"
 #include "agents/ppo.hpp"
 #include "agents/replay_buffer.hpp"
 #include "agents/sac.hpp"
@@ -490,5 +496,111 @@ TEST(KnownOptimum, D3qnWithTheMirrorFeatureSendsWhenSkippingCostsMore) {
                 (unsigned long long)seed, with, without, kOptimum);
     EXPECT_GE(with, 0.9 * kOptimum) << "seed " << seed;
     EXPECT_LE(without, 0.2 * kOptimum) << "seed " << seed;
+  }
+}
+
+// ------------------------------------------------------------------------- the LQR with a held decision
+
+// The scalar LQR with u decided every kHold steps and held. From a decision at x the macro step costs
+// Σ_{j<N} γ'^j ((x + j u)² + u²) (+ noise terms that no policy changes) and leads to x + N u + noise, so
+// with S_m = Σ_{j<N} j^m γ'^j and P the value's curvature at the next decision:
+//   u = −K x, K = (S_1 + γ'^N N P) / (S_2 + S_0 + γ'^N N² P), P = S_0 + γ'^N P − K (S_1 + γ'^N N P).
+struct HeldLqr {
+  static constexpr int kHold = 3;
+  static double optimal_gain() {
+    double s0 = 0, s1 = 0, s2 = 0, w = 1;
+    for (int j = 0; j < kHold; ++j, w *= Lqr::kGammaEff) {
+      s0 += w;
+      s1 += j * w;
+      s2 += double(j) * j * w;
+    }
+    double p = 1, k = 0;
+    for (int it = 0; it < 10000; ++it) {
+      const double num = s1 + w * kHold * p, den = s2 + s0 + w * kHold * kHold * p;
+      k = num / den;
+      p = s0 + w * p - k * num;
+    }
+    return k;
+  }
+  // Lqr::policy_cost with the policy asked in every kHold-th step (the same starts and noise).
+  template <typename Policy>
+  static double policy_cost(Policy&& policy) {
+    Rng rng(20261216);
+    double total = 0;
+    for (int e = 0; e < 1000; ++e) {
+      double x = Lqr::start(rng), w = 1, u = 0;
+      for (int t = 0; t < 60; ++t, w *= Lqr::kGammaEff) {
+        if (t % kHold == 0) u = std::clamp(double(policy(Lqr::obs(x))), -1.0, 1.0);
+        total += w * -Lqr::reward(x, u);
+        x = Lqr::next(x, u, rng);
+      }
+    }
+    return total / 1000;
+  }
+  template <typename Policy>
+  static LqrResult result(Policy&& policy) {
+    const double k = optimal_gain();
+    const double best = policy_cost([k](const Eigen::Matrix<float, 5, 1>& o) { return -k * double(o[0]); });
+    return {Lqr::fitted_gain(policy), best / policy_cost(policy)};
+  }
+};
+
+TEST(KnownOptimum, TheHeldLqrOptimumIsTheMacroStepsRiccatiGain) {
+  const double k = HeldLqr::optimal_gain();
+  EXPECT_NEAR(k, 0.344, 0.001);
+  EXPECT_GT(Lqr::optimal_gain() / k, 1.5) << "holding the action asks for a smaller gain";
+  const auto cost = [](double g) { return HeldLqr::policy_cost([g](const Eigen::Matrix<float, 5, 1>& o) { return -g * double(o[0]); }); };
+  EXPECT_LT(cost(k), cost(0.9 * k));
+  EXPECT_LT(cost(k), cost(1.1 * k));
+  EXPECT_LT(cost(k), cost(Lqr::optimal_gain()));
+}
+
+// TD3 whose decision lasts kHold steps: the trainer's GainHold makes its macro steps, its discount is
+// γ^N (td3_options with [agents] gain_hold), exploration noise is drawn once per decision.
+TEST(KnownOptimum, Td3WithAHeldDecisionReachesNinetyPercentOfTheHeldLqrOptimum) {
+  const double k_held = HeldLqr::optimal_gain();
+  for (uint64_t seed : kSeeds) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    Rng init = Rng::stream(seed, "lqr-init"), explore = Rng::stream(seed, "lqr-explore"),
+        noise = Rng::stream(seed, "lqr-update"), env_rng = Rng::stream(seed, "lqr-env"),
+        sample_rng = Rng::stream(seed, "lqr-replay");
+    GainHold hold(HeldLqr::kHold, kGamma);
+    Td3Options o = td3_lqr_options();
+    o.gamma = hold.discount();
+    Td3 agent(o, init);
+    const auto policy = [&](const Eigen::Matrix<float, 5, 1>& s) { return agent.act(s); };
+    const LqrResult untrained = HeldLqr::result(policy);
+    ReplayBuffer replay(10000);
+    Batch batch;
+    double x = Lqr::start(env_rng);
+    int j = 0;
+    for (int t = 0; t < 10000; ++t) {
+      if (hold.due()) {
+        const GainObsF s = Lqr::obs(x);
+        const double u = t < kRandomSteps ? explore.uniform(-1, 1) : agent.act(s) + 0.3 * explore.normal();
+        if (auto tr = hold.decide(s, float(std::clamp(u, -1.0, 1.0)))) replay.add(*tr);
+      }
+      const double u = hold.action();
+      hold.add(Lqr::reward(x, u));
+      x = Lqr::next(x, u, env_rng);
+      if (Lqr::ends(env_rng)) {
+        if (auto tr = hold.terminal()) replay.add(*tr);
+        hold.reset();
+        x = Lqr::start(env_rng);
+      }
+      if (replay.size() >= 64) {
+        replay.sample(64, sample_rng, batch);
+        agent.update(batch, ++j, noise);
+      }
+    }
+    const LqrResult learned = HeldLqr::result(policy);
+    std::printf("TD3 held LQR seed %llu: K3 %.4f; untrained K %.4f, return fraction %.3f; learned K %.4f (%+.1f %%), "
+                "return fraction %.4f\n",
+                (unsigned long long)seed, k_held, untrained.gain, untrained.return_fraction, learned.gain,
+                100 * (learned.gain / k_held - 1), learned.return_fraction);
+    EXPECT_LT(untrained.return_fraction, 0.9);
+    EXPECT_GT(std::abs(untrained.gain - k_held), 0.25 * k_held);
+    EXPECT_GE(learned.return_fraction, 0.9);
+    EXPECT_LE(std::abs(learned.gain - k_held), 0.25 * k_held);
   }
 }

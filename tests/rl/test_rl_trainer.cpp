@@ -270,10 +270,12 @@ TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
     int greedy_every;  // [agents] target_dc_greedy_every
     bool mirror = false;  // [agents] update_features = "mirror"
     bool set_point = false;  // [agents] target_dc_mode = "set", with [agents] send_temperature = 0.02
+    int gain_hold = 1;       // [agents] gain_hold
   };
   for (const Case& c : {Case{Scheme::HrMadrl, 0.0, 0}, Case{Scheme::Case6, 0.0, 0}, Case{Scheme::Case7, 0.0, 0},
                         Case{Scheme::HrMadrl, 0.2, 0}, Case{Scheme::Case5, 0.2, 2}, Case{Scheme::HrMadrl, 0.0, 0, true},
-                        Case{Scheme::HrMadrl, 0.95, 2, false, true}}) {
+                        Case{Scheme::HrMadrl, 0.95, 2, false, true}, Case{Scheme::HrMadrl, 0.0, 0, false, false, 5},
+                        Case{Scheme::Case6, 0.0, 0, false, false, 5}}) {
     const Scheme scheme = c.scheme;
     const double target_dc = c.target_dc;
     Config cfg = small_rl_config();
@@ -284,10 +286,12 @@ TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
       cfg.agents.target_dc_mode = "set";
       cfg.agents.send_temperature = 0.02;
     }
+    cfg.agents.gain_hold = c.gain_hold;
     if (target_dc > 0) cfg.agents.eps_start = 0.3;  // greedy choices from the first episode on
     const fs::path base = fs::temp_directory_path() /
                           ("isc3_test_rl_resume_" + scheme_name(scheme) + (target_dc > 0 ? "_dc" + std::to_string(c.greedy_every) : "") +
-                           (c.mirror ? "_mirror" : "") + (c.set_point ? "_set" : ""));
+                           (c.mirror ? "_mirror" : "") + (c.set_point ? "_set" : "") +
+                           (c.gain_hold > 1 ? "_hold" + std::to_string(c.gain_hold) : ""));
     fs::remove_all(base);
     TrainerOptions o;
     o.scheme = scheme;
@@ -342,6 +346,11 @@ TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
     if (c.set_point) {  // the soft send is in the policy file
       const auto u = load_update_policy(straight.update_policy_path, cfg);
       EXPECT_DOUBLE_EQ(dynamic_cast<const NetUpdatePolicy&>(*u).send_temperature(), 0.02);
+    }
+    if (c.gain_hold > 1) {  // the held decision is in the gain policy file, its macro steps in a log of their own
+      const auto g = load_gain_policy(straight.gain_policy_path, cfg);
+      EXPECT_EQ(dynamic_cast<const NetGainPolicy&>(*g).gain_hold(), c.gain_hold);
+      EXPECT_EQ(slurp((base / "straight" / "gain_replay.log").string()), slurp((base / "interrupted" / "gain_replay.log").string()));
     }
     fs::remove_all(base);
   }

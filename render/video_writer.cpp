@@ -11,6 +11,7 @@
 #include <signal.h>
 #include <spawn.h>
 #include <sys/socket.h>
+#include <sys/time.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -70,9 +71,10 @@ int send_all(int fd, const uint8_t* data, size_t bytes) {
 }
 
 // Waits for the child and returns its wait status; grace_ms >= 0: kills it (SIGKILL) if it has not
-// ended after that long.
-int reap(pid_t pid, int grace_ms) {
+// ended after that long, and sets *killed.
+int reap(pid_t pid, int grace_ms, bool* killed = nullptr) {
   int status = 0;
+  if (killed) *killed = false;
   if (grace_ms >= 0) {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(grace_ms);
     for (;;) {
@@ -82,6 +84,7 @@ int reap(pid_t pid, int grace_ms) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     kill(pid, SIGKILL);
+    if (killed) *killed = true;
   }
   while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {}
   return status;
@@ -144,6 +147,8 @@ VideoWriter::VideoWriter(const std::string& path, int width, int height, double 
   if (!(fps > 0) || !std::isfinite(fps)) throw Error("video " + path + ": fps must be > 0, got " + format_fps(fps));
   if (options.crf < 0 || options.crf > 51) throw Error("video " + path + ": crf must be in 0..51");
   if (options.queue_frames < 0 || options.queue_frames > 16) throw Error("video " + path + ": queue_frames must be in 0..16");
+  if (options.stall_timeout_ms < 1) throw Error("video " + path + ": stall_timeout_ms must be >= 1");
+  stall_timeout_ms_ = options.stall_timeout_ms;
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
   if (!parent.empty()) make_dirs(parent.string());
   temp_path_ = path + ".partial";
@@ -154,8 +159,12 @@ VideoWriter::VideoWriter(const std::string& path, int width, int height, double 
                                    "-s", std::to_string(width) + "x" + std::to_string(height),
                                    "-r", format_fps(fps), "-i", "-"};
   if (options.bottom_up && !convert_) args.insert(args.end(), {"-vf", "vflip"});
+  // The stream says how to show it (docs/render.md "Colour"): the BT.601 matrix and limited range of the
+  // conversion (render/yuv.hpp and swscale's default alike), sRGB's primaries (BT.709) and transfer.
   args.insert(args.end(), {"-c:v", "libx264", "-preset", options.preset, "-crf", std::to_string(options.crf),
-                           "-pix_fmt", "yuv420p", "-movflags", "+faststart", "-f", "mp4", temp_path_});
+                           "-pix_fmt", "yuv420p", "-colorspace", "smpte170m", "-color_primaries", "bt709",
+                           "-color_trc", "iec61966-2-1", "-color_range", "tv", "-movflags", "+faststart", "-f", "mp4",
+                           temp_path_});
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -165,6 +174,9 @@ VideoWriter::VideoWriter(const std::string& path, int width, int height, double 
     throw Error("video " + path + ": socketpair failed: " + std::strerror(errno));
   const int send_buffer_bytes = 4 << 20;  // fewer context switches per frame; capped by the kernel
   setsockopt(sockets[0], SOL_SOCKET, SO_SNDBUF, &send_buffer_bytes, sizeof send_buffer_bytes);
+  // A send that ffmpeg does not drain for stall_timeout_ms fails with EAGAIN (a stuck ffmpeg, not a hang).
+  const timeval stall{.tv_sec = options.stall_timeout_ms / 1000, .tv_usec = (options.stall_timeout_ms % 1000) * 1000};
+  setsockopt(sockets[0], SOL_SOCKET, SO_SNDTIMEO, &stall, sizeof stall);
 
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
@@ -243,6 +255,9 @@ void VideoWriter::fail(const std::string& what) {
 }
 
 void VideoWriter::fail_on_send_error(int error, int64_t frame) {
+  if (error == EAGAIN || error == EWOULDBLOCK)
+    fail("ffmpeg read nothing of frame " + std::to_string(frame) + " for " + std::to_string(stall_timeout_ms_) +
+         " ms (stall_timeout_ms) and was stopped");
   fail("ffmpeg stopped reading at frame " + std::to_string(frame) + " (" + std::strerror(error) + ")");
 }
 
@@ -288,8 +303,15 @@ void VideoWriter::finish() {
   shutdown(fd_, SHUT_WR);
   close(fd_);
   fd_ = -1;
-  const int status = reap(pid_, -1);
+  bool killed = false;
+  const int status = reap(pid_, stall_timeout_ms_, &killed);
   pid_ = -1;
+  if (killed) {
+    std::remove(temp_path_.c_str());
+    std::remove(log_path_.c_str());
+    throw Error("video " + path_ + ": ffmpeg did not end within " + std::to_string(stall_timeout_ms_) +
+                " ms (stall_timeout_ms) after the last frame and was killed");
+  }
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     const std::string log = tail_of_file(log_path_, 600);
     std::remove(temp_path_.c_str());

@@ -21,6 +21,9 @@ struct VideoOptions {
   // returns as soon as its frame is in a free buffer (converted or copied) and waits only when all are
   // full. 0: no thread; add_frame_rgba sends the frame itself and returns when the socket has taken it.
   int queue_frames = 3;
+  // How long ffmpeg may take to read a frame, or to end after the last one, before it counts as stuck:
+  // it is then killed, the temporary removed, and add_frame_rgba or finish throws isc3::Error saying so.
+  int stall_timeout_ms = 30000;
 };
 
 class VideoWriter {
@@ -55,6 +58,7 @@ class VideoWriter {
   int fd_ = -1;             // our end of the socket pair whose other end is ffmpeg's stdin
   pid_t pid_ = -1;
   int64_t frames_ = 0;
+  int stall_timeout_ms_ = 30000;
   std::unique_ptr<Queue> queue_;  // the frame buffers and the writer thread
 };
 

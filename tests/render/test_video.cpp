@@ -425,3 +425,75 @@ TEST(Video, DestructorDoesNotHangOnAStuckFfmpeg) {
   EXPECT_LT(elapsed_s, 4.0);
   expect_no_files(path2);
 }
+
+// An ffmpeg that neither reads nor ends (nor heeds SIGTERM), and one that reads every frame but never
+// ends: with stall_timeout_ms = 400 add_frame_rgba (the first) or finish (the second) throws an error
+// that names the timeout, within seconds; the child is reaped and no file is left.
+TEST(Video, AStuckFfmpegIsStoppedAfterTheStallTimeout) {
+  const Frames& f = panda_frames(320, 240, 4);
+  struct Stuck {
+    const char* name;
+    const char* body;
+    const char* expect;
+  };
+  for (const Stuck& s : {Stuck{"ffmpeg_reads_nothing.sh", "trap '' TERM\nwhile :; do sleep 1; done", "read nothing of frame"},
+                         Stuck{"ffmpeg_never_ends.sh", "cat > /dev/null\ntrap '' TERM\nwhile :; do sleep 1; done",
+                               "did not end within 400 ms"}})
+    for (const int queue : {3, 0}) {
+      SCOPED_TRACE(std::string(s.name) + ", queue " + std::to_string(queue));
+      const std::string pid_file = test_support::render_test_out_dir() + "/stalled.pid",
+                        path = test_support::render_test_out_dir() + "/stalled.mp4";
+      fs::remove(pid_file);
+      VideoOptions o = pixels_and_queue(true, queue);
+      o.stall_timeout_ms = 400;
+      o.ffmpeg = fake_ffmpeg(s.name, s.body, pid_file);
+      std::string message;
+      pid_t pid = -1;
+      double elapsed_s = -1;
+      within_seconds(60, [&] {
+        const auto t0 = std::chrono::steady_clock::now();
+        try {
+          VideoWriter video(path, 320, 240, 30, o);
+          pid = read_pid(pid_file);
+          for (int k = 0; k < 400; ++k) video.add_frame_rgba(f.rgba[size_t(k) % f.rgba.size()].data());
+          video.finish();
+        } catch (const Error& e) {
+          message = e.what();
+        }
+        elapsed_s = seconds_since(t0);
+      });
+      EXPECT_NE(message.find(s.expect), std::string::npos) << message;
+      EXPECT_NE(message.find("stall_timeout_ms"), std::string::npos) << message;
+      EXPECT_NE(message.find(path), std::string::npos) << message;
+      EXPECT_LT(elapsed_s, 15.0);  // the timeout, and for one that ignores EOF the 5 s grace before SIGKILL
+      EXPECT_TRUE(pid > 0 && reaped(pid));
+      expect_no_files(path);
+    }
+  VideoOptions bad;
+  bad.stall_timeout_ms = 0;
+  EXPECT_THROW(VideoWriter(test_support::render_test_out_dir() + "/bad.mp4", 320, 240, 30, bad), Error);
+}
+
+// The H.264 stream carries its colour description: the BT.601 matrix and limited range of the
+// conversion, sRGB's primaries and transfer (docs/render.md "Colour"), as ffprobe reads them.
+TEST(Video, TheStreamCarriesItsColourTags) {
+  const Frames& f = panda_frames(320, 240, 4);
+  for (const bool yuv : {true, false}) {
+    const std::string path = test_support::render_test_out_dir() + "/tagged.mp4";
+    encode(path, f, pixels_and_queue(yuv, 3));
+    const std::string command = "ffprobe -v error -select_streams v:0 -show_entries "
+                                "stream=color_space,color_primaries,color_transfer,color_range -of default=nw=1 '" +
+                                path + "'";
+    FILE* pipe = popen(command.c_str(), "r");
+    ASSERT_NE(pipe, nullptr);
+    std::string out;
+    char buf[256];
+    while (fgets(buf, sizeof buf, pipe)) out += buf;
+    ASSERT_EQ(pclose(pipe), 0) << command;
+    SCOPED_TRACE(yuv ? "yuv420p frames" : "rgba frames");
+    EXPECT_NE(out.find("color_range=tv"), std::string::npos) << out;
+    EXPECT_NE(out.find("color_space=smpte170m"), std::string::npos) << out;
+    EXPECT_NE(out.find("color_primaries=bt709"), std::string::npos) << out;
+    EXPECT_NE(out.find("color_transfer=iec61966-2-1"), std::string::npos) << out;
+  }
+}

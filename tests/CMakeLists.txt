@@ -29,7 +29,7 @@ isc3_test_area(rl isc3_agents)
 isc3_test_area(eval isc3_agents)
 isc3_test_area(render isc3_render)
 isc3_test_area(capi isc3 isc3_core)
-isc3_test_area(cli isc3_core)
+isc3_test_area(cli isc3_nn isc3_core)
 isc3_test_area(reliability isc3_agents isc3_envs)
 add_subdirectory(soak)
 

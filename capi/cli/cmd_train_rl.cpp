@@ -29,6 +29,7 @@ int train_rl(const Global& g, const TrainRlArgs& a) {
   if (a.target_dc) cfg.agents.target_dc = *a.target_dc;
   if (a.target_dc_mode) cfg.agents.target_dc_mode = *a.target_dc_mode;
   if (a.send_temperature) cfg.agents.send_temperature = *a.send_temperature;
+  if (a.gain_hold) cfg.agents.gain_hold = *a.gain_hold;
   cfg.env.psnr_mode = "train_range";
   cfg.validate();
   TrainerOptions o;

@@ -55,6 +55,7 @@ struct TrainRlArgs {
   std::optional<double> target_dc;     // [agents] target_dc (the rate knob)
   std::optional<std::string> target_dc_mode;  // [agents] target_dc_mode: cap | set
   std::optional<double> send_temperature;     // [agents] send_temperature (the soft send)
+  std::optional<int64_t> gain_hold;           // [agents] gain_hold (a gain decision that lasts)
   int eval_episodes = 4;               // per PSNR after training; 0: no evaluation
   std::string eval_trajectories;       // held-out data (default: the training source)
   std::vector<double> eval_psnr{20.0, 30.0};

@@ -80,6 +80,9 @@ int main(int argc, char** argv) {
     t->add_option("--send-temperature", ta.send_temperature,
                   "T > 0: the update agent sends with probability sigmoid(dQ / T), by error diffusion ([agents] send_temperature)")
         ->check(CLI::Range(0.0, 10.0));
+    t->add_option("--gain-hold", ta.gain_hold,
+                  "N > 1: the learned gain agent decides every N slots and holds k ([agents] gain_hold)")
+        ->check(CLI::Range(int64_t{1}, int64_t{1200}));
     t->add_option("--eval-episodes", ta.eval_episodes, "evaluation episodes per PSNR after training (0: none)")->check(CLI::Range(0, 100000));
     t->add_option("--eval-trajectories", ta.eval_trajectories, "held-out trajectories for the evaluation");
     t->add_option("--eval-psnr", ta.eval_psnr, "evaluation PSNRs in dB");

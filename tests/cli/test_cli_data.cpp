@@ -15,6 +15,7 @@
 
 #include "core/dataset.hpp"
 #include "core/fsutil.hpp"
+#include "core/nn/tensor_file.hpp"
 
 namespace fs = std::filesystem;
 
@@ -111,4 +112,32 @@ TEST(CliSendMap, PrintsOneRowPerMAndRefusesABadTau) {
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("--tau"), std::string::npos) << bad.err;
   EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+}
+
+// `isc3 train case3 --gain-hold 5`: the gain policy file carries the hold; a hold out of range is bad
+// usage (exit 2), and a scheme without a learned gain refuses it (exit 1, the key named).
+TEST_F(CliData, TrainTakesTheGainHold) {
+  {
+    std::ofstream cfg(path("small.toml"));
+    cfg << "[episode]\nlength_slots = 140\nwarmup_slots = 20\n[agents]\nbatch = 32\nreplay = 500\nupdates_per_episode = 2\n";
+  }
+  const std::string common = "--config " + path("small.toml") + " train %s --episodes 3 --trajectories synthetic --eval-episodes 0 --out ";
+  auto args = [&](const std::string& scheme, const std::string& out) {
+    std::string a = common;
+    a.replace(a.find("%s"), 2, scheme);
+    return a + path(out);
+  };
+  const CliRun t = run_isc3(args("case3", "held") + " --gain-hold 5");
+  ASSERT_EQ(t.code, 0) << t.err;
+  const isc3::nn::TensorFileReader gain(path("held/case3_gain.isc3nn"));
+  ASSERT_TRUE(gain.has("gain_hold"));
+  double hold = 0;
+  gain.read("gain_hold", 1, 1, &hold);
+  EXPECT_EQ(hold, 5);
+  const CliRun bad = run_isc3(args("case3", "bad") + " --gain-hold 0");
+  EXPECT_EQ(bad.code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("--gain-hold"), std::string::npos) << bad.err;
+  const CliRun fixed = run_isc3(args("case5", "fixed") + " --gain-hold 5");
+  EXPECT_EQ(fixed.code, 1) << fixed.err;
+  EXPECT_NE(fixed.err.find("gain_hold"), std::string::npos) << fixed.err;
 }

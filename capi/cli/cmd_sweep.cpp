@@ -1,9 +1,11 @@
 // `mpirun -np N isc3 sweep FILE`: the training grid, then the evaluation grid of a sweep file dealt
 // across MPI ranks (agents/sweep.hpp; docs/cluster.md). This file is the transport: each rank trains
 // its share of the runs, all wait for all, each evaluates its share, rank 0 gathers the rows as text,
-// agents/sweep merges them and writes the outputs.
+// agents/sweep merges them and writes the outputs. A rank that waits for the others sleeps (wait_idle).
+#include <chrono>
 #include <cstdio>
 #include <memory>
+#include <thread>
 
 #ifdef ISC3_HAVE_MPI
 #include <mpi.h>
@@ -17,6 +19,25 @@
 namespace isc3::cli {
 
 namespace {
+
+#ifdef ISC3_HAVE_MPI
+// Waits for a non-blocking collective by polling it every 20 ms. A rank that is done early sleeps here
+// instead of spinning in a blocking collective (Open MPI busy-polls by default), so it leaves its core to
+// the ranks still training or evaluating on the same machine.
+void wait_idle(MPI_Request& request) {
+  for (int done = 0;;) {
+    MPI_Test(&request, &done, MPI_STATUS_IGNORE);
+    if (done) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
+void barrier_idle() {
+  MPI_Request request;
+  MPI_Ibarrier(MPI_COMM_WORLD, &request);
+  wait_idle(request);
+}
+#endif
 
 // Every rank's payload on rank 0, in rank order (other ranks get an empty list).
 std::vector<std::string> gather_payloads(const std::string& mine, int rank, int size) {
@@ -76,7 +97,9 @@ int sweep(const Global& g0, const std::string& sweep_path) {
   // others skip the evaluation.
   int failed = error.empty() ? 0 : 1;
 #ifdef ISC3_HAVE_MPI
-  MPI_Allreduce(MPI_IN_PLACE, &failed, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  MPI_Request request;
+  MPI_Iallreduce(MPI_IN_PLACE, &failed, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD, &request);
+  wait_idle(request);
 #endif
   EvalResult res;
   if (!failed) {
@@ -93,6 +116,9 @@ int sweep(const Global& g0, const std::string& sweep_path) {
       error = e.what();
     }
   }
+#ifdef ISC3_HAVE_MPI
+  barrier_idle();  // every rank has evaluated its share
+#endif
   const std::vector<std::string> payloads = gather_payloads(rank_payload(res.rows, error), rank, size);
   int rc = 0;
   if (rank == 0) {
@@ -108,7 +134,9 @@ int sweep(const Global& g0, const std::string& sweep_path) {
     }
   }
 #ifdef ISC3_HAVE_MPI
-  MPI_Bcast(&rc, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  MPI_Request done;
+  MPI_Ibcast(&rc, 1, MPI_INT, 0, MPI_COMM_WORLD, &done);
+  wait_idle(done);
   MPI_Finalize();
 #endif
   return rc;

@@ -17,7 +17,12 @@
 #     OUT/rate_set/report (its frontier.png is docs/results/frontier.png);
 #  6. the set point with the soft send (scripts/sweeps/rate_soft.toml, 18 more trainings) on the test split
 #     and on fast handwriting (rate_soft_unseen.toml), then `isc3 report --bound` into OUT/rate_soft/report
-#     (its frontier.png is docs/results/frontier_soft.png).
+#     (its frontier.png is docs/results/frontier_soft.png);
+#  7. a gain decision that lasts (docs/rl.md "A gain decision that lasts"): Case 3 with N = 10/30/60
+#     (scripts/sweeps/gain_hold.toml), HR-MADRL with N = 30 (gain_hold_hr.toml) and the soft set point
+#     with N = 30 (hold_soft.toml, 12 runs), 24 more trainings, each also on fast handwriting
+#     (*_unseen.toml), then `isc3 report --bound` into OUT/hold_soft/report (its frontier.png is
+#     docs/results/frontier_hold.png).
 #   scripts/make_results.sh            (writes out/results/)
 # Environment: ISC3_BIN (build/bin/isc3), EFFECT (out/effect/effect.csv).
 set -euo pipefail
@@ -57,4 +62,9 @@ mkdir -p "$OUT/bound"
 "$BIN" --progress sweep scripts/sweeps/rate_soft_unseen.toml
 "$BIN" report --results "$OUT/rate_soft/results.csv" --tuning "$OUT/rate_soft/results.tuning.csv" --bound "$OUT/bound/bound.csv" \
   --out "$OUT/rate_soft/report"
-echo "wrote $OUT/results.csv, $OUT/unseen/results.csv, $OUT/rate/results.csv, $OUT/rate_set/results.csv, $OUT/rate_soft/results.csv and their reports"
+for f in gain_hold gain_hold_unseen gain_hold_hr gain_hold_hr_unseen hold_soft hold_soft_unseen; do
+  "$BIN" --progress sweep "scripts/sweeps/$f.toml"
+done
+"$BIN" report --results "$OUT/hold_soft/results.csv" --tuning "$OUT/hold_soft/results.tuning.csv" --bound "$OUT/bound/bound.csv" \
+  --out "$OUT/hold_soft/report"
+echo "wrote $OUT/results.csv, $OUT/unseen/results.csv, $OUT/rate/results.csv, $OUT/rate_set/results.csv, $OUT/rate_soft/results.csv, $OUT/hold_soft/results.csv and their reports"

@@ -7,8 +7,14 @@
 
 namespace isc3 {
 
+void check_gain_hold(double slots, const std::string& who) {
+  if (!(slots >= 1 && slots <= kMaxGainHold) || slots != std::floor(slots))
+    throw Error(who + ": gain_hold must be a whole number of slots in [1, " + std::to_string(kMaxGainHold) + "], got " +
+                std::to_string(slots));
+}
+
 GainHold::GainHold(int slots, double gamma) : n_(slots), gamma_(gamma) {
-  if (slots < 1) throw Error("gain hold: the slots per gain decision must be >= 1, got " + std::to_string(slots));
+  check_gain_hold(slots, "gain hold");
   if (!(gamma >= 0 && gamma <= 1)) throw Error("gain hold: gamma must be in [0, 1], got " + std::to_string(gamma));
 }
 

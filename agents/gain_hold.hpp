@@ -8,14 +8,20 @@
 // state and is dropped, as the per-slot loop drops its last slot; at a terminal slot
 // (segment_end_is_terminal) it is kept with done = true. N = 1 is the paper's gain agent.
 #include <optional>
+#include <string>
 
 #include "agents/replay_buffer.hpp"
 
 namespace isc3 {
 
+inline constexpr int kMaxGainHold = 1200;  // the range of [agents] gain_hold (core/config.cpp)
+// Throws isc3::Error "<who>: gain_hold must be a whole number of slots in [1, 1200], got ..." unless
+// slots is one; the one check of the trainer's GainHold, policy files and NetGainPolicy.
+void check_gain_hold(double slots, const std::string& who);
+
 class GainHold {
  public:
-  // slots ≥ 1, gamma in [0, 1]; throws isc3::Error otherwise.
+  // slots in [1, kMaxGainHold], gamma in [0, 1]; throws isc3::Error otherwise.
   GainHold(int slots, double gamma);
   int slots() const { return n_; }
   double discount() const;  // γ^N, the macro step's discount

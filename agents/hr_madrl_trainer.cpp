@@ -428,6 +428,7 @@ TrainResult HrMadrlTrainer::run() { return impl_->run(); }
 
 std::string card_path_of(const TrainerOptions& opt) { return opt.out_dir + "/" + scheme_name(opt.scheme) + ".md"; }
 std::string replay_log_path(const TrainerOptions& opt) { return opt.out_dir + "/replay.log"; }
+std::string gain_replay_log_path(const TrainerOptions& opt) { return opt.out_dir + "/gain_replay.log"; }
 
 bool run_finished(const TrainerOptions& opt) { return std::filesystem::is_regular_file(card_path_of(opt)); }
 

@@ -112,6 +112,7 @@ std::string card_path_of(const TrainerOptions& opt);  // out_dir/<scheme>.md
 bool run_finished(const TrainerOptions& opt);
 // The off-policy loop's replay log next to the checkpoint (agents/replay_buffer.hpp): out_dir/replay.log.
 std::string replay_log_path(const TrainerOptions& opt);
+std::string gain_replay_log_path(const TrainerOptions& opt);  // the gain agent's macro steps, with gain_hold > 1
 
 // The env for training and evaluation: the config's trajectory source, and learned SFE/SFR models
 // when env.sfe_model / env.sfr_model name files (agents/semantic_models.hpp).

@@ -22,8 +22,6 @@
 #include <cmath>
 #include <optional>
 
-#include <filesystem>
-
 #include "agents/d3qn.hpp"
 #include "agents/gain_hold.hpp"
 #include "agents/replay_buffer.hpp"
@@ -126,7 +124,7 @@ class OffPolicyLoop final : public RlLoop {
     if (sac_) sac_->save_into(out, "sac.");
     if (send_cost_) put_values(out, "off_policy.send_cost", send_cost_->costs());
     int64_t bytes = replay_.save_into(out, replay_log_path(opt_), "replay.");
-    if (gain_replay_) bytes += gain_replay_->save_into(out, gain_replay_log_path(), "gain_replay.");
+    if (gain_replay_) bytes += gain_replay_->save_into(out, gain_replay_log_path(opt_), "gain_replay.");
     return bytes;
   }
 
@@ -144,7 +142,7 @@ class OffPolicyLoop final : public RlLoop {
     if (sac_) sac_->load_from(in, "sac.");
     if (send_cost_) send_cost_->set_costs(get_values(in, "off_policy.send_cost", int(a_.target_dc_knots)));
     replay_.load_from(in, replay_log_path(opt_), "replay.");
-    if (gain_replay_) gain_replay_->load_from(in, gain_replay_log_path(), "gain_replay.");
+    if (gain_replay_) gain_replay_->load_from(in, gain_replay_log_path(opt_), "gain_replay.");
   }
 
  private:
@@ -177,10 +175,6 @@ class OffPolicyLoop final : public RlLoop {
     if (hold_.due())
       if (std::optional<Transition> t = hold_.decide(sg, float(choose_gain(sg, obs)))) gain_replay_->add(*t);
     return double(hold_.action());
-  }
-
-  std::string gain_replay_log_path() const {
-    return (std::filesystem::path(replay_log_path(opt_)).parent_path() / "gain_replay.log").string();
   }
 
   // One env episode into the replay buffer; returns the slots played. A transition is stored when

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "agents/d3qn.hpp"
+#include "agents/gain_hold.hpp"
 #include "core/error.hpp"
 #include "core/nn/tensor_file.hpp"
 #include "core/rng.hpp"
@@ -26,7 +27,6 @@ std::vector<int> sizes_for(PolicyKind k, int update_dim = kUpdateObsDim) {
 }
 nn::Activation output_for(PolicyKind k) { return k == PolicyKind::Td3Gain ? nn::Activation::Tanh : nn::Activation::Identity; }
 bool is_update(PolicyKind k) { return k == PolicyKind::D3qnUpdate || k == PolicyKind::PpoUpdate; }
-constexpr int kMaxGainHold = 1200;  // [agents] gain_hold's range
 
 struct Loaded {
   PolicyKind kind;
@@ -75,9 +75,7 @@ Loaded load_any(const std::string& path) {
   if (in.has("gain_hold")) {
     if (is_update(*kind)) throw Error(path + ": gain_hold is for a gain policy, not " + policy_kind_name(*kind));
     in.read("gain_hold", 1, 1, &hold);
-    if (!(hold >= 1 && hold <= kMaxGainHold) || hold != std::floor(hold))
-      throw Error(path + ": gain_hold must be a whole number of slots in [1, " + std::to_string(kMaxGainHold) + "], got " +
-                  std::to_string(hold));
+    check_gain_hold(hold, path);
   }
   return {*kind, std::move(net), ObsScale{sc[0], sc[1]}, temperature, int(hold)};
 }
@@ -99,9 +97,9 @@ void save_policy(const std::string& path, PolicyKind kind, const nn::Mlp<float>&
   if (send_temperature != 0 && (kind != PolicyKind::D3qnUpdate || !(send_temperature > 0) || !std::isfinite(send_temperature)))
     throw Error("save_policy: send_temperature " + std::to_string(send_temperature) +
                 " needs a D3QN update policy and a finite value > 0");
-  if (gain_hold != 1 && (is_update(kind) || gain_hold < 1 || gain_hold > kMaxGainHold))
-    throw Error("save_policy: gain_hold " + std::to_string(gain_hold) + " needs a gain policy and a value in [1, " +
-                std::to_string(kMaxGainHold) + "]");
+  if (gain_hold != 1 && is_update(kind))
+    throw Error("save_policy: gain_hold " + std::to_string(gain_hold) + " needs a gain policy, not " + policy_kind_name(kind));
+  check_gain_hold(gain_hold, "save_policy");
   const int in = net.sizes().empty() ? 0 : net.sizes().front();
   const int update_dim = kind == PolicyKind::D3qnUpdate && in == kMaxUpdateFeatures ? in : kUpdateObsDim;
   if (net.sizes() != sizes_for(kind, update_dim))
@@ -149,8 +147,7 @@ std::string NetUpdatePolicy::name() const { return kind_ == PolicyKind::D3qnUpda
 
 NetGainPolicy::NetGainPolicy(PolicyKind kind, std::shared_ptr<const nn::Mlp<float>> net, ObsScale scale, int gain_hold)
     : kind_(kind), net_(std::move(net)), buffers_(net_->make_buffers()), scale_(scale), hold_(gain_hold) {
-  if (gain_hold < 1 || gain_hold > kMaxGainHold)
-    throw Error("gain policy: gain_hold must be in [1, " + std::to_string(kMaxGainHold) + "], got " + std::to_string(gain_hold));
+  check_gain_hold(gain_hold, "gain policy");
 }
 
 double NetGainPolicy::act(const GainObs& obs) {

@@ -58,7 +58,7 @@ class VideoWriter {
   int fd_ = -1;             // our end of the socket pair whose other end is ffmpeg's stdin
   pid_t pid_ = -1;
   int64_t frames_ = 0;
-  int stall_timeout_ms_ = 30000;
+  int stall_timeout_ms_ = 0;  // VideoOptions::stall_timeout_ms
   std::unique_ptr<Queue> queue_;  // the frame buffers and the writer thread
 };
 

@@ -17,6 +17,7 @@
 // agents/soft_send.hpp, σ(ΔQ / T) by error diffusion, and its policy file carries T.
 // With [agents] gain_hold = N > 1, F decides in every N-th slot and holds k (agents/gain_hold.hpp); its
 // learner samples the decisions' macro steps from a buffer of their own, and its policy file carries N.
+// Then Case 3, which has no D3QN, keeps no joint buffer at all: nothing would learn from it.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -123,7 +124,7 @@ class OffPolicyLoop final : public RlLoop {
     if (td3_) td3_->save_into(out, "td3.");
     if (sac_) sac_->save_into(out, "sac.");
     if (send_cost_) put_values(out, "off_policy.send_cost", send_cost_->costs());
-    int64_t bytes = replay_.save_into(out, replay_log_path(opt_), "replay.");
+    int64_t bytes = joint_replay_used() ? replay_.save_into(out, replay_log_path(opt_), "replay.") : 0;
     if (gain_replay_) bytes += gain_replay_->save_into(out, gain_replay_log_path(opt_), "gain_replay.");
     return bytes;
   }
@@ -141,11 +142,14 @@ class OffPolicyLoop final : public RlLoop {
     if (td3_) td3_->load_from(in, "td3.");
     if (sac_) sac_->load_from(in, "sac.");
     if (send_cost_) send_cost_->set_costs(get_values(in, "off_policy.send_cost", int(a_.target_dc_knots)));
-    replay_.load_from(in, replay_log_path(opt_), "replay.");
+    if (joint_replay_used()) replay_.load_from(in, replay_log_path(opt_), "replay.");
     if (gain_replay_) gain_replay_->load_from(in, gain_replay_log_path(opt_), "gain_replay.");
   }
 
  private:
+  // The joint buffer feeds D3QN, and F unless F has the macro steps' buffer of gain_hold.
+  bool joint_replay_used() const { return d3qn_ || !gain_replay_; }
+
   // Lines 4-13: a_i = 1 in warm-up (and always in Case 3); otherwise ε-greedy exploring a ~ B(p_a).
   // counts_ tallies the warm-up slots and the greedy choices (for the send cost's duty cycle).
   int choose_update(const UpdateObsF& su, bool warmup) {
@@ -187,6 +191,7 @@ class OffPolicyLoop final : public RlLoop {
     soft_send_.reset();
     hold_.reset();
     const double reward_scale = learning_reward_scale(cfg_, *env_);
+    const bool joint = joint_replay_used();
     std::optional<Transition> pending;
     long slots = 0;
     while (true) {
@@ -195,7 +200,7 @@ class OffPolicyLoop final : public RlLoop {
       const Eigen::Matrix<float, 5, 1> sg = normalise_gain_obs(obs_g, scale_);
       if (pending) {
         pending->sg_next = sg;
-        replay_.add(*pending);
+        if (joint) replay_.add(*pending);
         pending.reset();
       }
       const double k = gain_action(sg, obs_g);
@@ -213,7 +218,7 @@ class OffPolicyLoop final : public RlLoop {
       if (info.terminated || info.truncated) {
         if (info.terminated && opt_.segment_end_is_terminal) {
           t.done = true;
-          replay_.add(t);
+          if (joint) replay_.add(t);
           if (gain_replay_)
             if (std::optional<Transition> g = hold_.terminal()) gain_replay_->add(*g);
         }
@@ -226,12 +231,14 @@ class OffPolicyLoop final : public RlLoop {
     return slots;
   }
 
-  // Lines 18-25: N_u updates once the buffer holds one batch; returns their count and mean losses.
+  // Lines 18-25: N_u updates once a buffer that a learner samples holds one batch; returns their count
+  // and mean losses.
   int update(double* loss_u, double* loss_g) {
-    if (replay_.size() < a_.batch) return 0;
+    const bool joint = joint_replay_used();
+    if ((joint ? replay_.size() : gain_replay_->size()) < a_.batch) return 0;
     const int n_u = int(a_.updates_per_episode);
     for (int j = 1; j <= n_u; ++j) {
-      replay_.sample(int(a_.batch), sample_rng_, batch_);
+      if (joint) replay_.sample(int(a_.batch), sample_rng_, batch_);
       if (send_cost_) send_cost_->penalise(batch_);
       if (d3qn_) {
         *loss_u += d3qn_->update(batch_);
@@ -260,7 +267,7 @@ class OffPolicyLoop final : public RlLoop {
   const TrainerOptions opt_;
   const ObsScale scale_;
   const UpdateFeatures features_;
-  ReplayBuffer replay_;
+  ReplayBuffer replay_;  // the joint transitions (unused, and empty, when joint_replay_used() is false)
   Rng init_rng_, explore_rng_, sample_rng_, update_rng_;
   std::unique_ptr<TeleopEnv> env_;
   std::optional<D3qn> d3qn_;

@@ -275,7 +275,7 @@ TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
   for (const Case& c : {Case{Scheme::HrMadrl, 0.0, 0}, Case{Scheme::Case6, 0.0, 0}, Case{Scheme::Case7, 0.0, 0},
                         Case{Scheme::HrMadrl, 0.2, 0}, Case{Scheme::Case5, 0.2, 2}, Case{Scheme::HrMadrl, 0.0, 0, true},
                         Case{Scheme::HrMadrl, 0.95, 2, false, true}, Case{Scheme::HrMadrl, 0.0, 0, false, false, 5},
-                        Case{Scheme::Case6, 0.0, 0, false, false, 5}}) {
+                        Case{Scheme::Case6, 0.0, 0, false, false, 5}, Case{Scheme::Case3, 0.0, 0, false, false, 5}}) {
     const Scheme scheme = c.scheme;
     const double target_dc = c.target_dc;
     Config cfg = small_rl_config();
@@ -351,6 +351,14 @@ TEST(Trainer, ResumeFromCheckpointEqualsUninterruptedRun) {
       const auto g = load_gain_policy(straight.gain_policy_path, cfg);
       EXPECT_EQ(dynamic_cast<const NetGainPolicy&>(*g).gain_hold(), c.gain_hold);
       EXPECT_EQ(slurp((base / "straight" / "gain_replay.log").string()), slurp((base / "interrupted" / "gain_replay.log").string()));
+      // Case 3 has no D3QN: nothing learns from the joint buffer, so it keeps none, and its updates
+      // begin once the macro steps fill a batch (27 per episode of 140 slots, batch 64: episode 2).
+      // With D3QN the joint buffer is there and its updates begin in episode 0.
+      const bool joint = scheme != Scheme::Case3;
+      EXPECT_EQ(fs::exists(base / "straight" / "replay.log"), joint) << scheme_name(scheme);
+      EXPECT_EQ(straight.curve[0].updates > 0, joint) << scheme_name(scheme);
+      EXPECT_EQ(straight.curve[1].updates > 0, joint) << scheme_name(scheme);
+      EXPECT_GT(straight.curve[2].updates, 0) << scheme_name(scheme);
     }
     fs::remove_all(base);
   }

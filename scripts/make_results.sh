@@ -22,7 +22,10 @@
 #     (scripts/sweeps/gain_hold.toml), HR-MADRL with N = 30 (gain_hold_hr.toml) and the soft set point
 #     with N = 30 (hold_soft.toml, 12 runs), 24 more trainings, each also on fast handwriting
 #     (*_unseen.toml), then `isc3 report --bound` into OUT/hold_soft/report (its frontier.png is
-#     docs/results/frontier_hold.png).
+#     docs/results/frontier_hold.png);
+#  8. the gain held for 60 slots with the soft set point at D = 0.4 and 0.5 over 5 seeds
+#     (scripts/sweeps/hold60_soft.toml, 10 runs, and on fast handwriting) and at D = 0.1 under the energy
+#     view (energy_hold.toml, 3 runs), then `isc3 report --bound` into OUT/hold60_soft/report.
 #   scripts/make_results.sh            (writes out/results/)
 # Environment: ISC3_BIN (build/bin/isc3), EFFECT (out/effect/effect.csv).
 set -euo pipefail
@@ -67,4 +70,9 @@ for f in gain_hold gain_hold_unseen gain_hold_hr gain_hold_hr_unseen hold_soft h
 done
 "$BIN" report --results "$OUT/hold_soft/results.csv" --tuning "$OUT/hold_soft/results.tuning.csv" --bound "$OUT/bound/bound.csv" \
   --out "$OUT/hold_soft/report"
-echo "wrote $OUT/results.csv, $OUT/unseen/results.csv, $OUT/rate/results.csv, $OUT/rate_set/results.csv, $OUT/rate_soft/results.csv, $OUT/hold_soft/results.csv and their reports"
+for f in hold60_soft hold60_soft_unseen energy_hold; do
+  "$BIN" --progress sweep "scripts/sweeps/$f.toml"
+done
+"$BIN" report --results "$OUT/hold60_soft/results.csv" --tuning "$OUT/hold60_soft/results.tuning.csv" \
+  --bound "$OUT/bound/bound.csv" --out "$OUT/hold60_soft/report"
+echo "wrote $OUT/results.csv, $OUT/unseen/results.csv, $OUT/rate/results.csv, $OUT/rate_set/results.csv, $OUT/rate_soft/results.csv, $OUT/hold_soft/results.csv, $OUT/hold60_soft/results.csv and their reports"

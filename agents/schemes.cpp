@@ -299,13 +299,18 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     throw Error("scheme \"" + spec + "\": unknown (known: " + known + ")");
   }
   // trust=delta on a learned gain (a trained network): keep it within ±delta of the fixed gain's (or the
-  // schedule's) action. On other schemes the parameter is left unused and refused below.
+  // schedule's) action; trust_above=delta: at most delta above it, any lower gain allowed. On other
+  // schemes the parameters are left unused and refused below.
   const bool learned_gain = dynamic_cast<const NetGainPolicy*>(b.modules.gain.get()) != nullptr;
-  if (learned_gain && p.has("trust")) {
-    const double delta = p.get("trust", 0.0);
-    if (!(delta >= 0 && delta <= 2)) throw Error("scheme \"" + spec + "\": trust must be in [0, 2] (action units)");
-    b.modules.gain = std::make_shared<const TrustRegionGain>(b.modules.gain->clone(), fixed_gain_of(b.cfg), delta);
-    mods << " trust=" << delta;
+  if (learned_gain && (p.has("trust") || p.has("trust_above"))) {
+    if (p.has("trust") && p.has("trust_above"))
+      throw Error("scheme \"" + spec + "\": give trust (both sides) or trust_above (above only), not both");
+    const std::string key = p.has("trust") ? "trust" : "trust_above";
+    const double delta = p.get(key, 0.0);
+    if (!(delta >= 0 && delta <= 2)) throw Error("scheme \"" + spec + "\": " + key + " must be in [0, 2] (action units)");
+    const double below = key == "trust" ? delta : 2.0;
+    b.modules.gain = std::make_shared<const TrustRegionGain>(b.modules.gain->clone(), fixed_gain_of(b.cfg), below, delta);
+    mods << " " << key << "=" << delta;
   }
   p.check_all_used();
   b.description = mods.str();

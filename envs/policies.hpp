@@ -121,27 +121,28 @@ class FixedGain final : public GainPolicy {
   GainSchedule schedule_;
 };
 
-// A learned gain kept within ±delta (action units, k in [−1, 1]) of the fixed gain or the gain
-// schedule's action for the observed σ²: a run-time trust region around the prior, for states the
-// learned policy never saw (docs/rl.md "The learned gain"). Scheme parameter trust=delta.
+// A learned gain kept within [k0 − below, k0 + above] (action units, k in [−1, 1]), k0 the fixed gain's
+// or the gain schedule's action for the observed σ²: a run-time trust region around the prior, for
+// states the learned policy never saw (docs/rl.md "The learned gain"). Scheme parameters trust=delta
+// (both sides) and trust_above=delta (above only: below = 2 leaves a lower gain free).
 class TrustRegionGain final : public GainPolicy {
  public:
-  TrustRegionGain(std::unique_ptr<GainPolicy> inner, FixedGain prior, double delta)
-      : inner_(std::move(inner)), prior_(std::move(prior)), delta_(delta) {}
+  TrustRegionGain(std::unique_ptr<GainPolicy> inner, FixedGain prior, double below, double above)
+      : inner_(std::move(inner)), prior_(std::move(prior)), below_(below), above_(above) {}
   void reset() override { inner_->reset(); }
   double act(const GainObs& obs) override {
     const double k0 = prior_.act(obs);
-    return std::clamp(inner_->act(obs), k0 - delta_, k0 + delta_);
+    return std::clamp(inner_->act(obs), k0 - below_, k0 + above_);
   }
   std::unique_ptr<GainPolicy> clone() const override {
-    return std::make_unique<TrustRegionGain>(inner_->clone(), prior_, delta_);
+    return std::make_unique<TrustRegionGain>(inner_->clone(), prior_, below_, above_);
   }
   std::string name() const override { return inner_->name() + "+trust"; }
 
  private:
   std::unique_ptr<GainPolicy> inner_;
   FixedGain prior_;
-  double delta_;
+  double below_, above_;
 };
 
 }  // namespace isc3

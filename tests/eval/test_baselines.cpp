@@ -464,3 +464,52 @@ TEST(GainSchedule, TrustRegionClampsALearnedGainAroundThePrior) {
   EXPECT_THROW(EnvBuilder::for_scheme("case1:trust=0.1", c, models), Error);
   EXPECT_THROW(EnvBuilder::for_scheme("case3:trust=3", c, models), Error);
 }
+
+// trust_above=delta bounds a learned gain from above only: k <= k0 + delta, k0 the prior's action, and
+// a gain below that passes unchanged; trust=delta bounds both sides.
+TEST(GainSchedule, TrustAboveBoundsALearnedGainFromAboveOnly) {
+  struct Constant final : GainPolicy {  // stands in for the network: a given action
+    double k = 0;
+    double act(const GainObs&) override { return k; }
+    std::unique_ptr<GainPolicy> clone() const override { return std::make_unique<Constant>(*this); }
+    std::string name() const override { return "constant"; }
+  };
+  const FixedGain prior(15.0, 30.0);  // action 0
+  const GainObs obs = GainObs::Zero();
+  for (double k : {-1.0, -0.5, 0.0, 0.05, 0.1, 0.3, 1.0}) {
+    auto inner = std::make_unique<Constant>();
+    inner->k = k;
+    TrustRegionGain above(inner->clone(), prior, 2.0, 0.1), both(inner->clone(), prior, 0.1, 0.1);
+    EXPECT_DOUBLE_EQ(above.act(obs), std::min(k, 0.1)) << k;
+    EXPECT_DOUBLE_EQ(both.act(obs), std::clamp(k, -0.1, 0.1)) << k;
+  }
+
+  // On the committed Case 3: K never above K0 + delta K_max / 2, and the free gain does go above it.
+  Config c;
+  c.episode.length_slots = 200;
+  c.episode.warmup_slots = 10;
+  c.env.trajectories = "synthetic";
+  const std::string models = default_models_dir();
+  const EnvBuilder free_gain = EnvBuilder::for_scheme("case3", c, models);
+  const EnvBuilder capped = EnvBuilder::for_scheme("case3:trust_above=0.1", c, models);
+  EXPECT_NE(capped.modules().find("trust_above=0.1"), std::string::npos) << capped.modules();
+  const double cap = c.control.fixed_gain + 0.1 * c.control.k_max / 2;
+  double max_free = 0, min_capped = 1e9;
+  for (double psnr : {10.0, 50.0}) {
+    auto a = free_gain.make(), b = capped.make();
+    a->reset(9, psnr);
+    b->reset(9, psnr);
+    for (int i = 0; i < 200; ++i) {
+      const SlotInfo sa = a->step_auto(), sb = b->step_auto();
+      max_free = std::max(max_free, sa.gain_K);
+      min_capped = std::min(min_capped, sb.gain_K);
+      EXPECT_LE(sb.gain_K, cap + 1e-9) << psnr << " dB, slot " << i;
+      if (sa.terminated || sa.truncated) break;
+    }
+  }
+  EXPECT_GT(max_free, cap + 1) << "the committed gain never goes above the cap: the bound is not exercised";
+  EXPECT_LT(min_capped, c.control.fixed_gain - 0.1 * c.control.k_max / 2 - 1) << "a gain below the prior was cut";
+  EXPECT_THROW(EnvBuilder::for_scheme("case3:trust=0.1,trust_above=0.1", c, models), Error);
+  EXPECT_THROW(EnvBuilder::for_scheme("case3:trust_above=-1", c, models), Error);
+  EXPECT_THROW(EnvBuilder::for_scheme("case1:trust_above=0.1", c, models), Error);
+}

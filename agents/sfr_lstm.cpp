@@ -130,20 +130,32 @@ SfrStreamingReconstructor::SfrStreamingReconstructor(std::shared_ptr<const SfrMo
 void SfrStreamingReconstructor::reset() {
   state_.h = step_.rest_state().h;
   state_.c = step_.rest_state().c;
+  u_.setZero();
+  decoded_ = true;
   y1_mm_.setZero();
 }
 
 void SfrStreamingReconstructor::push(const Eigen::Vector3d& v_mm) {
-  const Eigen::Vector3f u = step_.model().input_feature(v_mm);
-  step_.encode(u, state_);
-  step_.decode(state_, u, 1, y_);
-  y1_mm_ = step_.model().output_velocity_mm(y_.col(0));
+  u_ = step_.model().input_feature(v_mm);
+  step_.encode(u_, state_);
+  decoded_ = false;
+}
+
+Eigen::Vector3d SfrStreamingReconstructor::predict() {
+  if (!decoded_) {
+    step_.decode(state_, u_, 1, y_);
+    y1_mm_ = step_.model().output_velocity_mm(y_.col(0));
+    decoded_ = true;
+  }
+  return y1_mm_;
 }
 
 std::unique_ptr<Reconstructor> SfrStreamingReconstructor::clone() const {
   auto r = std::make_unique<SfrStreamingReconstructor>(step_.model_ptr());
   r->state_.h = state_.h;
   r->state_.c = state_.c;
+  r->u_ = u_;
+  r->decoded_ = decoded_;
   r->y1_mm_ = y1_mm_;
   return r;
 }

@@ -28,8 +28,10 @@
 // Receivers (per slot: push(V) then predict() = y_1, in mm per slot):
 //   SfrWindowedReconstructor   re-encodes the last T inputs from a zero state every slot (the paper's
 //                              model as written; T encoder steps + 1 decoder step per slot)
-//   SfrStreamingReconstructor  keeps the encoder state across slots: one encoder step + one decoder
-//                              step per slot. Both start as if the slots before the episode were at
+//   SfrStreamingReconstructor  keeps the encoder state across slots: one encoder step per slot, and
+//                              the decoder step when y_1 is asked for (a receiver that gets a packet
+//                              in the next slot does not need it; the decoder starts from a copy of
+//                              the encoder state, so when it runs changes nothing). Both start as if the slots before the episode were at
 //                              rest (zero velocity): they agree at the first slot; afterwards the
 //                              streaming encoder remembers more rest and, later, more of the path than
 //                              the window holds (y_1 within 1-2 %, position errors within 0.3 %: test_si).
@@ -107,8 +109,8 @@ class SfrStreamingReconstructor final : public Reconstructor {
  public:
   explicit SfrStreamingReconstructor(std::shared_ptr<const SfrModel> model);
   void reset() override;
-  void push(const Eigen::Vector3d& v_mm) override;
-  Eigen::Vector3d predict() override { return y1_mm_; }
+  void push(const Eigen::Vector3d& v_mm) override;  // the encoder step
+  Eigen::Vector3d predict() override;               // the decoder step, once per push, when asked
   std::unique_ptr<Reconstructor> clone() const override;
   std::string name() const override { return "sfr-lstm-streaming"; }
 
@@ -116,6 +118,8 @@ class SfrStreamingReconstructor final : public Reconstructor {
   SfrStepper step_;
   nn::LstmState<float> state_;
   MatXf y_;
+  Eigen::Vector3f u_ = Eigen::Vector3f::Zero();  // the last input feature, the decoder's first input
+  bool decoded_ = true;                          // y1_mm_ is the decoder's output for state_ and u_
   Eigen::Vector3d y1_mm_ = Eigen::Vector3d::Zero();
 };
 

@@ -124,6 +124,12 @@ Eigen::VectorXd ArmKinematics::gravity_torque(const Eigen::VectorXd& q, const Ei
 void ArmKinematics::gravity_torque(const Eigen::VectorXd& q, const Eigen::Vector3d& g, Eigen::VectorXd& tau,
                                    std::vector<Eigen::Isometry3d>& frames) const {
   forward(q, &frames);
+  gravity_torque_at(frames, g, tau);
+}
+
+void ArmKinematics::gravity_torque_at(const std::vector<Eigen::Isometry3d>& frames, const Eigen::Vector3d& g,
+                                      Eigen::VectorXd& tau) const {
+  if (int(frames.size()) != dof_) throw Error("ArmKinematics::gravity_torque_at: " + std::to_string(frames.size()) + " frames, expected " + std::to_string(dof_));
   tau.resize(dof_);
   // Backward sums of mass and first moment: the gravity wrench of everything beyond joint i.
   double mass_beyond = 0;
@@ -148,6 +154,11 @@ Eigen::MatrixXd ArmKinematics::mass_matrix(const Eigen::VectorXd& q) const {
 
 void ArmKinematics::mass_matrix(const Eigen::VectorXd& q, Eigen::MatrixXd& m, std::vector<Eigen::Isometry3d>& frames) const {
   forward(q, &frames);
+  mass_matrix_at(frames, m);
+}
+
+void ArmKinematics::mass_matrix_at(const std::vector<Eigen::Isometry3d>& frames, Eigen::MatrixXd& m) const {
+  if (int(frames.size()) != dof_) throw Error("ArmKinematics::mass_matrix_at: " + std::to_string(frames.size()) + " frames, expected " + std::to_string(dof_));
   m.setZero(dof_, dof_);
   for (int k = 0; k < dof_; ++k) {
     const Eigen::Vector3d c = frames[k] * segments_[k].com;

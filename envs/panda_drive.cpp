@@ -72,7 +72,8 @@ struct PandaDrive::Impl {
 
   // Everything a slot computes into, sized once in the constructor: step_slot allocates nothing.
   struct Workspace {
-    std::vector<Eigen::Isometry3d> frames;  // segment frames (forward kinematics, gravity, inertia)
+    std::vector<Eigen::Isometry3d> frames;  // segment frames (forward kinematics, gravity, inertia); after
+                                            // update_hand those of the current q
     Matrix6Xd jacobian;                     // of the TCP at the pose of update_hand
     Eigen::Matrix3Xd angular_rows;          // drop_rotation_about's projected rows
     Eigen::Matrix<double, Eigen::Dynamic, 3> walls_u;  // joint velocity per unit hand velocity (apply_walls)
@@ -303,7 +304,8 @@ struct PandaDrive::Impl {
     v = v_prev + dv;
     solve_ik(v);
     v_prev = v;
-    kin.mass_matrix(q, ws.inertia, ws.frames);
+    // ws.frames are update_hand's, at this q: M(q) and the first substep's gravity torque reuse them.
+    kin.mass_matrix_at(ws.frames, ws.inertia);
     const Eigen::Vector3d& g = arm.gravity();
     const int substeps = params.substeps;
     for (int k = 1; k <= substeps; ++k) {
@@ -317,7 +319,10 @@ struct PandaDrive::Impl {
         q_ref[i] = std::clamp(q_ref[i], q[i] - params.max_tracking_error_rad, q[i] + params.max_tracking_error_rad);
         q_ref[i] = std::clamp(q_ref[i], lower[i] + 0.5 * params.limit_margin_rad, upper[i] - 0.5 * params.limit_margin_rad);
       }
-      kin.gravity_torque(q, g, ws.tau_gravity, ws.frames);
+      if (k == 1)
+        kin.gravity_torque_at(ws.frames, g, ws.tau_gravity);
+      else
+        kin.gravity_torque(q, g, ws.tau_gravity, ws.frames);
       ws.accel_ref = kp_s2 * (q_ref - q) + kd_s * (dq_ref - dq);
       ws.tau_gravity.noalias() += ws.inertia * ws.accel_ref;
       for (int i = 0; i < n; ++i) {

@@ -73,32 +73,32 @@ class Receiver {
 };
 
 // Paper eq. (decoder): x̃_i = x_r if a packet arrived, else x̃_{i-1} + y_1 from the reconstructor,
-// which sees every reconstructed velocity x̃_i - x̃_{i-1}.
+// which sees every reconstructed velocity x̃_i - x̃_{i-1}. y_1 is asked for only where it is used (a
+// slot without a packet, velocity_mm, peek): a reconstructor may compute it then (the streaming SFR's
+// decoder step), with the same result as right after the push.
 class SelectorReceiver final : public Receiver {
  public:
   explicit SelectorReceiver(std::unique_ptr<Reconstructor> r) : r_(std::move(r)) {}
   void reset(const Eigen::Vector3d& x0) override {
     r_->reset();
     x_ = x0;
-    v_.setZero();
   }
   Eigen::Vector3d step(const std::optional<Eigen::Vector3d>& rx, double) override {
     const Eigen::Vector3d prev = x_;
     x_ = rx ? *rx : Eigen::Vector3d(x_ + r_->predict());
     r_->push(x_ - prev);
-    v_ = r_->predict();
     return x_;
   }
-  Eigen::Vector3d velocity_mm() const override { return v_; }
-  // v_ is the reconstructor's prediction after the last push, which step(nullopt) adds next.
-  Eigen::Vector3d peek() const override { return x_ + v_; }
+  // The reconstructor's prediction after the last push, which step(nullopt) adds next.
+  Eigen::Vector3d velocity_mm() const override { return r_->predict(); }
+  Eigen::Vector3d peek() const override { return x_ + r_->predict(); }
   std::unique_ptr<Receiver> clone() const override { return std::make_unique<SelectorReceiver>(r_->clone()); }
   std::string name() const override { return "selector(" + r_->name() + ")"; }
   Reconstructor& reconstructor() { return *r_; }
 
  private:
-  std::unique_ptr<Reconstructor> r_;
-  Eigen::Vector3d x_ = Eigen::Vector3d::Zero(), v_ = Eigen::Vector3d::Zero();
+  std::unique_ptr<Reconstructor> r_;  // its predict() caches: velocity_mm and peek are const to callers
+  Eigen::Vector3d x_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace isc3

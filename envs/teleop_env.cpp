@@ -170,7 +170,7 @@ GainObs TeleopEnv::act_update(int a) {
   x_tilde_ = rx_->step(packet ? std::optional<Vec3>(packet->value_mm) : std::nullopt, sigma2_);
   // The Tx cannot know the noise nor a loss: its copy gets the sensed value whenever it sends.
   if (mirror_) mirror_->step(a_ ? std::optional<Vec3>(x_hat_b_) : std::nullopt, sigma2_);
-  v_rx_ = rx_->velocity_mm();
+  if (cfg_.control.feedforward) v_rx_ = rx_->velocity_mm();  // y_1 is computed only where it is used
   gain_obs_ << x_tilde_ - plant_->hand_mm(), delivered_ ? 1.0 : 0.0, sigma2_;
   phase_ = Phase::Gain;
   return gain_obs_;

@@ -65,6 +65,8 @@ class Receiver {
   // One slot: received_mm is the packet that arrived in this slot, if any; returns x̃_i (mm).
   virtual Eigen::Vector3d step(const std::optional<Eigen::Vector3d>& received_mm, double sigma2_mm2) = 0;
   // The current velocity estimate (mm per slot), for the feed-forward controller variant.
+  // velocity_mm and peek may compute and cache what they return (SelectorReceiver): like step, they are
+  // for one thread at a time on one receiver (each env owns its receivers).
   virtual Eigen::Vector3d velocity_mm() const = 0;
   // The x̃ that step(nullopt, ·) would return next, without advancing (the Tx's mirror reads it).
   virtual Eigen::Vector3d peek() const = 0;

@@ -94,7 +94,11 @@ class SelectorReceiver final : public Receiver {
   // The reconstructor's prediction after the last push, which step(nullopt) adds next.
   Eigen::Vector3d velocity_mm() const override { return r_->predict(); }
   Eigen::Vector3d peek() const override { return x_ + r_->predict(); }
-  std::unique_ptr<Receiver> clone() const override { return std::make_unique<SelectorReceiver>(r_->clone()); }
+  std::unique_ptr<Receiver> clone() const override {
+    auto c = std::make_unique<SelectorReceiver>(r_->clone());
+    c->x_ = x_;
+    return c;
+  }
   std::string name() const override { return "selector(" + r_->name() + ")"; }
   Reconstructor& reconstructor() { return *r_; }
 

@@ -210,6 +210,54 @@ TEST(SiSfr, StreamingEqualsWindowedForTheFirstTSlotsAndClonesCarryState) {
   EXPECT_EQ(load_sfr(models_dir() + "/sfr_lstm.isc3nn", cfg)->name(), "sfr-lstm-windowed");
 }
 
+// The streaming SFR decodes only when y_1 is asked for. Against the receiver written out with the
+// stepper (encoder and decoder step in every slot), one that asks for y_1 in every slot (velocity_mm, as
+// the feed-forward controller does) and one that asks only in slots without a packet give the same x̃
+// bit for bit, and so does a clone taken while a decoder step is pending.
+TEST(SiSfr, TheDecoderStepOnDemandChangesNoReconstruction) {
+  const auto model = std::make_shared<const SfrModel>(SfrModel::load(models_dir() + "/sfr_lstm.isc3nn"));
+  SelectorReceiver asks(std::make_unique<SfrStreamingReconstructor>(model));
+  SelectorReceiver lazy(std::make_unique<SfrStreamingReconstructor>(model));
+  const Eigen::Vector3d x0(10, -20, 150);
+  asks.reset(x0);
+  lazy.reset(x0);
+  SfrStepper stepper(model);  // the reference
+  nn::LstmState<float> state = stepper.rest_state();
+  MatXf y(3, 1);
+  Eigen::Vector3d x_ref = x0, y1 = Eigen::Vector3d::Zero();
+  Rng rng(11);
+  std::unique_ptr<Receiver> copy;
+  Eigen::Vector3d x(10, -20, 150);
+  int skipped = 0;
+  for (int i = 0; i < 300; ++i) {
+    x += Eigen::Vector3d(std::sin(0.05 * i), std::cos(0.05 * i), 0.2);  // a smooth path
+    std::optional<Eigen::Vector3d> rx;
+    if (rng.bernoulli(0.6)) rx = x + 2.0 * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
+    skipped += !rx;
+    const Eigen::Vector3d prev = x_ref;
+    x_ref = rx ? *rx : Eigen::Vector3d(x_ref + y1);
+    const Eigen::Vector3f u = model->input_feature(x_ref - prev);
+    stepper.encode(u, state);
+    stepper.decode(state, u, 1, y);
+    y1 = model->output_velocity_mm(y.col(0));
+
+    const Eigen::Vector3d a = asks.step(rx, 4.0);
+    const Eigen::Vector3d v = asks.velocity_mm();  // the decoder step in every slot
+    const Eigen::Vector3d b = lazy.step(rx, 4.0);
+    ASSERT_EQ(a, x_ref) << "slot " << i;
+    ASSERT_EQ(v, y1) << "slot " << i;
+    ASSERT_EQ(b, x_ref) << "slot " << i;
+    if (i == 150) copy = lazy.clone();  // pending: nothing asked for y_1 since the last push
+    if (i > 150) {
+      ASSERT_EQ(copy->step(rx, 4.0), b) << "clone, slot " << i;
+    }
+    EXPECT_EQ(asks.peek(), a + v);
+  }
+  EXPECT_GT(skipped, 60);
+  EXPECT_EQ(lazy.peek(), asks.peek());
+  EXPECT_EQ(copy->velocity_mm(), asks.velocity_mm());
+}
+
 // Issue 6: the SFR beats holding the last value and constant-velocity extrapolation at horizons >= 5 on
 // held-out paths. Its y_1 also removes the anchor's channel noise, which is where most of the gain over
 // holding comes from at 20-30 dB (docs/si.md has the whole table, with the Kalman filter).

@@ -31,7 +31,8 @@
 //   SfrStreamingReconstructor  keeps the encoder state across slots: one encoder step per slot, and
 //                              the decoder step when y_1 is asked for (a receiver that gets a packet
 //                              in the next slot does not need it; the decoder starts from a copy of
-//                              the encoder state, so when it runs changes nothing). Both start as if the slots before the episode were at
+//                              the encoder state, so when it runs changes nothing).
+//                              Both start as if the slots before the episode were at
 //                              rest (zero velocity): they agree at the first slot; afterwards the
 //                              streaming encoder remembers more rest and, later, more of the path than
 //                              the window holds (y_1 within 1-2 %, position errors within 0.3 %: test_si).

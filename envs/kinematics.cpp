@@ -72,6 +72,11 @@ ArmKinematics::ArmKinematics(const RobotModel& model, const std::string& tool_li
     if (segments_[i].mass <= 0) throw Error("ArmKinematics: the segment moved by '" + joints_[i]->name + "' has no mass");
 }
 
+void ArmKinematics::check_frames(const std::vector<Eigen::Isometry3d>& frames, const char* who) const {
+  if (int(frames.size()) != dof_)
+    throw Error(std::string(who) + ": " + std::to_string(frames.size()) + " frames, expected " + std::to_string(dof_));
+}
+
 Eigen::Isometry3d ArmKinematics::forward(const Eigen::VectorXd& q, std::vector<Eigen::Isometry3d>* segment_frames) const {
   if (q.size() != dof_) throw Error("ArmKinematics::forward: q has " + std::to_string(q.size()) + " entries, expected " + std::to_string(dof_));
   if (segment_frames) segment_frames->resize(dof_);
@@ -129,7 +134,7 @@ void ArmKinematics::gravity_torque(const Eigen::VectorXd& q, const Eigen::Vector
 
 void ArmKinematics::gravity_torque_at(const std::vector<Eigen::Isometry3d>& frames, const Eigen::Vector3d& g,
                                       Eigen::VectorXd& tau) const {
-  if (int(frames.size()) != dof_) throw Error("ArmKinematics::gravity_torque_at: " + std::to_string(frames.size()) + " frames, expected " + std::to_string(dof_));
+  check_frames(frames, "ArmKinematics::gravity_torque_at");
   tau.resize(dof_);
   // Backward sums of mass and first moment: the gravity wrench of everything beyond joint i.
   double mass_beyond = 0;
@@ -158,7 +163,7 @@ void ArmKinematics::mass_matrix(const Eigen::VectorXd& q, Eigen::MatrixXd& m, st
 }
 
 void ArmKinematics::mass_matrix_at(const std::vector<Eigen::Isometry3d>& frames, Eigen::MatrixXd& m) const {
-  if (int(frames.size()) != dof_) throw Error("ArmKinematics::mass_matrix_at: " + std::to_string(frames.size()) + " frames, expected " + std::to_string(dof_));
+  check_frames(frames, "ArmKinematics::mass_matrix_at");
   m.setZero(dof_, dof_);
   for (int k = 0; k < dof_; ++k) {
     const Eigen::Vector3d c = frames[k] * segments_[k].com;

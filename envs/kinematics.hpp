@@ -88,6 +88,8 @@ class ArmKinematics {
   static Eigen::Vector3d rotation_error(const Eigen::Matrix3d& to, const Eigen::Matrix3d& from);
 
  private:
+  // Throws isc3::Error naming `who` unless frames holds one frame per segment (a forward pass's).
+  void check_frames(const std::vector<Eigen::Isometry3d>& frames, const char* who) const;
   int dof_ = 0;
   std::vector<const JointModel*> joints_;
   std::vector<Eigen::Isometry3d> joint_in_previous_;  // joint i frame (q = 0) in segment i-1's frame (base for i = 0)

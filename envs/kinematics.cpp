@@ -122,14 +122,9 @@ Matrix6Xd ArmKinematics::jacobian(const Eigen::VectorXd& q) const {
 Eigen::VectorXd ArmKinematics::gravity_torque(const Eigen::VectorXd& q, const Eigen::Vector3d& g) const {
   std::vector<Eigen::Isometry3d> frames;
   Eigen::VectorXd tau;
-  gravity_torque(q, g, tau, frames);
-  return tau;
-}
-
-void ArmKinematics::gravity_torque(const Eigen::VectorXd& q, const Eigen::Vector3d& g, Eigen::VectorXd& tau,
-                                   std::vector<Eigen::Isometry3d>& frames) const {
   forward(q, &frames);
   gravity_torque_at(frames, g, tau);
+  return tau;
 }
 
 void ArmKinematics::gravity_torque_at(const std::vector<Eigen::Isometry3d>& frames, const Eigen::Vector3d& g,
@@ -153,38 +148,38 @@ void ArmKinematics::gravity_torque_at(const std::vector<Eigen::Isometry3d>& fram
 Eigen::MatrixXd ArmKinematics::mass_matrix(const Eigen::VectorXd& q) const {
   std::vector<Eigen::Isometry3d> frames;
   Eigen::MatrixXd m;
-  mass_matrix(q, m, frames);
-  return m;
-}
-
-void ArmKinematics::mass_matrix(const Eigen::VectorXd& q, Eigen::MatrixXd& m, std::vector<Eigen::Isometry3d>& frames) const {
   forward(q, &frames);
   mass_matrix_at(frames, m);
+  return m;
 }
 
 void ArmKinematics::mass_matrix_at(const std::vector<Eigen::Isometry3d>& frames, Eigen::MatrixXd& m) const {
   check_frames(frames, "ArmKinematics::mass_matrix_at");
+  // M = sum_k m_k Jv_k^T Jv_k + Jw_k^T I_k,world Jw_k, where joint i <= k moves segment k's centre of
+  // mass c_k with column z_i x (c_k - o_i) (revolute) or z_i (prismatic) and turns it with z_i (revolute).
+  // Only the entries i, j <= k get a term from segment k; the lower triangle is summed and mirrored.
+  constexpr int kMaxDof = 16;  // fixed-capacity scratch: no heap allocation (the drive calls this per slot)
+  if (dof_ > kMaxDof) throw Error("ArmKinematics::mass_matrix_at: more than 16 joints");
+  Eigen::Vector3d z[kMaxDof], jv[kMaxDof], iw[kMaxDof];
+  for (int i = 0; i < dof_; ++i) z[i] = frames[i].linear() * axes_[i];
   m.setZero(dof_, dof_);
   for (int k = 0; k < dof_; ++k) {
     const Eigen::Vector3d c = frames[k] * segments_[k].com;
-    // Fixed-capacity columns: no heap allocation for arms up to 16 joints (the drive calls this per slot).
-    using Columns = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 16>;
-    Columns jv = Columns::Zero(3, dof_);
-    Columns jw = Columns::Zero(3, dof_);
-    for (int i = 0; i <= k; ++i) {
-      const Eigen::Vector3d z = frames[i].linear() * axes_[i];
-      if (joints_[i]->type == JointModel::Type::Revolute) {
-        jv.col(i) = z.cross(c - frames[i].translation());
-        jw.col(i) = z;
-      } else {
-        jv.col(i) = z;
-      }
-    }
     const Eigen::Matrix3d r = frames[k].linear();
     const Eigen::Matrix3d inertia_world = r * segments_[k].inertia * r.transpose();
-    m.noalias() += segments_[k].mass * (jv.transpose() * jv);
-    m.noalias() += jw.transpose() * (inertia_world * jw);
+    const double mass = segments_[k].mass;
+    for (int i = 0; i <= k; ++i) {
+      const bool revolute = joints_[i]->type == JointModel::Type::Revolute;
+      jv[i] = revolute ? Eigen::Vector3d(z[i].cross(c - frames[i].translation())) : z[i];
+      iw[i] = revolute ? Eigen::Vector3d(inertia_world * z[i]) : Eigen::Vector3d::Zero();
+    }
+    for (int i = 0; i <= k; ++i) {
+      const bool revolute_i = joints_[i]->type == JointModel::Type::Revolute;
+      for (int j = 0; j <= i; ++j) m(i, j) += mass * jv[i].dot(jv[j]) + (revolute_i ? z[i].dot(iw[j]) : 0.0);
+    }
   }
+  for (int i = 0; i < dof_; ++i)
+    for (int j = 0; j < i; ++j) m(j, i) = m(i, j);
 }
 
 Eigen::VectorXd ArmKinematics::damped_least_squares(const Matrix6Xd& jacobian, const Vector6d& twist, double lambda) {

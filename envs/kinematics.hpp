@@ -49,17 +49,14 @@ class ArmKinematics {
                                          std::vector<Eigen::Isometry3d>& frames) const;
   // Joint torques that hold the arm still against gravity g (base frame, m/s^2).
   Eigen::VectorXd gravity_torque(const Eigen::VectorXd& q, const Eigen::Vector3d& g) const;
-  // The same without allocating once tau and frames have their sizes (the drive calls it every substep).
-  void gravity_torque(const Eigen::VectorXd& q, const Eigen::Vector3d& g, Eigen::VectorXd& tau,
-                      std::vector<Eigen::Isometry3d>& frames) const;
-  // The same from the segment frames of a forward pass at q (forward, forward_and_jacobian): the drive
-  // reuses them where q has not moved since.
+  // The same from segment frames (a forward pass at q, or the simulated bodies' poses, which the drive
+  // uses every substep), without allocating once tau has its size.
   void gravity_torque_at(const std::vector<Eigen::Isometry3d>& frames, const Eigen::Vector3d& g, Eigen::VectorXd& tau) const;
   // Joint-space inertia matrix M(q) (dof x dof), from the segment inertias.
   Eigen::MatrixXd mass_matrix(const Eigen::VectorXd& q) const;
-  // The same into m, without allocating once m and frames have their sizes (the drive calls it every slot).
-  void mass_matrix(const Eigen::VectorXd& q, Eigen::MatrixXd& m, std::vector<Eigen::Isometry3d>& frames) const;
-  void mass_matrix_at(const std::vector<Eigen::Isometry3d>& frames, Eigen::MatrixXd& m) const;  // frames as above
+  // The same from the segment frames of a forward pass at q, into m without allocating once m has its
+  // size (the drive calls it every slot with update_hand's frames).
+  void mass_matrix_at(const std::vector<Eigen::Isometry3d>& frames, Eigen::MatrixXd& m) const;
 
   // Damped least squares: dq = J^T (J J^T + lambda^2 W)^-1 x_dot, with J the 6 x dof Jacobian.
   static Eigen::VectorXd damped_least_squares(const Matrix6Xd& jacobian, const Vector6d& twist, double lambda);

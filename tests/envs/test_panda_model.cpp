@@ -211,6 +211,37 @@ TEST(PandaModel, GravityTorqueIsTheGradientOfPotentialEnergy) {
   EXPECT_NEAR(total, 4.970684 + 0.646926 + 3.228604 + 3.587895 + 1.225946 + 1.666555 + 0.735522 + 0.73 + 0.03, 1e-9);
 }
 
+// M(q) against the kinetic energy it stands for: 1/2 dq^T M dq = sum over segments of 1/2 m |v_c|^2 +
+// 1/2 w^T I_world w, with each segment's centre-of-mass velocity and angular velocity taken from central
+// differences of the forward kinematics along dq.
+TEST(PandaModel, MassMatrixGivesTheKineticEnergyOfTheSegments) {
+  const ArmKinematics kin(panda(), "panda_hand_tcp");
+  uint64_t state = 11;
+  double worst = 0;
+  for (int k = 0; k < 10; ++k) {
+    const Eigen::VectorXd q = random_q(state);
+    Eigen::VectorXd dq = random_q(state);  // any direction (rad/s)
+    const double eps = 1e-6;
+    std::vector<Eigen::Isometry3d> fp, fm, f0;
+    kin.forward(q + eps * dq, &fp);
+    kin.forward(q - eps * dq, &fm);
+    kin.forward(q, &f0);
+    double energy = 0;
+    for (int i = 0; i < 7; ++i) {
+      const SegmentInertia& s = kin.segments()[i];
+      const Eigen::Vector3d v = (fp[i] * s.com - fm[i] * s.com) / (2 * eps);
+      const Eigen::Vector3d w = ArmKinematics::rotation_error(fp[i].linear(), fm[i].linear()) / (2 * eps);
+      const Eigen::Matrix3d r = f0[i].linear();
+      energy += 0.5 * s.mass * v.squaredNorm() + 0.5 * w.dot(r * s.inertia * r.transpose() * w);
+    }
+    const Eigen::MatrixXd m = kin.mass_matrix(q);
+    worst = std::max(worst, std::abs(0.5 * dq.dot(m * dq) - energy) / energy);
+    EXPECT_EQ(m, m.transpose());
+  }
+  std::printf("1/2 dq^T M dq vs the segments' kinetic energy: max relative difference %.3g\n", worst);
+  EXPECT_LT(worst, 1e-6);
+}
+
 TEST(PandaModel, OdeBodiesEqualForwardKinematicsAfterSettling) {
   Config cfg;
   PandaDrive drive(cfg, panda());
@@ -226,6 +257,15 @@ TEST(PandaModel, OdeBodiesEqualForwardKinematicsAfterSettling) {
   std::printf("ODE body frames vs FK(q from ODE joints) after 1 s: %.3g mm, %.3g rad\n", worst_mm, worst_rot);
   EXPECT_LT(worst_mm, 0.5);
   EXPECT_LT(worst_rot, 1e-3);
+  // The drive's gravity torque comes from ODE's frames: against the one of FK(q), per joint.
+  std::vector<Eigen::Isometry3d> bodies;
+  for (int i = 0; i < 7; ++i) bodies.push_back(drive.physics().segment_frame(i));
+  const Eigen::Vector3d g(0, 0, -9.81);
+  Eigen::VectorXd tau_bodies;
+  drive.kinematics().gravity_torque_at(bodies, g, tau_bodies);
+  const double tau_diff = (tau_bodies - drive.kinematics().gravity_torque(drive.q(), g)).cwiseAbs().maxCoeff();
+  std::printf("gravity torque from ODE's frames vs from FK(q): %.3g N m\n", tau_diff);
+  EXPECT_LT(tau_diff, 1e-4);
 }
 
 }  // namespace

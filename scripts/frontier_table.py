@@ -7,10 +7,11 @@ Reads a sweep's results CSV (one row per episode; trained runs are named GROUP/s
   - how many (seed, PSNR) cells have a DC within 0.1 of the group's target (--target GROUP=D);
   - each seed's S_e against the every-s-th curve at the seed's DC (linear between the curve's points),
     in per cent (positive: above the curve);
-and, per PSNR, the frontier check: the proposed curve is the groups' mean points (the --curve groups,
-sorted by DC, joined linearly); a fixed scheme (every-s-th point, or a scheme of the results at DC 1)
-lies below it when its DC is within the curve's range and its S_e below the curve at that DC, or when
-both its DC and S_e are below the curve's lowest-DC point.
+and, per PSNR, the frontier check against the proposed curve, the groups' mean points (the --curve
+groups, sorted by DC): each fixed scheme (an every-s-th point of the tuning CSV, or a scheme of the
+results) that has both a lower DC and a lower S_e than one of the points, and each that lies below the
+lines joining the points (its DC within their range and its S_e below the line there, or both below the
+lowest-DC point).
 
   python3 scripts/frontier_table.py --results out/results/X/results.csv --tuning out/results/X/results.tuning.csv \
       [--target G=0.5 ...] [--curve G1,G2,...] [--tune-scheme every_s_sfr]
@@ -65,7 +66,7 @@ def main():
     fixed = defaultdict(lambda: ([], []))
     with open(a.results, newline="") as f:
         for row in csv.DictReader(f):
-            if row.get("fault"):
+            if row.get("fault", "0") not in ("", "0"):  # 0: no fault
                 continue
             p = float(row["psnr_db"])
             m = re.fullmatch(r"(.+)/seed(\d+)", row["scheme"])
@@ -125,17 +126,23 @@ def main():
             continue
         cands = [(d, s, f"{a.tune_scheme}:s={v}") for d, s, v in tune.get(p, [])]
         for (name, pp), (d, s) in fixed.items():
-            if pp == p:
+            if pp == p and name.split(":")[0] != a.tune_scheme:  # the schedules come from the tuning CSV
                 cands.append((sum(d) / len(d), sum(s) / len(s), name))
-        below = []
-        for d, s, name in cands:
+        dominating, below = [], []
+        for d, s, name in sorted(cands):
+            beaten = [(pd, ps) for pd, ps in pts if d < pd and s < ps]
+            if beaten:
+                dominating.append(f"{name} (DC {d:.3f}, {s:.1f} mm) beats " +
+                                  ", ".join(f"{pd:.3f}/{ps:.1f} by {100 * (1 - s / ps):.1f} %" for pd, ps in beaten))
             c = interp(pts, d)
             if c is not None and s < c:
-                below.append(f"{name} (DC {d:.2f}, {s:.1f} mm, {100 * (s / c - 1):+.1f} % at the curve's DC)")
+                below.append(f"{name} ({d:.2f}, {s:.1f} mm: {100 * (s / c - 1):+.1f} %)")
             elif d < pts[0][0] and s < pts[0][1]:
-                below.append(f"{name} (DC {d:.2f}, {s:.1f} mm, below the lowest point {pts[0][0]:.2f}/{pts[0][1]:.1f})")
-        curve_txt = " -> ".join(f"{d:.2f}/{s:.1f}" for d, s in pts)
-        print(f"  {p:4.0f} dB  curve {curve_txt}: " + ("; ".join(below) if below else "none below"))
+                below.append(f"{name} ({d:.2f}, {s:.1f} mm: below the lowest point)")
+        curve_txt = " -> ".join(f"{d:.3f}/{s:.1f}" for d, s in pts)
+        print(f"  {p:4.0f} dB  curve {curve_txt}")
+        print("           lower DC and lower S_e than a point of the curve: " + ("; ".join(dominating) if dominating else "none"))
+        print("           below the lines joining the points: " + ("; ".join(below) if below else "none"))
 
 
 if __name__ == "__main__":

@@ -23,9 +23,11 @@
 #     with N = 30 (hold_soft.toml, 12 runs), 24 more trainings, each also on fast handwriting
 #     (*_unseen.toml), then `isc3 report --bound` into OUT/hold_soft/report (its frontier.png is
 #     docs/results/frontier_hold.png);
-#  8. the gain held for 60 slots with the soft set point at D = 0.4 and 0.5 (and 0.5 with T = 0.2) over 5 seeds
-#     (scripts/sweeps/hold60_soft.toml, 15 runs, and on fast handwriting) and at D = 0.1 under the energy
-#     view (energy_hold.toml, 3 runs), then `isc3 report --bound` into OUT/hold60_soft/report.
+#  8. the gain held for 60 slots with the soft set point at D = 0.4 and 0.5, with the softer send
+#     (T = 0.2) at D = 0.15, 0.3 and 0.5, and at D = 0.15 with the dual step 1.0, over 5 seeds
+#     (scripts/sweeps/hold60_soft.toml, 30 runs, and on fast handwriting) and at D = 0.1 under the energy
+#     view with T = 0.05, T = 0.2 and T = 0.2 with the dual step 1.0 (energy_hold.toml, 9 runs), then
+#     `isc3 report --bound` into OUT/hold60_soft/report.
 #   scripts/make_results.sh            (writes out/results/)
 # Environment: ISC3_BIN (build/bin/isc3), EFFECT (out/effect/effect.csv).
 set -euo pipefail

@@ -19,15 +19,15 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         rows = [
             # group lo: seeds at DC 0.25 / 0.35 (curve 20 / 16 mm), S_e 22 and 14.4 -> +10 % and -10 %
-            "lo/hr-madrl/seed1,30,1,t0,1200,0.25,22.0,1,1,0.2,,0",
-            "lo/hr-madrl/seed2,30,1,t0,1200,0.35,14.4,1,1,0.3,,0",
+            "lo/hr-madrl/seed1,30,1,t0,1200,0.25,22.0,1,1,0.2,0,0",
+            "lo/hr-madrl/seed2,30,1,t0,1200,0.35,14.4,1,1,0.3,0,0",
             # group hi: DC 0.5 twice (curve 10 mm), S_e 9 and 11 over two episodes each -> means 9.0, 11.0
-            "hi/hr-madrl/seed1,30,1,t0,1200,0.5,8.0,1,1,0.4,,0",
-            "hi/hr-madrl/seed1,30,2,t0,1200,0.5,10.0,1,1,0.4,,0",
-            "hi/hr-madrl/seed2,30,1,t0,1200,0.5,11.0,1,1,0.4,,0",
+            "hi/hr-madrl/seed1,30,1,t0,1200,0.5,8.0,1,1,0.4,0,0",
+            "hi/hr-madrl/seed1,30,2,t0,1200,0.5,10.0,1,1,0.4,0,0",
+            "hi/hr-madrl/seed2,30,1,t0,1200,0.5,11.0,1,1,0.4,0,0",
             # a faulted episode is left out
             "hi/hr-madrl/seed2,30,2,t0,1200,0.9,99.0,1,1,0.9,diverged,0",
-            "case1,30,1,t0,1200,1.0,12.0,1,1,1.0,,0",
+            "case1,30,1,t0,1200,1.0,12.0,1,1,1.0,0,0",
         ]
         results = os.path.join(d, "results.csv")
         with open(results, "w") as f:
@@ -51,17 +51,26 @@ def main():
         assert "DC 0.500 +- 0.000 (0.50-0.50)  S_e 10.0 +- 12.7 (9.0-11.0) mm" in out, out
         # the curve joins (0.30, 18.2) and (0.50, 10.0); every 4th (0.25, 20) lies below its lowest point's
         # S_e at a lower DC, every 2nd (0.5, 10) is on it (not below), case1 at DC 1 is off its range
-        assert "curve 0.30/18.2 -> 0.50/10.0" in out, out
-        assert "every_s_sfr:s=4 (DC 0.25, 20.0 mm" not in out, out  # 20 > 18.2: not below
-        assert "every_s_sfr:s=2" not in out.split("frontier:")[1], out
-        assert "case1" not in out.split("frontier:")[1], out
+        frontier = out.split("frontier:")[1]
+        assert "curve 0.300/18.2 -> 0.500/10.0" in frontier, out
+        assert "lower DC and lower S_e than a point of the curve: none" in frontier, out
+        assert "below the lines joining the points: none" in frontier, out
         # a point inside the range and below: move case1 to DC 0.4 with 12 mm (curve there: 14.1 mm)
         with open(results, "a") as f:
-            f.write("send_on_delta,30,1,t0,1200,0.4,12.0,1,1,0.4,,0\n")
+            f.write("send_on_delta,30,1,t0,1200,0.4,12.0,1,1,0.4,0,0\n")
         run = subprocess.run([sys.executable, SCRIPT, "--results", results, "--tuning", tuning,
                               "--curve", "lo/hr-madrl,hi/hr-madrl"], capture_output=True, text=True)
         assert run.returncode == 0, run.stderr
-        assert "send_on_delta (DC 0.40, 12.0 mm, -14.9 % at the curve's DC)" in run.stdout, run.stdout
+        # it also has a lower DC and S_e than the point (0.50, 10.0)? No: 12 > 10; and than (0.30, 18.2)? No:
+        # 0.4 > 0.3. A point at (0.28, 17.0) beats (0.30, 18.2) by 6.6 %.
+        assert "send_on_delta (0.40, 12.0 mm: -14.9 %)" in run.stdout, run.stdout
+        assert "a point of the curve: none" in run.stdout, run.stdout
+        with open(results, "a") as f:
+            f.write("mirror,30,1,t0,1200,0.28,17.0,1,1,0.2,0,0\n")
+        run = subprocess.run([sys.executable, SCRIPT, "--results", results, "--tuning", tuning,
+                              "--curve", "lo/hr-madrl,hi/hr-madrl"], capture_output=True, text=True)
+        assert "mirror (DC 0.280, 17.0 mm) beats 0.300/18.2 by 6.6 %" in run.stdout, run.stdout
+        assert "mirror (0.28, 17.0 mm: below the lowest point)" in run.stdout, run.stdout
         bad = subprocess.run([sys.executable, SCRIPT, "--results", results, "--tuning", tuning, "--target", "lo=x"],
                              capture_output=True, text=True)
         assert bad.returncode != 0 and "--target lo=x" in bad.stderr, bad.stderr

@@ -160,8 +160,14 @@ void ArmKinematics::mass_matrix_at(const std::vector<Eigen::Isometry3d>& frames,
   // Only the entries i, j <= k get a term from segment k; the lower triangle is summed and mirrored.
   constexpr int kMaxDof = 16;  // fixed-capacity scratch: no heap allocation (the drive calls this per slot)
   if (dof_ > kMaxDof) throw Error("ArmKinematics::mass_matrix_at: more than 16 joints");
-  Eigen::Vector3d z[kMaxDof], jv[kMaxDof], iw[kMaxDof];
-  for (int i = 0; i < dof_; ++i) z[i] = frames[i].linear() * axes_[i];
+  // z_i per joint; jw_i = z_i for a revolute joint, 0 for a prismatic one (it turns nothing).
+  Eigen::Vector3d z[kMaxDof], jw[kMaxDof], jv[kMaxDof], iw[kMaxDof];
+  bool revolute[kMaxDof];
+  for (int i = 0; i < dof_; ++i) {
+    z[i] = frames[i].linear() * axes_[i];
+    revolute[i] = joints_[i]->type == JointModel::Type::Revolute;
+    jw[i] = revolute[i] ? z[i] : Eigen::Vector3d::Zero();
+  }
   m.setZero(dof_, dof_);
   for (int k = 0; k < dof_; ++k) {
     const Eigen::Vector3d c = frames[k] * segments_[k].com;
@@ -169,14 +175,11 @@ void ArmKinematics::mass_matrix_at(const std::vector<Eigen::Isometry3d>& frames,
     const Eigen::Matrix3d inertia_world = r * segments_[k].inertia * r.transpose();
     const double mass = segments_[k].mass;
     for (int i = 0; i <= k; ++i) {
-      const bool revolute = joints_[i]->type == JointModel::Type::Revolute;
-      jv[i] = revolute ? Eigen::Vector3d(z[i].cross(c - frames[i].translation())) : z[i];
-      iw[i] = revolute ? Eigen::Vector3d(inertia_world * z[i]) : Eigen::Vector3d::Zero();
+      jv[i] = revolute[i] ? Eigen::Vector3d(z[i].cross(c - frames[i].translation())) : z[i];
+      iw[i] = inertia_world * jw[i];
     }
-    for (int i = 0; i <= k; ++i) {
-      const bool revolute_i = joints_[i]->type == JointModel::Type::Revolute;
-      for (int j = 0; j <= i; ++j) m(i, j) += mass * jv[i].dot(jv[j]) + (revolute_i ? z[i].dot(iw[j]) : 0.0);
-    }
+    for (int i = 0; i <= k; ++i)
+      for (int j = 0; j <= i; ++j) m(i, j) += mass * jv[i].dot(jv[j]) + jw[i].dot(iw[j]);
   }
   for (int i = 0; i < dof_; ++i)
     for (int j = 0; j < i; ++j) m(j, i) = m(i, j);

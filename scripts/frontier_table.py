@@ -19,23 +19,11 @@ Plain Python 3 (no numpy).
 """
 import argparse
 import csv
-import math
 import re
 import sys
 from collections import defaultdict
 
-# Two-sided 95 % Student-t quantiles by degrees of freedom.
-T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228}
-
-
-def mean_ci(v):
-    n = len(v)
-    m = sum(v) / n
-    if n < 2:
-        return m, float("nan")
-    sd = math.sqrt(sum((x - m) ** 2 for x in v) / (n - 1))
-    return m, T95.get(n - 1, 1.96) * sd / math.sqrt(n)
-
+from seed_stats import mean_ci
 
 def interp(curve, dc):
     """S_e of a polyline [(dc, se)] sorted by dc, at dc; None outside its range."""

@@ -26,8 +26,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
-        2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
+from seed_stats import mean_ci  # noqa: E402
 
 PAPER = ["case1", "case2:s=2", "case2:s=3", "case2:s=4", "case3", "case4", "case5", "case6", "case7", "hr-madrl"]
 LEARNED_PROPOSED = ["hr-madrl", "hr-madrl_ff", "case6", "case7", "case5", "case4", "case3"]
@@ -38,17 +37,6 @@ def save(fig, path):
     tmp = path + ".tmp.png"
     fig.savefig(tmp, dpi=110)
     os.replace(tmp, path)
-
-
-def mean_ci(x):
-    x = np.asarray(x, dtype=float)
-    if len(x) == 0:
-        return float("nan"), 0.0
-    m = float(x.mean())
-    if len(x) < 2:
-        return m, 0.0
-    t = T975[len(x) - 2] if len(x) - 1 <= 30 else 1.96
-    return m, float(t * x.std(ddof=1) / math.sqrt(len(x)))
 
 
 def read_results(path):

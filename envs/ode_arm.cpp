@@ -83,6 +83,77 @@ struct OdeArm::Impl {
   // Each world gets its own (single-threaded) stepping implementation: ODE's default one is shared
   // by all worlds of the process and breaks when worlds step on several threads (vector envs).
   dThreadingImplementationID threading = nullptr;
+  // Each body's pose and angular velocity where ODE keeps them (dBodyGetPosition, ...: pointers into the
+  // body, fixed while it exists), read every step without a call per value.
+  struct BodyState {
+    const dReal* pos = nullptr;   // centre of mass
+    const dReal* rot = nullptr;   // 3x4, row major
+    const dReal* quat = nullptr;  // w, x, y, z
+    const dReal* omega = nullptr;
+  };
+  std::vector<BodyState> state;
+  // Per hinge: the axis in the child body's frame, the last reading (the angle and its half-angle pair
+  // (w, s), unnormalised, whose atan2(s, w) is -angle / 2), and the rows that give (w, s) from the
+  // relative rotation p = conj(q_child) q_parent: w = wrow . p, s = srow . p (p times the inverse of
+  // its value at creation, then the scalar part and the vector part along the axis).
+  struct Hinge {
+    Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+    Eigen::Vector4d wrow = Eigen::Vector4d::UnitX(), srow = Eigen::Vector4d::Zero();
+    double w = 1, s = 0, angle = 0;
+  };
+  std::vector<Hinge> hinges;
+
+  // p = conj(q_child) q_parent of hinge i (q_parent = 1 for the first), as (w, x, y, z).
+  Eigen::Vector4d relative_rotation(int i) const {
+    const dReal* a = state[i].quat;
+    if (i == 0) return Eigen::Vector4d(a[0], -a[1], -a[2], -a[3]);
+    const dReal* b = state[i - 1].quat;
+    return Eigen::Vector4d(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3],
+                           a[0] * b[1] - b[0] * a[1] - (a[2] * b[3] - a[3] * b[2]),
+                           a[0] * b[2] - b[0] * a[2] - (a[3] * b[1] - a[1] * b[3]),
+                           a[0] * b[3] - b[0] * a[3] - (a[1] * b[2] - a[2] * b[1]));
+  }
+  // Hinge angles from scratch (after the bodies were placed). ODE's dJointGetHingeAngle takes the
+  // vector part's norm with the axis's sign instead of its part along the axis, which differs by the
+  // joint's off-axis constraint error; the part along the axis does not see that error to first order.
+  void anchor_hinges() {
+    for (size_t i = 0; i < hinges.size(); ++i) {
+      if (!revolute[i]) continue;
+      Hinge& h = hinges[i];
+      const Eigen::Vector4d p = relative_rotation(static_cast<int>(i));
+      h.w = h.wrow.dot(p), h.s = h.srow.dot(p);
+      h.angle = -2 * std::atan2(h.s, h.w);
+      if (h.angle > M_PI) h.angle -= 2 * M_PI;
+      if (h.angle <= -M_PI) h.angle += 2 * M_PI;
+    }
+  }
+  // Hinge angles from the last reading: the half-angle turned since then is atan2 of the cross and dot
+  // products of the new and the last pair, which within a few steps is a small angle t whose atan is
+  // t (1 - t^2/3 + t^4/5 - t^6/7) to the last bit for |t| <= 1e-3 (the first term left out is t^9 / 9).
+  void advance_hinges() {
+    for (size_t i = 0; i < hinges.size(); ++i) {
+      if (!revolute[i]) continue;
+      Hinge& h = hinges[i];
+      const Eigen::Vector4d p = relative_rotation(static_cast<int>(i));
+      const double w = h.wrow.dot(p), s = h.srow.dot(p);
+      const double y = s * h.w - w * h.s, x = w * h.w + s * h.s;
+      double turned;
+      if (x > 0 && std::abs(y) <= 1e-3 * x) {
+        const double t = y / x, t2 = t * t;
+        turned = t * (1 - t2 * (1.0 / 3 - t2 * (1.0 / 5 - t2 * (1.0 / 7))));
+      } else {
+        turned = std::atan2(y, x);
+      }
+      h.angle -= 2 * turned;
+      h.w = w, h.s = s;
+    }
+  }
+  // The axis of hinge i in the base frame (the child body's rotation times its axis).
+  Eigen::Vector3d world_axis(int i, const Eigen::Vector3d& a) const {
+    const dReal* r = state[i].rot;
+    return Eigen::Vector3d(r[0] * a.x() + r[1] * a.y() + r[2] * a.z(), r[4] * a.x() + r[5] * a.y() + r[6] * a.z(),
+                           r[8] * a.x() + r[9] * a.y() + r[10] * a.z());
+  }
 
   ~Impl() {
     if (world && threading) dWorldSetStepThreadingImplementation(world, nullptr, nullptr);
@@ -186,6 +257,23 @@ OdeArm::OdeArm(const RobotModel& model, const ArmKinematics& kin, const OdeArmOp
     m.joints.push_back(joint);
     m.revolute.push_back(revolute);
   }
+  for (int i = 0; i < n; ++i)
+    m.state.push_back({dBodyGetPosition(m.bodies[i]), dBodyGetRotation(m.bodies[i]), dBodyGetQuaternion(m.bodies[i]),
+                       dBodyGetAngularVel(m.bodies[i])});
+  for (int i = 0; i < n; ++i) {
+    Impl::Hinge h;
+    if (m.revolute[i]) {
+      // r = the inverse of the relative rotation at creation; (p r).w = wrow . p and
+      // (p r).vec . axis = srow . p for every p.
+      h.axis = kin.joints()[i]->axis.normalized();
+      const Eigen::Vector4d rest = m.relative_rotation(i);
+      const double rw = rest[0];
+      const Eigen::Vector3d rv = -rest.tail<3>();
+      h.wrow << rw, -rv;
+      h.srow << h.axis.dot(rv), rw * h.axis + rv.cross(h.axis);
+    }
+    m.hinges.push_back(h);
+  }
   // Collision primitives on the bodies, offset from the centre of mass to the geometry's pose.
   for (size_t l = 0; l < model.links.size(); ++l) {
     const int s = kin.link_segment(static_cast<int>(l));
@@ -241,17 +329,27 @@ void OdeArm::set_state(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
   }
   dJointGroupEmpty(m.contacts);
   m.contacts_last_step = 0;
+  m.anchor_hinges();
 }
 
-void OdeArm::read_state(Eigen::VectorXd& q, Eigen::VectorXd& qd) const {
-  const Impl& m = *impl_;
+void OdeArm::read_state(Eigen::VectorXd& q, Eigen::VectorXd& qd) {
+  Impl& m = *impl_;
   const int n = m.kin->dof();
   q.resize(n);
   qd.resize(n);
+  m.advance_hinges();
   for (int i = 0; i < n; ++i) {
     if (m.revolute[i]) {
-      q[i] = m.q_zero[i] + dJointGetHingeAngle(m.joints[i]);
-      qd[i] = dJointGetHingeAngleRate(m.joints[i]);
+      q[i] = m.q_zero[i] + m.hinges[i].angle;
+      // ODE's dJointGetHingeAngleRate: the axis . (omega_child - omega_parent).
+      const dReal* wa = m.state[i].omega;
+      const Eigen::Vector3d z = m.world_axis(i, m.hinges[i].axis);
+      double rate = z.x() * wa[0] + z.y() * wa[1] + z.z() * wa[2];
+      if (i > 0) {
+        const dReal* wb = m.state[i - 1].omega;
+        rate -= z.x() * wb[0] + z.y() * wb[1] + z.z() * wb[2];
+      }
+      qd[i] = rate;
     } else {
       q[i] = m.q_zero[i] + dJointGetSliderPosition(m.joints[i]);
       qd[i] = dJointGetSliderPositionRate(m.joints[i]);
@@ -289,6 +387,31 @@ Eigen::Isometry3d OdeArm::segment_frame(int segment) const {
   const dReal* p = dBodyGetPosition(b);
   body.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
   return body * Eigen::Translation3d(-m.kin->segments()[segment].com);
+}
+
+void OdeArm::gravity_torque(Eigen::VectorXd& tau) const {
+  const Impl& m = *impl_;
+  const int n = m.kin->dof();
+  const std::vector<SegmentInertia>& seg = m.kin->segments();
+  const Eigen::Vector3d& g = m.options.gravity_m_s2;
+  tau.resize(n);
+  // Backward sums of mass and first moment about the base (a body's position is its centre of mass):
+  // joint i carries the gravity wrench of everything beyond it, about its anchor o_i.
+  double mass_beyond = 0;
+  Eigen::Vector3d moment_beyond = Eigen::Vector3d::Zero();
+  for (int i = n - 1; i >= 0; --i) {
+    const dReal* p = m.state[i].pos;
+    const Eigen::Vector3d c(p[0], p[1], p[2]);
+    mass_beyond += seg[i].mass;
+    moment_beyond += seg[i].mass * c;
+    const Eigen::Vector3d z = m.world_axis(i, m.kin->joints()[i]->axis);
+    if (m.revolute[i]) {
+      const Eigen::Vector3d o = c - m.world_axis(i, seg[i].com);  // the joint's anchor: the segment origin
+      tau[i] = -z.dot((moment_beyond - mass_beyond * o).cross(g));
+    } else {
+      tau[i] = -z.dot(mass_beyond * g);
+    }
+  }
 }
 
 int OdeArm::contacts_last_step() const { return impl_->contacts_last_step; }

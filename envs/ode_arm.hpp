@@ -33,14 +33,19 @@ class OdeArm {
 
   // Places every body at FK(q) with the velocities of qd (joint rates), clears contacts.
   void set_state(const Eigen::VectorXd& q, const Eigen::VectorXd& qd);
-  // Joint positions and rates as ODE sees them.
-  void read_state(Eigen::VectorXd& q, Eigen::VectorXd& qd) const;
+  // Joint positions and rates as ODE sees them. A hinge's angle is followed from the last reading (or
+  // set_state) by the small turn since then, which needs no atan2 (docs/panda.md, "Reading the joints"):
+  // it equals ODE's dJointGetHingeAngle to the joint's constraint error, and is continuous past +-pi.
+  void read_state(Eigen::VectorXd& q, Eigen::VectorXd& qd);
   // One ODE step of h seconds (dWorldStep) with joint torques tau (N m / N) and an optional force
   // (N, base frame) applied at a point fixed in the last segment (segment frame coordinates).
   void step(const Eigen::VectorXd& tau, double h, const Eigen::Vector3d& tool_force = Eigen::Vector3d::Zero(),
             const Eigen::Vector3d& force_point_in_last = Eigen::Vector3d::Zero());
   // Segment (joint child link) frames from the ODE bodies, base frame.
   Eigen::Isometry3d segment_frame(int segment) const;
+  // The joint torques that hold the arm against gravity at the bodies' present poses (the same sums as
+  // ArmKinematics::gravity_torque_at, from ODE's centres of mass and rotations).
+  void gravity_torque(Eigen::VectorXd& tau) const;
   int contacts_last_step() const;
   int num_geoms() const;
   bool finite() const;

@@ -74,7 +74,6 @@ struct PandaDrive::Impl {
   struct Workspace {
     std::vector<Eigen::Isometry3d> frames;  // segment frames (forward kinematics, inertia); after
                                             // update_hand those of the current q
-    std::vector<Eigen::Isometry3d> bodies;  // ODE's segment frames, per substep (the gravity torque)
     Matrix6Xd jacobian;                     // of the TCP at the pose of update_hand
     Eigen::Matrix3Xd angular_rows;          // drop_rotation_about's projected rows
     Eigen::Matrix<double, Eigen::Dynamic, 3> walls_u;  // joint velocity per unit hand velocity (apply_walls)
@@ -89,7 +88,7 @@ struct PandaDrive::Impl {
     Eigen::VectorXd tau_gravity, dq_ref, accel_ref;  // per substep
 
     explicit Workspace(int n)
-        : frames(n), bodies(n), jacobian(6, n), angular_rows(3, n), walls_u(n, 3), jacobian_free(6, n), stop_lo(n), stop_hi(n),
+        : frames(n), jacobian(6, n), angular_rows(3, n), walls_u(n, 3), jacobian_free(6, n), stop_lo(n), stop_hi(n),
           held(n), held_mask(n), pull(n), pull_free(n), pull_projected(n), dq_new(n), change(n), inertia(n, n),
           tau_gravity(n), dq_ref(n), accel_ref(n) {}
   };
@@ -305,9 +304,8 @@ struct PandaDrive::Impl {
     v = v_prev + dv;
     solve_ik(v);
     v_prev = v;
-    // ws.frames are update_hand's, at this q: M(q) and the first substep's gravity torque reuse them.
+    // ws.frames are update_hand's, at this q: M(q) reuses them.
     kin.mass_matrix_at(ws.frames, ws.inertia);
-    const Eigen::Vector3d& g = arm.gravity();
     const int substeps = params.substeps;
     for (int k = 1; k <= substeps; ++k) {
       // The joint reference ramps from the last slot's velocity target to this one's (the smooth
@@ -320,15 +318,9 @@ struct PandaDrive::Impl {
         q_ref[i] = std::clamp(q_ref[i], q[i] - params.max_tracking_error_rad, q[i] + params.max_tracking_error_rad);
         q_ref[i] = std::clamp(q_ref[i], lower[i] + 0.5 * params.limit_margin_rad, upper[i] - 0.5 * params.limit_margin_rad);
       }
-      // g at the first substep from update_hand's frames (this q), at the others from the segments'
-      // poses in ODE, which equal the forward kinematics of the joint angles read back to 1e-7 mm
-      // (docs/panda.md): no forward kinematics per substep.
-      if (k == 1)
-        kin.gravity_torque_at(ws.frames, g, ws.tau_gravity);
-      else {
-        for (int i = 0; i < n; ++i) ws.bodies[i] = arm.segment_frame(i);
-        kin.gravity_torque_at(ws.bodies, g, ws.tau_gravity);
-      }
+      // g from the segments' poses in ODE, which equal the forward kinematics of the joint angles
+      // read back to 1e-7 mm (docs/panda.md): no forward kinematics per substep.
+      arm.gravity_torque(ws.tau_gravity);
       ws.accel_ref = kp_s2 * (q_ref - q) + kd_s * (dq_ref - dq);
       ws.tau_gravity.noalias() += ws.inertia * ws.accel_ref;
       for (int i = 0; i < n; ++i) {

@@ -77,8 +77,9 @@ void drive_slot(benchmark::State& state, bool table) {
 }
 
 // The same bodies, joints and table in ODE with constant gravity-holding torques: 10 dWorldSteps per item.
-// Open-loop torques let the arm sag, so each slot starts again from the drive's pose (set_state, about
-// 1 us, is counted here): the bare steps then see the same state the drive's steps see.
+// The torques hold the arm at the drive's pose (within 1e-10 rad over 50 slots:
+// PandaModel.GravityTorqueHoldsTheOdeArmInPlace); it is placed there again every 50 slots (set_state,
+// 0.8 us, once per 50 items here, untimed in the paired loop) so the numerical drift never adds up.
 void bare_ode_slot(benchmark::State& state, bool table) {
   Config cfg;
   const ArmKinematics kin(panda(), "panda_hand_tcp");
@@ -92,8 +93,9 @@ void bare_ode_slot(benchmark::State& state, bool table) {
   const int substeps = static_cast<int>(cfg.time.substeps);
   const double h = 1.0 / (cfg.time.slot_hz * substeps);
   const Eigen::VectorXd rest = Eigen::VectorXd::Zero(7);
+  long s = 0;
   timed(state, table ? "bare" : "bare_no_table", [&] {
-    arm.set_state(q, rest);
+    if (s++ % 50 == 0) arm.set_state(q, rest);
     for (int k = 0; k < substeps; ++k) arm.step(tau, h);
   });
 }
@@ -119,10 +121,10 @@ void paired(benchmark::State& state, bool table) {
   for (auto _ : state) {
     const double t = (++s) * drive.slot_s();
     const Eigen::Vector3d target(50 * std::cos(2 * t), 50 * std::sin(2 * t), 200);
+    if (s % 50 == 1) arm.set_state(q, rest);
     const double t0 = thread_cpu_s();
     drive.step_slot(15e-3 * (target - drive.hand_position_mm()));
     const double t1 = thread_cpu_s();
-    arm.set_state(q, rest);
     for (int k = 0; k < substeps; ++k) arm.step(tau, h);
     const double t2 = thread_cpu_s();
     drive_s += t1 - t0, bare_s += t2 - t1;

@@ -249,7 +249,10 @@ BENCHMARK(BM_CApiSlot)->Unit(benchmark::kMicrosecond)->UseRealTime();
 //   learned  an hr-madrl env (SFE, D3QN update policy, streaming SFR, TD3 gain policy; step_auto)
 //   plain    the same env with the built-ins (always send, fixed gain, distance SFE, hold at the Rx)
 //   drive    the drive alone: PandaDrive::step_slot on a 100 mm/s circle (10 substeps)
-//   bare     10 dWorldSteps of the same model with constant gravity torques from the drive's pose
+//   bare     10 dWorldSteps of the same model with constant gravity torques from the drive's pose (the
+//            block starts from that pose, set untimed; over a block the arm stays within 1e-10 rad of
+//            it: PandaModel.GravityTorqueHoldsTheOdeArmInPlace)
+//   set_state  OdeArm::set_state alone (the floor of earlier runs of this benchmark included one per slot)
 //   stack    the four learned modules alone, per slot: SFE statistic, D3QN act, SFR push, TD3 act
 //   *-avx2   learned and stack with the AVX-512 kernels switched off (core/nn's AVX2 batch-1 path, which
 //            gives the same bits): the kernels' gain measured in the same rounds
@@ -366,10 +369,11 @@ void BM_SlotVsFloor(benchmark::State& st) {
       const Eigen::Vector3d target(50 * std::cos(2 * t), 50 * std::sin(2 * t), 200);
       drive.step_slot(15e-3 * (target - drive.hand_position_mm()));
     }));
+    arm.set_state(q, rest);  // the block starts from the drive's pose; the torques hold it there
     ft.add("bare", block([&] {
-      arm.set_state(q, rest);
       for (int k = 0; k < substeps; ++k) arm.step(tau, h);
     }));
+    ft.add("set_state", block([&] { arm.set_state(q, rest); }));
     ft.add("stack", block([&] { stack_slot(-1); }));
     ft.add("sfe", block([&] { stack_slot(0); }));
     ft.add("update", block([&] { stack_slot(1); }));

@@ -257,15 +257,131 @@ TEST(PandaModel, OdeBodiesEqualForwardKinematicsAfterSettling) {
   std::printf("ODE body frames vs FK(q from ODE joints) after 1 s: %.3g mm, %.3g rad\n", worst_mm, worst_rot);
   EXPECT_LT(worst_mm, 0.5);
   EXPECT_LT(worst_rot, 1e-3);
-  // The drive's gravity torque comes from ODE's frames: against the one of FK(q), per joint.
+  // The drive's gravity torque comes from ODE's bodies: against the one of FK(q), per joint, and
+  // against the same sums over the segment frames read from ODE.
+  const Eigen::Vector3d g(0, 0, -9.81);
+  Eigen::VectorXd tau_ode, tau_frames;
+  drive.physics().gravity_torque(tau_ode);
   std::vector<Eigen::Isometry3d> bodies;
   for (int i = 0; i < 7; ++i) bodies.push_back(drive.physics().segment_frame(i));
-  const Eigen::Vector3d g(0, 0, -9.81);
-  Eigen::VectorXd tau_bodies;
-  drive.kinematics().gravity_torque_at(bodies, g, tau_bodies);
-  const double tau_diff = (tau_bodies - drive.kinematics().gravity_torque(drive.q(), g)).cwiseAbs().maxCoeff();
-  std::printf("gravity torque from ODE's frames vs from FK(q): %.3g N m\n", tau_diff);
+  drive.kinematics().gravity_torque_at(bodies, g, tau_frames);
+  const double tau_diff = (tau_ode - drive.kinematics().gravity_torque(drive.q(), g)).cwiseAbs().maxCoeff();
+  const double same_sums = (tau_ode - tau_frames).cwiseAbs().maxCoeff();
+  std::printf("gravity torque from ODE's bodies vs from FK(q): %.3g N m; vs the segment frames' sums: %.3g N m\n",
+              tau_diff, same_sums);
   EXPECT_LT(tau_diff, 1e-4);
+  EXPECT_LT(same_sums, 1e-11);
+  EXPECT_GT(tau_ode.cwiseAbs().maxCoeff(), 10.0);  // a real load: joint 2 holds the arm
+}
+
+// The joint angle of hinge i from the segment frames read from ODE: the rotation of the child relative
+// to the parent, with the joint origin's fixed rotation (the relative rotation at q = 0) taken out, is
+// a turn about the joint axis, whose angle comes from its trace and skew part.
+Eigen::VectorXd angles_from_frames(const OdeArm& arm, const ArmKinematics& kin) {
+  std::vector<Eigen::Isometry3d> zero;
+  kin.forward(Eigen::VectorXd::Zero(7), &zero);
+  Eigen::VectorXd q(7);
+  for (int i = 0; i < 7; ++i) {
+    const Eigen::Matrix3d parent = i ? Eigen::Matrix3d(arm.segment_frame(i - 1).linear()) : Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d parent0 = i ? Eigen::Matrix3d(zero[i - 1].linear()) : Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d turn = (parent0.transpose() * zero[i].linear()).transpose() *
+                                 (parent.transpose() * arm.segment_frame(i).linear());
+    const Eigen::Vector3d skew(turn(2, 1) - turn(1, 2), turn(0, 2) - turn(2, 0), turn(1, 0) - turn(0, 1));
+    q[i] = std::atan2(0.5 * skew.dot(kin.joints()[i]->axis), 0.5 * (turn.trace() - 1));
+  }
+  return q;
+}
+
+// read_state follows each hinge from its last reading by the small turn since (no atan2). Against the
+// angles of the bodies' rotations: along the drive's circle, and through violent open-loop motion
+// (joints slamming their stops) read every step (the series) and every 25th (the atan2 fallback for
+// turns above 1e-3 rad), which must agree with each other at the common steps.
+TEST(PandaModel, TrackedJointAnglesEqualTheBodiesRotations) {
+  Config cfg;
+  PandaDrive drive(cfg, panda());
+  const ArmKinematics& kin = drive.kinematics();
+  double worst_drive = 0;
+  for (int s = 1; s <= 1200; ++s) {
+    const double t = s * drive.slot_s();
+    const Eigen::Vector3d target(100 * std::cos(4 * t), 100 * std::sin(4 * t), 150 + 50 * std::sin(t));
+    drive.step_slot(15e-3 * (target - drive.hand_position_mm()));
+    const Eigen::VectorXd ref = angles_from_frames(drive.physics(), kin);  // in (-pi, pi]; joint 6 reaches 3.75
+    for (int i = 0; i < 7; ++i) worst_drive = std::max(worst_drive, std::abs(std::remainder(drive.q()[i] - ref[i], 2 * M_PI)));
+  }
+  std::printf("drive, 1200 slots on a circle: tracked angles vs the bodies' rotations %.3g rad\n", worst_drive);
+  EXPECT_LT(worst_drive, 1e-10);
+
+  OdeArmOptions o;
+  o.table = false;
+  OdeArm arm(panda(), kin, o);
+  Eigen::VectorXd q, qd, tau(7);
+  const double h = 1.0 / 12000;
+  std::vector<Eigen::VectorXd> every_step;
+  double rate_error = 0, max_rate = 0;
+  for (int every : {1, 25}) {
+    // Every joint turning at 2 rad/s (joint 6 at 3 rad/s), half the joints' rated torques swinging them back.
+    Eigen::VectorXd qd0 = Eigen::VectorXd::Constant(7, 2.0);
+    qd0[5] = 3.0;
+    arm.set_state(drive.q_home(), qd0);
+    double worst = 0, travelled = 0, between = 0;
+    Eigen::VectorXd last = drive.q_home();
+    for (int k = 1; k <= 6000; ++k) {
+      for (int i = 0; i < 7; ++i) tau[i] = 0.5 * kin.joints()[i]->effort * std::sin(2 * M_PI * 3 * k * h + i);
+      arm.step(tau, h);
+      if (k % every) continue;
+      arm.read_state(q, qd);
+      const Eigen::VectorXd ref = angles_from_frames(arm, kin);
+      for (int i = 0; i < 7; ++i) worst = std::max(worst, std::abs(std::remainder(q[i] - ref[i], 2 * M_PI)));
+      travelled += (q - last).cwiseAbs().sum();
+      last = q;
+      if (every == 1) {
+        // ODE moves the bodies with the new velocities: the step's change over h is the rate read.
+        if (k > 1) rate_error = std::max(rate_error, ((q - every_step.back()) / h - qd).cwiseAbs().maxCoeff());
+        max_rate = std::max(max_rate, qd.cwiseAbs().maxCoeff());
+        every_step.push_back(q);
+      }
+      else between = std::max(between, (q - every_step[size_t(k - 1)]).cwiseAbs().maxCoeff());
+    }
+    std::printf("open loop, read every %d steps: tracked angles vs the bodies' rotations %.3g rad over %.1f rad "
+                "of travel; vs reading every step %.3g rad\n", every, worst, travelled, between);
+    EXPECT_LT(worst, 1e-8);  // the hinges' constraint error when they hit their stops
+    EXPECT_GT(travelled, 5.0);
+    if (every > 1) EXPECT_LT(between, 1e-12);
+  }
+  // A wrong axis or sign would miss by the rate itself; the stops' position correction (ERP) moves a
+  // joint that hits one by more than its velocity does, about 1e-3 rad/s here.
+  std::printf("open loop: (q_k - q_k-1) / h vs the rate read, worst %.3g rad/s (rates up to %.2f rad/s)\n",
+              rate_error, max_rate);
+  EXPECT_LT(rate_error, 1e-4 * max_rate);
+  // set_state starts the tracking again from the new pose.
+  arm.set_state(drive.q_home(), Eigen::VectorXd::Zero(7));
+  arm.read_state(q, qd);
+  EXPECT_LT((q - drive.q_home()).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+// The gravity torque of FK holds ODE's arm in place: the benchmarks' bare floor (bench_env, bench_drive)
+// steps the arm 50 slots from one pose with these torques and relies on it staying there.
+TEST(PandaModel, GravityTorqueHoldsTheOdeArmInPlace) {
+  Config cfg;
+  PandaDrive home(cfg, panda());
+  const ArmKinematics& kin = home.kinematics();
+  OdeArmOptions o;
+  OdeArm arm(panda(), kin, o);
+  const Eigen::VectorXd q0 = home.solve_hand_mm(Eigen::Vector3d(50, 0, 200));
+  const Eigen::VectorXd tau = kin.gravity_torque(q0, o.gravity_m_s2);
+  arm.set_state(q0, Eigen::VectorXd::Zero(7));
+  Eigen::VectorXd q, qd;
+  for (int k = 0; k < 500; ++k) arm.step(tau, 1.0 / 12000);
+  arm.read_state(q, qd);
+  const double moved = (q - q0).cwiseAbs().maxCoeff(), rate = qd.cwiseAbs().maxCoeff();
+  std::printf("500 steps (50 slots) held by the gravity torque: joints moved %.3g rad, rates %.3g rad/s\n", moved, rate);
+  EXPECT_LT(moved, 1e-8);
+  EXPECT_EQ(arm.contacts_last_step(), 0);
+  // Without the torques the same arm falls: the bound above is not met by doing nothing.
+  arm.set_state(q0, Eigen::VectorXd::Zero(7));
+  for (int k = 0; k < 500; ++k) arm.step(Eigen::VectorXd::Zero(7), 1.0 / 12000);
+  arm.read_state(q, qd);
+  EXPECT_GT((q - q0).cwiseAbs().maxCoeff(), 1e-2);
 }
 
 }  // namespace

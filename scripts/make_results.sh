@@ -24,8 +24,8 @@
 #     (*_unseen.toml), then `isc3 report --bound` into OUT/hold_soft/report (its frontier.png is
 #     docs/results/frontier_hold.png);
 #  8. the gain held for 60 slots with the soft set point at D = 0.4 and 0.5, with the softer send
-#     (T = 0.2) at D = 0.15, 0.3 and 0.5, and at D = 0.15 with the dual step 1.0, over 5 seeds
-#     (scripts/sweeps/hold60_soft.toml, 30 runs, and on fast handwriting) and at D = 0.1 under the energy
+#     (T = 0.2) at D = 0.15, 0.3 and 0.5, and at D = 0.15, 0.3 and 0.5 with the dual step 1.0, over 5 seeds
+#     (scripts/sweeps/hold60_soft.toml, 40 runs, and on fast handwriting) and at D = 0.1 under the energy
 #     view with T = 0.05, T = 0.2 and T = 0.2 with the dual step 1.0 (energy_hold.toml, 9 runs), then
 #     `isc3 report --bound` into OUT/hold60_soft/report.
 #   scripts/make_results.sh            (writes out/results/)

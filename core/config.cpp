@@ -53,6 +53,8 @@ void visit(Config& c, V& v) {
           "average power model: the duty cycle d committed to before an episode; a packet's channel noise variance is sigma_c^2 * max(d, 10^(-peak_to_average_db/10))");
   v.field("channel", "peak_to_average_db", ch.peak_to_average_db, 0.0, 30.0,
           "average power model: cap of a packet's power over the average power (dB)");
+  v.field("channel", "budget_burst", ch.budget_burst, 0.0, 1e4,
+          "average power model: 0 = off; >= 1 holds the sends to the committed duty cycle, saving up at most this many packets");
 
   v.field("reward", "delta_l_mm", c.reward.delta_l_mm, 1e-6, 1e4, "Huber threshold delta_l (mm)");
   v.field("reward", "delta_u_mm", c.reward.delta_u_mm, 1e-6, 1e4, "control-error bound delta_u (mm), > delta_l");
@@ -476,6 +478,8 @@ void Config::validate() const {
     need(spaces.panda_lo_mm[i] < spaces.panda_hi_mm[i], "spaces.panda_lo_mm must be below spaces.panda_hi_mm on every axis");
   }
   need(channel.train_psnr_lo_db <= channel.train_psnr_hi_db, "channel.train_psnr_lo_db must be <= channel.train_psnr_hi_db");
+  need(channel.budget_burst == 0 || channel.budget_burst >= 1,
+       "channel.budget_burst = " + std::to_string(channel.budget_burst) + " must be 0 (off) or at least 1 packet");
   need(reward.delta_l_per_sigma <= reward.delta_u_per_sigma,
        "reward.delta_l_per_sigma = " + std::to_string(reward.delta_l_per_sigma) + " must not exceed reward.delta_u_per_sigma = " +
            std::to_string(reward.delta_u_per_sigma) + " (delta_u must stay above delta_l at every noise level)");

@@ -51,6 +51,10 @@ struct ChannelConfig {
   std::string power_model = "per_packet";  // per_packet | average
   double committed_dc = 1.0;               // d: the duty cycle committed to before the episode (average)
   double peak_to_average_db = 10.0;        // a packet's power is at most this much above the average
+  // average: 0 = off; >= 1 holds the Tx to its committed budget (docs/env.md "The budget guard"): after
+  // the warm-up a send needs a token, tokens accrue at the rate that spends d x the episode's slots in
+  // all, and at most budget_burst of them are saved up.
+  double budget_burst = 0;
 };
 
 struct RewardConfig {

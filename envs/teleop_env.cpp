@@ -104,6 +104,15 @@ UpdateObs TeleopEnv::reset(uint64_t seed, std::optional<double> psnr_db, std::op
     throw Error("reset: the trajectory has " + std::to_string(traj_.size()) + " slots, not more than the warm-up (" +
                 std::to_string(cfg_.episode.warmup_slots) + ")");
 
+  // The budget guard: the sends after the warm-up may spend d L - W packets in all (L slots, W of them
+  // warm-up, which always sends), at a steady rate.
+  if (cfg_.channel.power_model == "average" && cfg_.channel.budget_burst > 0) {
+    const double slots = double(traj_.size()), warmup = double(cfg_.episode.warmup_slots);
+    guard_rate_ = std::max(0.0, (committed_dc_ * slots - warmup) / (slots - warmup));
+  } else {
+    guard_rate_ = -1;
+  }
+  guard_tokens_ = 0;
   if (update_policy_) update_policy_->reset();
   if (gain_policy_) gain_policy_->reset();
   dc_ = DutyCycle{};
@@ -160,6 +169,11 @@ GainObs TeleopEnv::act_update(int a) {
   if (a != 0 && a != 1) throw Error("act_update: update action must be 0 or 1, got " + std::to_string(a));
   const bool warmup = slot_ < cfg_.episode.warmup_slots;
   a_ = warmup ? 1 : a;
+  if (!warmup && guard_rate_ >= 0) {  // the budget guard: a send needs a token
+    guard_tokens_ = std::min(cfg_.channel.budget_burst, guard_tokens_ + guard_rate_);
+    if (a_ == 1 && guard_tokens_ < 1) a_ = 0;
+    if (a_ == 1) guard_tokens_ -= 1;
+  }
   const auto packet = channel_->step(a_ == 1, x_hat_b_);
   if (update_policy_) update_policy_->observe_sent(a_, tx_);
   if (a_) {

@@ -152,6 +152,9 @@ class TeleopEnv {
   long slot_ = 0;
   double psnr_db_ = 0, sigma2_ = 0;
   double committed_dc_ = 1.0;
+  // The budget guard (channel.budget_burst, energy view): tokens per slot after the warm-up (< 0: off)
+  // and the tokens saved up.
+  double guard_rate_ = -1, guard_tokens_ = 0;
   Vec3 x_hat_b_prev_ = Vec3::Zero(), x_hat_b_ = Vec3::Zero(), x_b_ = Vec3::Zero();
   Vec3 v_sent_ = Vec3::Zero(), x_tilde_ = Vec3::Zero();
   Vec3 v_rx_ = Vec3::Zero(), last_sent_ = Vec3::Zero();

@@ -27,7 +27,8 @@
 #     (T = 0.2) at D = 0.15, 0.3 and 0.5, and at D = 0.15, 0.3 and 0.5 with the dual step 1.0, over 5 seeds
 #     (scripts/sweeps/hold60_soft.toml, 40 runs, and on fast handwriting) and at D = 0.1 under the energy
 #     view with T = 0.05, T = 0.2 and T = 0.2 with the dual step 1.0 (energy_hold.toml, 9 runs), then
-#     `isc3 report --bound` into OUT/hold60_soft/report.
+#     `isc3 report --bound` into OUT/hold60_soft/report, and the last three evaluated with and without
+#     the budget guard (scripts/sweeps/energy_guard_config.toml) into OUT/energy_guard.
 #   scripts/make_results.sh            (writes out/results/)
 # Environment: ISC3_BIN (build/bin/isc3), EFFECT (out/effect/effect.csv).
 set -euo pipefail
@@ -77,4 +78,13 @@ for f in hold60_soft hold60_soft_unseen energy_hold; do
 done
 "$BIN" report --results "$OUT/hold60_soft/results.csv" --tuning "$OUT/hold60_soft/results.tuning.csv" \
   --bound "$OUT/bound/bound.csv" --out "$OUT/hold60_soft/report"
+# The energy view's dual-step-1.0 policies with and without the budget guard (docs/rl.md).
+mkdir -p "$OUT/energy_guard"
+for g in guard hold; do
+  for s in 1 2 3; do
+    "$BIN" --config "scripts/sweeps/energy_${g}_config.toml" eval --schemes hr-madrl \
+      --models "out/seeds/variants/energy_hold60_dc10_t20_eta1/hr-madrl/seed$s" --trajectories out/rl/data/test \
+      --psnr 10,20,30,40,50 --seeds 5 --slots 1200 --power average --commit fixed --out "$OUT/energy_guard/${g}_seed$s.csv"
+  done
+done
 echo "wrote $OUT/results.csv, $OUT/unseen/results.csv, $OUT/rate/results.csv, $OUT/rate_set/results.csv, $OUT/rate_soft/results.csv, $OUT/hold_soft/results.csv, $OUT/hold60_soft/results.csv and their reports"

@@ -130,19 +130,13 @@ Eigen::VectorXd ArmKinematics::gravity_torque(const Eigen::VectorXd& q, const Ei
 void ArmKinematics::gravity_torque_at(const std::vector<Eigen::Isometry3d>& frames, const Eigen::Vector3d& g,
                                       Eigen::VectorXd& tau) const {
   check_frames(frames, "ArmKinematics::gravity_torque_at");
-  tau.resize(dof_);
-  // Backward sums of mass and first moment: the gravity wrench of everything beyond joint i.
-  double mass_beyond = 0;
-  Eigen::Vector3d moment_beyond = Eigen::Vector3d::Zero();
-  for (int i = dof_ - 1; i >= 0; --i) {
-    mass_beyond += segments_[i].mass;
-    moment_beyond += segments_[i].mass * (frames[i] * segments_[i].com);
-    const Eigen::Vector3d z = frames[i].linear() * axes_[i];
-    if (joints_[i]->type == JointModel::Type::Revolute)
-      tau[i] = -z.dot((moment_beyond - mass_beyond * frames[i].translation()).cross(g));
-    else
-      tau[i] = -z.dot(mass_beyond * g);
-  }
+  gravity_torque_of(
+      [&](int i, Eigen::Vector3d& com, Eigen::Vector3d& anchor, Eigen::Vector3d& axis) {
+        com = frames[i] * segments_[i].com;
+        anchor = frames[i].translation();
+        axis = frames[i].linear() * axes_[i];
+      },
+      g, tau);
 }
 
 Eigen::MatrixXd ArmKinematics::mass_matrix(const Eigen::VectorXd& q) const {

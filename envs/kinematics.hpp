@@ -52,6 +52,24 @@ class ArmKinematics {
   // The same from segment frames (a forward pass at q, or the simulated bodies' poses, which the drive
   // uses every substep), without allocating once tau has its size.
   void gravity_torque_at(const std::vector<Eigen::Isometry3d>& frames, const Eigen::Vector3d& g, Eigen::VectorXd& tau) const;
+  // The same from wherever the segments are: pose(i, com, anchor, axis) gives segment i's centre of mass,
+  // its joint's anchor (the segment frame's origin) and its joint's axis, base frame.
+  template <class SegmentPose>
+  void gravity_torque_of(SegmentPose&& pose, const Eigen::Vector3d& g, Eigen::VectorXd& tau) const {
+    tau.resize(dof_);
+    // Backward sums of mass and first moment: the gravity wrench of everything beyond joint i.
+    double mass_beyond = 0;
+    Eigen::Vector3d moment_beyond = Eigen::Vector3d::Zero(), com, anchor, axis;
+    for (int i = dof_ - 1; i >= 0; --i) {
+      pose(i, com, anchor, axis);
+      mass_beyond += segments_[i].mass;
+      moment_beyond += segments_[i].mass * com;
+      if (joints_[i]->type == JointModel::Type::Revolute)
+        tau[i] = -axis.dot((moment_beyond - mass_beyond * anchor).cross(g));
+      else
+        tau[i] = -axis.dot(mass_beyond * g);
+    }
+  }
   // Joint-space inertia matrix M(q) (dof x dof), from the segment inertias.
   Eigen::MatrixXd mass_matrix(const Eigen::VectorXd& q) const;
   // The same from the segment frames of a forward pass at q, into m without allocating once m has its

@@ -148,8 +148,8 @@ struct OdeArm::Impl {
       h.w = w, h.s = s;
     }
   }
-  // The axis of hinge i in the base frame (the child body's rotation times its axis).
-  Eigen::Vector3d world_axis(int i, const Eigen::Vector3d& a) const {
+  // A vector of body i's frame (an axis, an offset) in the base frame: the body's rotation times it.
+  Eigen::Vector3d to_base(int i, const Eigen::Vector3d& a) const {
     const dReal* r = state[i].rot;
     return Eigen::Vector3d(r[0] * a.x() + r[1] * a.y() + r[2] * a.z(), r[4] * a.x() + r[5] * a.y() + r[6] * a.z(),
                            r[8] * a.x() + r[9] * a.y() + r[10] * a.z());
@@ -343,7 +343,7 @@ void OdeArm::read_state(Eigen::VectorXd& q, Eigen::VectorXd& qd) {
       q[i] = m.q_zero[i] + m.hinges[i].angle;
       // ODE's dJointGetHingeAngleRate: the axis . (omega_child - omega_parent).
       const dReal* wa = m.state[i].omega;
-      const Eigen::Vector3d z = m.world_axis(i, m.hinges[i].axis);
+      const Eigen::Vector3d z = m.to_base(i, m.hinges[i].axis);
       double rate = z.x() * wa[0] + z.y() * wa[1] + z.z() * wa[2];
       if (i > 0) {
         const dReal* wb = m.state[i - 1].omega;
@@ -391,27 +391,16 @@ Eigen::Isometry3d OdeArm::segment_frame(int segment) const {
 
 void OdeArm::gravity_torque(Eigen::VectorXd& tau) const {
   const Impl& m = *impl_;
-  const int n = m.kin->dof();
-  const std::vector<SegmentInertia>& seg = m.kin->segments();
-  const Eigen::Vector3d& g = m.options.gravity_m_s2;
-  tau.resize(n);
-  // Backward sums of mass and first moment about the base (a body's position is its centre of mass):
-  // joint i carries the gravity wrench of everything beyond it, about its anchor o_i.
-  double mass_beyond = 0;
-  Eigen::Vector3d moment_beyond = Eigen::Vector3d::Zero();
-  for (int i = n - 1; i >= 0; --i) {
-    const dReal* p = m.state[i].pos;
-    const Eigen::Vector3d c(p[0], p[1], p[2]);
-    mass_beyond += seg[i].mass;
-    moment_beyond += seg[i].mass * c;
-    const Eigen::Vector3d z = m.world_axis(i, m.kin->joints()[i]->axis);
-    if (m.revolute[i]) {
-      const Eigen::Vector3d o = c - m.world_axis(i, seg[i].com);  // the joint's anchor: the segment origin
-      tau[i] = -z.dot((moment_beyond - mass_beyond * o).cross(g));
-    } else {
-      tau[i] = -z.dot(mass_beyond * g);
-    }
-  }
+  // A body's position is its centre of mass; the segment origin lies the rotated offset of the centre
+  // of mass before it.
+  m.kin->gravity_torque_of(
+      [&](int i, Eigen::Vector3d& com, Eigen::Vector3d& anchor, Eigen::Vector3d& axis) {
+        const dReal* p = m.state[i].pos;
+        com = Eigen::Vector3d(p[0], p[1], p[2]);
+        anchor = com - m.to_base(i, m.kin->segments()[i].com);
+        axis = m.to_base(i, m.kin->joints()[i]->axis);
+      },
+      m.options.gravity_m_s2, tau);
 }
 
 int OdeArm::contacts_last_step() const { return impl_->contacts_last_step; }

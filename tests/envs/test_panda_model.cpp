@@ -346,7 +346,9 @@ TEST(PandaModel, TrackedJointAnglesEqualTheBodiesRotations) {
                 "of travel; vs reading every step %.3g rad\n", every, worst, travelled, between);
     EXPECT_LT(worst, 1e-8);  // the hinges' constraint error when they hit their stops
     EXPECT_GT(travelled, 5.0);
-    if (every > 1) EXPECT_LT(between, 1e-12);
+    if (every > 1) {
+      EXPECT_LT(between, 1e-12);
+    }
   }
   // A wrong axis or sign would miss by the rate itself; the stops' position correction (ERP) moves a
   // joint that hits one by more than its velocity does, about 1e-3 rad/s here.

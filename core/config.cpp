@@ -172,8 +172,9 @@ void visit(Config& c, V& v) {
   v.field("drive", "table", dr.table, "a table plane at the base height that the arm collides with");
 
   v.field("data", "train_samples", c.data.train_samples, 1, 100000000, "training samples (paper: 700000)");
-  v.field("data", "test_samples", c.data.test_samples, 1, 100000000, "test samples (paper: 120000)");
-  v.field("data", "trajectory_samples", c.data.trajectory_samples, 2, 100000000, "samples per trajectory file; train/test split by trajectory");
+  v.field("data", "val_samples", c.data.val_samples, 0, 100000000, "validation samples, where every choice is made (paper size: 60000)");
+  v.field("data", "test_samples", c.data.test_samples, 1, 100000000, "test samples, reported once (paper: 120000)");
+  v.field("data", "trajectory_samples", c.data.trajectory_samples, 2, 100000000, "samples per trajectory file; train/val/test split by trajectory");
 
   auto& en = c.env;
   v.text("env", "trajectories", en.trajectories, "\"synthetic\" or a trajectory CSV file / directory of CSV files");

@@ -176,7 +176,8 @@ struct DriveConfig {            // the Panda's drive system G (docs/panda.md)
 
 struct DataConfig {
   int64_t train_samples = 60000;     // paper size: 700000 (use --samples)
-  int64_t test_samples = 12000;      // paper size: 120000
+  int64_t val_samples = 36000;       // validation: every choice is made here (paper size: 60000)
+  int64_t test_samples = 72000;      // paper size: 120000
   int64_t trajectory_samples = 7200; // samples per trajectory file (60 s at 120 Hz)
 };
 

@@ -20,10 +20,12 @@ using nlohmann::json;
 
 namespace {
 
-// Test trajectories draw from stream indices far above any train index, so resizing one split
-// never changes the other.
+// Validation and test trajectories draw from stream indices far above any train index (and apart
+// from each other), so resizing one split never changes another.
 constexpr uint64_t kTestStreamBase = uint64_t{1} << 32;
-constexpr int kManifestVersion = 1;
+constexpr uint64_t kValStreamBase = uint64_t{2} << 32;
+constexpr int kManifestVersion = 2;
+constexpr const char* kSplits[] = {"train", "val", "test"};
 
 // n files sharing `total` samples as evenly as possible, none above `per_file`.
 std::vector<int64_t> split_lengths(int64_t total, int64_t per_file) {
@@ -90,6 +92,7 @@ void remove_temporaries(const std::string& dir) {
 DatasetRequest DatasetRequest::from_config(const Config& cfg) {
   DatasetRequest r;
   r.train_samples = cfg.data.train_samples;
+  r.val_samples = cfg.data.val_samples;
   r.test_samples = cfg.data.test_samples;
   r.trajectory_samples = cfg.data.trajectory_samples;
   r.seed = cfg.seed;
@@ -100,12 +103,14 @@ DatasetRequest DatasetRequest::from_config(const Config& cfg) {
 DatasetRequest DatasetRequest::paper_size(const Config& cfg) {
   DatasetRequest r = from_config(cfg);
   r.train_samples = 700000;
+  r.val_samples = 60000;
   r.test_samples = 120000;
   return r;
 }
 
 DatasetSummary generate_dataset(const Config& cfg, const DatasetRequest& req, const std::string& out_dir) {
   if (req.train_samples < 1) throw Error("dataset: train samples must be >= 1, got " + std::to_string(req.train_samples));
+  if (req.val_samples < 0) throw Error("dataset: validation samples must be >= 0, got " + std::to_string(req.val_samples));
   if (req.test_samples < 0) throw Error("dataset: test samples must be >= 0, got " + std::to_string(req.test_samples));
   if (req.trajectory_samples < 2)
     throw Error("dataset: samples per trajectory must be >= 2, got " + std::to_string(req.trajectory_samples));
@@ -114,21 +119,16 @@ DatasetSummary generate_dataset(const Config& cfg, const DatasetRequest& req, co
   sum.dir = out_dir;
   sum.request = req;
   sum.manifest_path = (fs::path(out_dir) / "manifest.json").string();
-  const std::string train_dir = (fs::path(out_dir) / "train").string(), test_dir = (fs::path(out_dir) / "test").string();
-  make_dirs(train_dir);
-  make_dirs(test_dir);
+  for (const char* split : kSplits) make_dirs((fs::path(out_dir) / split).string());
   // From here until the new manifest is in place the directory is not a dataset.
   std::error_code ec;
   fs::remove(sum.manifest_path, ec);
   if (ec) throw Error(sum.manifest_path + ": cannot remove the old manifest (" + ec.message() + ")");
-  remove_temporaries(train_dir);
-  remove_temporaries(test_dir);
+  for (const char* split : kSplits) remove_temporaries((fs::path(out_dir) / split).string());
 
-  const auto train_lengths = split_lengths(req.train_samples, req.trajectory_samples);
-  const auto test_lengths = split_lengths(req.test_samples, req.trajectory_samples);
-  Progress progress("data generate", req.train_samples + req.test_samples, "samples");
+  Progress progress("data generate", req.train_samples + req.val_samples + req.test_samples, "samples");
   int64_t done = 0;
-  std::vector<Trajectory> train_trajs, test_trajs;
+  std::vector<Trajectory> train_trajs, val_trajs, test_trajs;
   auto make_split = [&](const std::vector<int64_t>& lengths, const std::string& split, uint64_t stream_base,
                         std::vector<DatasetFile>& files, std::vector<Trajectory>& trajs) {
     std::set<std::string> keep;
@@ -152,10 +152,12 @@ DatasetSummary generate_dataset(const Config& cfg, const DatasetRequest& req, co
         fs::remove(e.path());
     }
   };
-  make_split(train_lengths, "train", 0, sum.train, train_trajs);
-  make_split(test_lengths, "test", kTestStreamBase, sum.test, test_trajs);
+  make_split(split_lengths(req.train_samples, req.trajectory_samples), "train", 0, sum.train, train_trajs);
+  make_split(split_lengths(req.val_samples, req.trajectory_samples), "val", kValStreamBase, sum.val, val_trajs);
+  make_split(split_lengths(req.test_samples, req.trajectory_samples), "test", kTestStreamBase, sum.test, test_trajs);
   const double lo = cfg.op.tremor_lo_hz, hi = cfg.op.tremor_hi_hz;
   sum.train_stats = pooled_stats(train_trajs, lo, hi);
+  sum.val_stats = pooled_stats(val_trajs, lo, hi);
   sum.test_stats = pooled_stats(test_trajs, lo, hi);
 
   json m;
@@ -176,6 +178,7 @@ DatasetSummary generate_dataset(const Config& cfg, const DatasetRequest& req, co
                    {"pause_prob", cfg.op.pause_prob}};
   m["split"] = "by trajectory";
   m["train"] = {{"samples", req.train_samples}, {"files", files_to_json(sum.train)}, {"stats", stats_to_json(sum.train_stats)}};
+  m["val"] = {{"samples", req.val_samples}, {"files", files_to_json(sum.val)}, {"stats", stats_to_json(sum.val_stats)}};
   m["test"] = {{"samples", req.test_samples}, {"files", files_to_json(sum.test)}, {"stats", stats_to_json(sum.test_stats)}};
   m["clamped_samples"] = sum.clamped_samples;
   write_file_atomic(sum.manifest_path, m.dump(2) + "\n");
@@ -204,8 +207,8 @@ DatasetManifest read_dataset_manifest(const std::string& dir) {
     out.seed = m.at("seed").get<uint64_t>();
     out.kind = m.at("kind").get<std::string>();
     out.rate_hz = m.at("rate_hz").get<double>();
-    for (const char* split : {"train", "test"}) {
-      auto& files = std::string(split) == "train" ? out.train : out.test;
+    for (const char* split : kSplits) {
+      auto& files = out.split(split);
       for (const auto& f : m.at(split).at("files")) {
         DatasetFile df;
         df.file = f.at("file").get<std::string>();
@@ -223,10 +226,11 @@ DatasetManifest read_dataset_manifest(const std::string& dir) {
 }
 
 std::vector<Trajectory> load_dataset_split(const std::string& dir, const std::string& split) {
-  if (split != "train" && split != "test") throw Error("dataset split '" + split + "' unknown (expected train or test)");
-  const DatasetManifest m = read_dataset_manifest(dir);
+  if (split != "train" && split != "val" && split != "test")
+    throw Error("dataset split '" + split + "' unknown (expected train, val or test)");
+  DatasetManifest m = read_dataset_manifest(dir);
   std::vector<Trajectory> out;
-  for (const auto& f : split == "train" ? m.train : m.test) {
+  for (const auto& f : m.split(split)) {
     const std::string path = (fs::path(dir) / f.file).string();
     out.push_back(read_trajectory_csv(path));
     if (static_cast<int64_t>(out.back().size()) != f.samples)

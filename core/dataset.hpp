@@ -1,9 +1,11 @@
 #pragma once
-// Operator datasets: trajectories split BY TRAJECTORY into train/ and test/ (no recording is shared
-// between the two), one CSV file per trajectory (core/trajectory.hpp), and manifest.json.
+// Operator datasets: trajectories split BY TRAJECTORY into train/, val/ and test/ (no recording is
+// shared between two splits), one CSV file per trajectory (core/trajectory.hpp), and manifest.json.
+// train/ trains, val/ chooses (configurations, parameters, the shipped seed), test/ reports.
 //
 //   DIR/manifest.json         written last; its absence means the dataset is incomplete
 //   DIR/train/traj_0000.csv   t,x,y,z (s, Touch mm) at [time] slot_hz
+//   DIR/val/traj_0000.csv
 //   DIR/test/traj_0000.csv
 //
 // Each file is written atomically (temp + rename); the old manifest is removed before the first
@@ -21,14 +23,15 @@ namespace isc3 {
 
 struct DatasetRequest {
   int64_t train_samples = 60000;
-  int64_t test_samples = 12000;        // 0: no test split
+  int64_t val_samples = 36000;         // 0: no validation split
+  int64_t test_samples = 72000;        // 0: no test split
   int64_t trajectory_samples = 7200;   // samples per trajectory file (the last ones share the rest evenly)
   uint64_t seed = 1;
   OperatorKind kind = OperatorKind::mixed;
 
   // Defaults from the config: [data] train/test/trajectory samples, [operator] kind, the master seed.
   static DatasetRequest from_config(const Config& cfg);
-  // The paper's size: 700 000 train and 120 000 test samples.
+  // The paper's size: 700 000 train and 120 000 test samples (and 60 000 for validation).
   static DatasetRequest paper_size(const Config& cfg);
 };
 
@@ -44,8 +47,8 @@ struct DatasetSummary {
   std::string dir;
   std::string manifest_path;
   DatasetRequest request;
-  std::vector<DatasetFile> train, test;
-  TrajectoryStats train_stats, test_stats;
+  std::vector<DatasetFile> train, val, test;
+  TrajectoryStats train_stats, val_stats, test_stats;
   int64_t clamped_samples = 0;  // samples the Touch box limits moved (expected 0)
   double seconds = 0;           // wall time of the generation
 };
@@ -60,10 +63,12 @@ struct DatasetManifest {
   uint64_t seed = 0;
   std::string kind;
   double rate_hz = 0;
-  std::vector<DatasetFile> train, test;
+  std::vector<DatasetFile> train, val, test;
+  // The files of "train", "val" or "test".
+  std::vector<DatasetFile>& split(const std::string& name) { return name == "train" ? train : name == "val" ? val : test; }
 };
 DatasetManifest read_dataset_manifest(const std::string& dir);
-// Read every trajectory of one split ("train" or "test"), in manifest order.
+// Read every trajectory of one split ("train", "val" or "test"), in manifest order.
 std::vector<Trajectory> load_dataset_split(const std::string& dir, const std::string& split);
 
 // Expand files and directories (every *.csv below a directory, sorted) into a list of CSV paths.

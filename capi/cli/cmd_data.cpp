@@ -17,22 +17,27 @@ int data_generate(const Global& g, const DataGenerateArgs& a) {
   if (a.kind) cfg.op.kind = *a.kind;
   DatasetRequest req = a.paper_size ? DatasetRequest::paper_size(cfg) : DatasetRequest::from_config(cfg);
   if (a.samples && a.paper_size) throw Error("data generate: give either --samples or --paper-size, not both");
-  // The test share: from --test-fraction, else the config's train/test ratio.
-  const double fraction = a.test_fraction >= 0 ? a.test_fraction
-                                                : static_cast<double>(req.test_samples) /
-                                                      static_cast<double>(req.train_samples + req.test_samples);
-  if (a.samples || a.test_fraction >= 0) {
-    const int64_t total = a.samples ? *a.samples : req.train_samples + req.test_samples;
-    req.test_samples = static_cast<int64_t>(std::llround(static_cast<double>(total) * fraction));
-    req.train_samples = total - req.test_samples;
-    if (req.train_samples < 1) throw Error("data generate: --samples " + std::to_string(total) + " leaves no training samples");
+  // The val and test shares: from --val-fraction / --test-fraction, else the config's ratios.
+  const double all = static_cast<double>(req.train_samples + req.val_samples + req.test_samples);
+  const double test_share = a.test_fraction >= 0 ? a.test_fraction : static_cast<double>(req.test_samples) / all;
+  const double val_share = a.val_fraction >= 0 ? a.val_fraction : static_cast<double>(req.val_samples) / all;
+  if (a.samples || a.test_fraction >= 0 || a.val_fraction >= 0) {
+    const int64_t total = a.samples ? *a.samples : req.train_samples + req.val_samples + req.test_samples;
+    req.test_samples = static_cast<int64_t>(std::llround(static_cast<double>(total) * test_share));
+    req.val_samples = static_cast<int64_t>(std::llround(static_cast<double>(total) * val_share));
+    req.train_samples = total - req.test_samples - req.val_samples;
+    if (req.train_samples < 1)
+      throw Error("data generate: --samples " + std::to_string(total) + " with val share " + std::to_string(val_share) +
+                  " and test share " + std::to_string(test_share) + " leaves no training samples");
   }
   const DatasetSummary s = generate_dataset(cfg, req, a.out_dir);
-  std::printf("wrote %s: %zu train files (%lld samples), %zu test files (%lld samples), kind %s, seed %llu, %.1f s\n",
-              s.manifest_path.c_str(), s.train.size(), static_cast<long long>(req.train_samples), s.test.size(),
-              static_cast<long long>(req.test_samples), operator_kind_name(req.kind),
-              static_cast<unsigned long long>(req.seed), s.seconds);
+  std::printf("wrote %s: %zu train files (%lld samples), %zu val files (%lld samples), %zu test files (%lld samples), "
+              "kind %s, seed %llu, %.1f s\n",
+              s.manifest_path.c_str(), s.train.size(), static_cast<long long>(req.train_samples), s.val.size(),
+              static_cast<long long>(req.val_samples), s.test.size(), static_cast<long long>(req.test_samples),
+              operator_kind_name(req.kind), static_cast<unsigned long long>(req.seed), s.seconds);
   std::printf("%s\n%s\n", stats_table_header().c_str(), stats_table_row("train", s.train_stats).c_str());
+  if (!s.val.empty()) std::printf("%s\n", stats_table_row("val", s.val_stats).c_str());
   if (!s.test.empty()) std::printf("%s\n", stats_table_row("test", s.test_stats).c_str());
   if (s.clamped_samples > 0)
     std::fprintf(stderr, "isc3: note: %lld samples touched the Touch box limits\n", static_cast<long long>(s.clamped_samples));

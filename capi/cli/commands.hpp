@@ -23,11 +23,12 @@ struct Global {
 
 struct DataGenerateArgs {
   std::string out_dir;
-  std::optional<int64_t> samples;  // total (train + test); default from [data]
+  std::optional<int64_t> samples;  // total (train + val + test); default from [data]
   std::optional<uint64_t> seed;
   std::optional<std::string> kind;  // text | shapes | gestures | mixed
-  bool paper_size = false;          // 700 000 train / 120 000 test
+  bool paper_size = false;          // 700 000 train / 60 000 val / 120 000 test
   double test_fraction = -1;        // <0: from [data]
+  double val_fraction = -1;         // <0: from [data]
 };
 int data_generate(const Global& g, const DataGenerateArgs& a);
 int data_stats(const Global& g, const std::vector<std::string>& files, bool json);

@@ -29,15 +29,17 @@ int main(int argc, char** argv) {
   // data
   auto* data = app.add_subcommand("data", "operator trajectories: generate synthetic data, statistics");
   data->require_subcommand(1);
-  auto* gen = data->add_subcommand("generate", "write a synthetic operator dataset (train/ and test/ CSV files)");
+  auto* gen = data->add_subcommand("generate", "write a synthetic operator dataset (train/, val/ and test/ CSV files)");
   cli::DataGenerateArgs ga;
   gen->add_option("--out", ga.out_dir, "output directory")->required();
-  gen->add_option("--samples", ga.samples, "total samples, train + test (default: [data] train_samples + test_samples)")
+  gen->add_option("--samples", ga.samples, "total samples, train + val + test (default: [data] train_samples + val_samples + test_samples)")
       ->check(CLI::Range(int64_t{1}, int64_t{1000000000}));
   gen->add_option("--seed", ga.seed, "seed (default: the config's seed)");
   gen->add_option("--kind", ga.kind, "what the operator draws")->check(CLI::IsMember({"text", "shapes", "gestures", "mixed"}));
-  gen->add_flag("--paper-size", ga.paper_size, "the paper's size: 700 000 train + 120 000 test samples");
+  gen->add_flag("--paper-size", ga.paper_size, "the paper's size: 700 000 train + 60 000 val + 120 000 test samples");
   gen->add_option("--test-fraction", ga.test_fraction, "share of samples in test/ (default: from [data])")
+      ->check(CLI::Range(0.0, 0.9));
+  gen->add_option("--val-fraction", ga.val_fraction, "share of samples in val/ (default: from [data])")
       ->check(CLI::Range(0.0, 0.9));
   auto* stats = data->add_subcommand("stats", "statistics of trajectory CSV files (t,x,y,z in s and Touch mm)");
   std::vector<std::string> stat_files;

@@ -56,16 +56,19 @@ class CliData : public ::testing::Test {
 }  // namespace
 
 TEST_F(CliData, GenerateWritesTheSplitAndStatsReadsIt) {
-  const CliRun g = run_isc3("data generate --out " + path("ds") + " --samples 6000 --test-fraction 0.2 --seed 4 --kind shapes");
+  const CliRun g = run_isc3("data generate --out " + path("ds") + " --samples 6000 --test-fraction 0.2 --val-fraction 0.1 --seed 4 --kind shapes");
   ASSERT_EQ(g.code, 0) << g.err;
-  EXPECT_NE(g.out.find("4800 samples"), std::string::npos) << g.out;
+  EXPECT_NE(g.out.find("4200 samples"), std::string::npos) << g.out;
+  EXPECT_NE(g.out.find("600 samples"), std::string::npos) << g.out;
   EXPECT_NE(g.out.find("1200 samples"), std::string::npos) << g.out;
   const isc3::DatasetManifest m = isc3::read_dataset_manifest(path("ds"));
   EXPECT_EQ(m.kind, "shapes");
   EXPECT_EQ(m.seed, 4u);
   int64_t train = 0;
   for (const auto& f : m.train) train += f.samples;
-  EXPECT_EQ(train, 4800);
+  EXPECT_EQ(train, 4200);
+  ASSERT_EQ(m.val.size(), 1u);
+  EXPECT_EQ(m.val[0].samples, 600);
 
   const CliRun s = run_isc3("data stats " + path("ds/test"));
   ASSERT_EQ(s.code, 0) << s.err;

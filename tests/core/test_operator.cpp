@@ -251,11 +251,13 @@ TEST(Dataset, SplitByTrajectoryWithTheRequestedSizes) {
   const Config cfg;
   DatasetRequest req = DatasetRequest::from_config(cfg);
   req.train_samples = 5000;
+  req.val_samples = 2500;
   req.test_samples = 1300;
   req.trajectory_samples = 1200;
   TempDir dir;
   const DatasetSummary sum = generate_dataset(cfg, req, dir.str());
   ASSERT_EQ(sum.train.size(), 5u);  // ceil(5000 / 1200), lengths 1000 each
+  ASSERT_EQ(sum.val.size(), 3u);    // 834 + 833 + 833
   ASSERT_EQ(sum.test.size(), 2u);   // 650 + 650
   int64_t train = 0, test = 0;
   for (const auto& f : sum.train) {
@@ -267,12 +269,25 @@ TEST(Dataset, SplitByTrajectoryWithTheRequestedSizes) {
   EXPECT_EQ(test, 1300);
   EXPECT_EQ(sum.train_stats.samples, 5000);
   EXPECT_EQ(sum.clamped_samples, 0);
-  // No trajectory is in both splits.
-  for (const auto& a : sum.train)
-    for (const auto& b : sum.test) EXPECT_NE(a.stream_index, b.stream_index);
+  int64_t val = 0;
+  for (const auto& f : sum.val) val += f.samples;
+  EXPECT_EQ(val, 2500);
+  // No trajectory is in two splits: the streams differ, and so do the files' bytes.
+  for (const auto* x : {&sum.train, &sum.val, &sum.test})
+    for (const auto* y : {&sum.train, &sum.val, &sum.test})
+      if (x != y)
+        for (const auto& a : *x)
+          for (const auto& b : *y) {
+            EXPECT_NE(a.stream_index, b.stream_index);
+            EXPECT_NE(a.fnv1a64, b.fnv1a64);
+          }
   const DatasetManifest m = read_dataset_manifest(dir.str());
   EXPECT_EQ(m.train.size(), 5u);
+  EXPECT_EQ(m.val.size(), 3u);
+  EXPECT_EQ(m.val[2].file, "val/traj_0002.csv");
   EXPECT_EQ(m.test[1].file, "test/traj_0001.csv");
+  EXPECT_EQ(load_dataset_split(dir.str(), "val").size(), 3u);
+  EXPECT_THROW(load_dataset_split(dir.str(), "validation"), Error);
   const auto trajs = load_dataset_split(dir.str(), "test");
   ASSERT_EQ(trajs.size(), 2u);
   EXPECT_EQ(trajs[0].size(), 650u);
@@ -280,6 +295,7 @@ TEST(Dataset, SplitByTrajectoryWithTheRequestedSizes) {
   const DatasetRequest paper = DatasetRequest::paper_size(cfg);
   EXPECT_EQ(paper.train_samples, 700000);
   EXPECT_EQ(paper.test_samples, 120000);
+  EXPECT_EQ(paper.val_samples, 60000);
   // Regenerating smaller in the same place removes the files of the larger dataset.
   req.train_samples = 1200;
   generate_dataset(cfg, req, dir.str());

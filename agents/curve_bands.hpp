@@ -1,5 +1,5 @@
 #pragma once
-// A training curve read per PSNR band (docs/rl.md "Training per PSNR band"): each episode draws its
+// A training curve read per PSNR band (docs/experiments/psnr_bands.md): each episode draws its
 // PSNR, and the bands' returns differ by orders of magnitude, so a curve is judged band by band:
 // the mean return, DC and S_e of the episodes in the band among the first and the last `fraction`
 // of all episodes. A band improved when its last mean return is at least its first.

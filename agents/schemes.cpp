@@ -1,9 +1,12 @@
 #include "agents/schemes.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <functional>
 #include <sstream>
+
+#include <toml++/toml.h>
 
 #include "agents/baselines_classic.hpp"
 #include "agents/policy_models.hpp"
@@ -38,6 +41,9 @@ const std::vector<SchemeInfo>& scheme_catalog() {
       {"kalman_ff", "reference", false, "accel=0.1 s=1", "kalman with its velocity fed forward in the controller"},
       {"mirror", "reference", false, "thr=3 h=20", "Tx mirrors the Rx's linear predictor, sends when off by thr mm"},
       {"noise_free", "bound", false, "", "every sample over a noise-free channel, fixed gain (the bound)"},
+      {"hr-madrl-dc15", "shipped", true, "", "HR-MADRL at the rate point DC 0.15, chosen on val/ (assets/models/hr-madrl-dc15.md)"},
+      {"hr-madrl-dc30", "shipped", true, "", "HR-MADRL at the rate point DC 0.3, chosen on val/ (assets/models/hr-madrl-dc30.md)"},
+      {"hr-madrl-dc50", "shipped", true, "", "HR-MADRL at the rate point DC 0.5, chosen on val/ (assets/models/hr-madrl-dc50.md)"},
   };
   return c;
 }
@@ -164,12 +170,67 @@ std::string load_learned(SchemeBuild& b, const std::string& scheme, const std::s
   return mods.empty() ? mods : mods.substr(1);
 }
 
+// The shipped gain schedule: [control] gain_schedule_psnr_db and gain_schedule of DIR/gain_schedule.toml,
+// else of assets/models/gain_schedule.toml (a training run's directory holds none).
+void apply_shipped_schedule(Config& cfg, const std::string& scheme, const std::string& dir) {
+  const std::string path = fs::is_regular_file(dir + "/gain_schedule.toml")
+                               ? dir + "/gain_schedule.toml"
+                               : require_model(scheme, default_models_dir(), {"gain_schedule.toml"},
+                                               "the shipped gain schedule (scripts/ship_models.sh)");
+  const Config sched = Config::from_file(path);
+  if (sched.control.gain_schedule.empty()) throw Error(path + ": [control] gain_schedule is empty");
+  cfg.control.gain_schedule_psnr_db = sched.control.gain_schedule_psnr_db;
+  cfg.control.gain_schedule = sched.control.gain_schedule;
+  cfg.validate();
+}
+
+// A shipped scheme's recipe, DIR/<name>.scheme.toml: the learned scheme it runs (base), the file
+// prefix of its policies (its name), its run-time parameters (params, "trust_above=0", defaults that
+// the scheme spec's own parameters override), and whether it runs on the shipped gain schedule
+// (schedule = true). Written by scripts/ship_models.sh (docs/shipped.md).
+struct Recipe {
+  std::string base;
+  std::map<std::string, double> params;
+  bool schedule = false;
+};
+
+Recipe read_recipe(const std::string& scheme, const std::string& dir) {
+  const std::string path = require_model(scheme, dir, {scheme + ".scheme.toml"}, "its recipe (scripts/ship_models.sh)");
+  toml::table t;
+  try {
+    t = toml::parse(read_file(path, size_t(1) << 16), path);
+  } catch (const toml::parse_error& e) {
+    throw Error(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+  }
+  Recipe r;
+  for (const auto& [k, v] : t) {
+    const std::string key(k.str());
+    const std::string at = path + ":" + std::to_string(v.source().begin.line) + ": " + key;
+    if (key == "base") {
+      const auto b = v.is_string() ? v.value<std::string>() : std::nullopt;
+      if (!b || (*b != "hr-madrl" && *b != "case3")) throw Error(at + " must be \"hr-madrl\" or \"case3\"");
+      r.base = *b;
+    } else if (key == "params") {
+      const auto text = v.is_string() ? v.value<std::string>() : std::nullopt;
+      if (!text) throw Error(at + " must be a string of name=value pairs (\"trust_above=0\")");
+      if (!text->empty()) parse_scheme_spec("x:" + *text, &r.params);
+    } else if (key == "schedule") {
+      if (!v.is_boolean()) throw Error(at + " must be true or false");
+      r.schedule = *v.value<bool>();
+    } else {
+      throw Error(at + ": unknown key (known: base, params, schedule)");
+    }
+  }
+  if (r.base.empty()) throw Error(path + ": no base (\"hr-madrl\" or \"case3\")");
+  return r;
+}
+
 }  // namespace
 
 SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::string& models_dir) {
   Params p;
   p.spec = spec;
-  const std::string base = parse_scheme_spec(spec, &p.values);
+  const std::string base_name = parse_scheme_spec(spec, &p.values);
   SchemeBuild b;
   b.name = spec;
   b.cfg = cfg;
@@ -177,17 +238,38 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
   b.cfg.env.update_policy = "external";  // the scheme's own policies replace [env]'s
   b.cfg.env.gain_policy = "external";
   const std::string dir = models_dir.empty() ? default_models_dir() : models_dir;
-  const double K = cfg.control.fixed_gain;
+  std::ostringstream mods;
+  // A shipped scheme: its recipe names the learned scheme it runs; its policy files carry its name.
+  std::string base = base_name, prefix = base_name;
+  bool schedule = p.get("sched", 0.0) != 0.0;
+  const auto info = std::find_if(scheme_catalog().begin(), scheme_catalog().end(),
+                                 [&](const SchemeInfo& s) { return s.name == base_name; });
+  // A shipped scheme needs its recipe; any other learned scheme follows one when its directory has it.
+  if (info != scheme_catalog().end() && (info->family == "shipped" || (info->learned && fs::is_regular_file(dir + "/" + base_name + ".scheme.toml")))) {
+    const Recipe r = read_recipe(base_name, dir);
+    base = r.base;
+    schedule = schedule || r.schedule;
+    const bool own_trust = p.has("trust") || p.has("trust_above");  // the spec's bound replaces the recipe's
+    for (const auto& [k, v] : r.params)
+      if (!p.has(k) && !(own_trust && (k == "trust" || k == "trust_above"))) p.values[k] = v;
+    mods << "recipe=" << dir << "/" << base_name << ".scheme.toml ";
+  }
+  // sched=1: the shipped gain schedule in place of [control]'s gain.
+  if (schedule) {
+    apply_shipped_schedule(b.cfg, spec, dir);
+    mods << "schedule=gain_schedule.toml ";
+  }
+  const double K = b.cfg.control.fixed_gain;
   // An explicit gain=K is a constant; otherwise control.fixed_gain or [control] gain_schedule.
   auto fixed_gain = [&] {
-    return std::make_unique<FixedGain>(p.get("gain", K), cfg.control.k_max,
-                                       p.has("gain") ? GainSchedule{} : gain_schedule_of(cfg));
+    return std::make_unique<FixedGain>(p.get("gain", K), b.cfg.control.k_max,
+                                       p.has("gain") ? GainSchedule{} : gain_schedule_of(b.cfg));
   };
   // How the gain reads in the description: the constant, or "schedule".
   auto gain_text = [&] {
     const double k = p.get("gain", K);
     std::ostringstream t;
-    if (!p.has("gain") && !cfg.control.gain_schedule.empty()) t << "K=schedule";
+    if (!p.has("gain") && !b.cfg.control.gain_schedule.empty()) t << "K=schedule";
     else t << "K=" << k;
     return t.str();
   };
@@ -198,7 +280,6 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     return S;
   };
   auto hold_rx = [] { return std::make_shared<const SelectorReceiver>(std::make_unique<HoldReconstructor>()); };
-  std::ostringstream mods;
 
   if (base == "case1" || base == "noise_free") {
     b.modules.update = std::make_unique<AlwaysSend>();
@@ -281,7 +362,7 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     mods << "SemCCC=" << path << " thr=" << thr << "mm h=" << long(h) << " " << gain_text();
   } else if (base == "case3") {
     b.modules.update = std::make_unique<AlwaysSend>();
-    mods << "Tx=always " << load_learned(b, spec, "case3", false, true, false, dir);
+    mods << "Tx=always " << load_learned(b, spec, prefix, false, true, false, dir);
   } else if (base == "case4") {
     mods << load_learned(b, spec, "hr-madrl", true, true, false, dir);
   } else if (base == "case5") {
@@ -289,7 +370,7 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     b.modules.gain = fixed_gain();
     mods << " " << gain_text();
   } else if (base == "case6" || base == "case7" || base == "hr-madrl" || base == "hr-madrl_ff") {
-    const std::string c = base == "hr-madrl_ff" ? "hr-madrl" : base;
+    const std::string c = base == "hr-madrl_ff" ? "hr-madrl" : prefix;
     mods << load_learned(b, spec, c, true, true, true, dir);
     b.cfg.control.feedforward = base == "hr-madrl_ff";
     mods << (b.cfg.control.feedforward ? " feed-forward" : "");

@@ -8,7 +8,7 @@
 // evaluates the same on every run. T = 0 is the greedy decision, Q(s, 1) > Q(s, 0).
 //
 // Why: a constrained MDP's optimum can be a randomised policy. With the set point, the greedy policy's
-// duty cycle jumps from about 0.2 to 1 as the send cost falls (docs/rl.md "The set point"); a send
+// duty cycle jumps from about 0.2 to 1 as the send cost falls (docs/experiments/set_point.md); a send
 // probability that moves smoothly with the Q gap gives the dual step a duty cycle it can steer.
 namespace isc3 {
 

@@ -38,9 +38,9 @@ for scheme in $SCHEMES; do
     printf 'deterministic policies, held-out trajectories; DC includes the warm-up):\n\n```\n'
     sed -n '/^scheme /,/^wrote/p' "$dir/eval.txt" | grep -v '^wrote'
     printf '```\n'
-    printf '\nOn paths unlike the training data (fast handwriting, docs/rl.md "Generalisation"; `isc3 eval ... --trajectories %s --seeds 1`):\n\n```\n' "$UNSEEN"
+    printf '\nOn paths unlike the training data (fast handwriting, docs/experiments/unseen.md; `isc3 eval ... --trajectories %s --seeds 1`):\n\n```\n' "$UNSEEN"
     sed -n '/^scheme /,/^wrote/p' "$dir/eval_unseen.txt" | grep -v '^wrote'
-    printf '```\n\nAll training seeds of this scheme: docs/rl.md "Results over training seeds".\n'
+    printf '```\n\nAll training seeds of this scheme: docs/experiments/seeds.md.\n'
   } > "assets/models/${scheme}.md.tmp"
   mv "assets/models/${scheme}.md.tmp" "assets/models/${scheme}.md"
   echo "wrote assets/models/${scheme}.md"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Train the learned schemes over several training seeds (docs/rl.md "Results over training seeds"):
+# Train the learned schemes over several training seeds (docs/experiments/seeds.md):
 # each run in OUT/<scheme>/seed<S>/ (checkpoint, curve.csv, policy files, model card), JOBS runs at a
 # time. Re-running the same command resumes every unfinished run from its checkpoint and skips the
 # finished ones. Evaluate them with scripts/eval_rl_seeds.sh.

@@ -2,6 +2,7 @@
 // deadband and send-on-delta send only above their threshold, the Kalman filter beats raw samples
 // at low PSNR, predictors extrapolate what they should, SCPC and SemCCC learn what they claim.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -23,6 +24,17 @@ using namespace isc3;
 namespace {
 
 using test_support::circle;
+
+// A models directory with the committed Case 3 gain policy alone: the bare network, without the
+// recipe (case3.scheme.toml) that the shipped scheme runs with.
+std::string bare_case3_models() {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("isc3_bare_case3_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::filesystem::copy_file(default_models_dir() + "/case3_gain.isc3nn", dir / "case3_gain.isc3nn",
+                             std::filesystem::copy_options::overwrite_existing);
+  return dir.string();
+}
 
 Config small_config() {
   Config c;
@@ -443,7 +455,7 @@ TEST(GainSchedule, TrustRegionClampsALearnedGainAroundThePrior) {
   c.env.trajectories = "synthetic";
   c.control.gain_schedule_psnr_db = {10, 50};
   c.control.gain_schedule = {6, 24};
-  const std::string models = default_models_dir();  // the committed Case 3
+  const std::string models = bare_case3_models();  // the committed Case 3's network
   const EnvBuilder free_gain = EnvBuilder::for_scheme("case3", c, models);
   const EnvBuilder clamped = EnvBuilder::for_scheme("case3:trust=0.1", c, models);
   EXPECT_NE(clamped.modules().find("trust=0.1"), std::string::npos) << clamped.modules();
@@ -484,12 +496,12 @@ TEST(GainSchedule, TrustAboveBoundsALearnedGainFromAboveOnly) {
     EXPECT_DOUBLE_EQ(both.act(obs), std::clamp(k, -0.1, 0.1)) << k;
   }
 
-  // On the committed Case 3: K never above K0 + delta K_max / 2, and the free gain does go above it.
+  // On the committed Case 3's network: K never above K0 + delta K_max / 2, and the free gain does go above it.
   Config c;
   c.episode.length_slots = 200;
   c.episode.warmup_slots = 10;
   c.env.trajectories = "synthetic";
-  const std::string models = default_models_dir();
+  const std::string models = bare_case3_models();
   const EnvBuilder free_gain = EnvBuilder::for_scheme("case3", c, models);
   const EnvBuilder capped = EnvBuilder::for_scheme("case3:trust_above=0.1", c, models);
   EXPECT_NE(capped.modules().find("trust_above=0.1"), std::string::npos) << capped.modules();

@@ -169,7 +169,9 @@ def plot_error_vs_dc(g, tuning, path):
 
 # A rate-knob run: rate_dc<D>/<scheme> or rate_<family>_dc<D>/<scheme> (e.g. rate_greedy_dc30/hr-madrl).
 RATE_VARIANT = re.compile(r"^rate_(?:(.+?)_)?dc(\d+)/(.+)$")
-FRONTIER_POINTS = ["case1", "case1:gain=15", "kalman", "kalman_ff", "case3"]
+FRONTIER_POINTS = ["case1", "case1:gain=15", "case1:sched=1", "kalman", "kalman:sched=1", "kalman_ff", "case3"]
+# The shipped rate points (docs/shipped.md), drawn as stars joined over their DC, and the paper's configuration.
+SHIPPED = ["hr-madrl-dc15", "hr-madrl-dc30", "hr-madrl-dc50"]
 
 
 def read_bound(path):
@@ -220,7 +222,19 @@ def plot_frontier(g, tuning, bound, path):
         for i, name in enumerate(n for n in FRONTIER_POINTS if n in g and p in g[n]):
             dc = mean_ci([r["dc"] for r in g[name][p]])[0]
             se = mean_ci([r["se"] for r in g[name][p]])[0]
-            ax.plot([dc], [se], "osD^v"[i % 5], color="0.2", markerfacecolor="none", markersize=7, label=name)
+            ax.plot([dc], [se], "osD^v<>"[i % 7], color="0.2", markerfacecolor="none", markersize=7, label=name)
+        ship = [(mean_ci([r["dc"] for r in g[n][p]])[0], mean_ci([r["se"] for r in g[n][p]])[0], n)
+                for n in SHIPPED if n in g and p in g[n]]
+        if ship:
+            ship.sort()
+            ax.plot([d for d, _, _ in ship], [e for _, e, _ in ship], "*-", color="crimson", markersize=13, lw=1.4,
+                    label="shipped rate points (hr-madrl-dc15/30/50)", zorder=5)
+            for d, e, n in ship:
+                ax.annotate(n.replace("hr-madrl-", ""), (d, e), fontsize=7, color="crimson", xytext=(4, -9),
+                            textcoords="offset points")
+        if "hr-madrl" in g and p in g["hr-madrl"] and not seeds_of(g["hr-madrl"]):
+            ax.plot([mean_ci([r["dc"] for r in g["hr-madrl"][p]])[0]], [mean_ci([r["se"] for r in g["hr-madrl"][p]])[0]],
+                    "*", color="crimson", markerfacecolor="none", markersize=12, label="hr-madrl (the paper's configuration)")
         for name, per in g.items():
             if p not in per or not seeds_of(per):
                 continue
@@ -316,7 +330,8 @@ def plot_paths(traces, path, psnr):
     if not files:
         return None
     shown = ["case1"] if "case1" in files else []
-    for cand in LEARNED_PROPOSED + ["kalman", "scpc", "semccc", "deadband_pred", "noise_free"]:
+    # the shipped rate point and Case 1 with the schedule first (trace names: isc3 eval's safe file names)
+    for cand in ["hr-madrl-dc15", "case1_sched_1"] + LEARNED_PROPOSED + ["kalman", "scpc", "semccc", "deadband_pred", "noise_free"]:
         if cand in files and cand not in shown:
             shown.append(cand)
         if len(shown) == 3:
@@ -445,7 +460,9 @@ def main():
     if a.tuning:
         with open(a.tuning, newline="") as f:
             for r in csv.DictReader(f):
-                tuning[r["scheme"].split(":")[0]].append(r)
+                # the tuned scheme without the swept parameter ("every_s_sfr:sched=1,s=4" -> "every_s_sfr:sched=1")
+                base = re.sub(r"[:,]" + re.escape(r["param"]) + r"=[^,]*", "", r["scheme"])
+                tuning[base].append(r)
 
     md = ["# isc3 evaluation report", "",
           f"Results: `{a.results}` ({len(rows)} episodes, {len(g)} schemes, PSNR "
@@ -463,15 +480,17 @@ def main():
            "## Error versus duty cycle", "", "![error vs DC](error_vs_dc.png)", ""]
     if tuning:
         md += ["Lines: tuning sweeps of " + ", ".join(tuning) + f" (`{a.tuning}`).", ""]
-    if a.bound:
-        plot_frontier(g, tuning, read_bound(a.bound), os.path.join(a.out, "frontier.png"))
+    if a.bound or tuning:
+        plot_frontier(g, tuning, read_bound(a.bound) if a.bound else None, os.path.join(a.out, "frontier.png"))
         md += ["## The frontier", "",
-               "Per PSNR: the tuned baselines (grey lines), fixed points (open markers), each learned scheme's "
-               "training seeds (small) and their mean (large), the rate knob's runs joined over their target "
-               "duty cycle (red line), and the receiver references of docs/rl.md from "
-               f"`{a.bound}` (black: the estimation error of the best constant-velocity Kalman filter on every "
-               "S-th sample or on an event trigger, without the robot; a reference for receivers of that kind, "
-               "not a bound on every scheme).", "", "![frontier](frontier.png)", ""]
+               "Per PSNR: the tuned baselines (grey lines: " + ", ".join(tuning) + "), fixed points (open markers), "
+               "the shipped rate points hr-madrl-dc15/30/50 (red stars, joined over their DC) and the paper's "
+               "configuration hr-madrl (open red star), each learned scheme's training seeds (small) and their "
+               "mean (large), the rate knob's runs joined over their target duty cycle"
+               + (f", and the receiver references of docs/rl.md from `{a.bound}` (black: the estimation error of "
+                  "the best constant-velocity Kalman filter on every S-th sample or on an event trigger, without the "
+                  "robot; a reference for receivers of that kind, not a bound on every scheme)" if a.bound else "")
+               + ".", "", "![frontier](frontier.png)", ""]
     rt = return_table(g)
     if rt:
         md += ["## The update agents' return against the best fixed schedule", "",

@@ -77,18 +77,22 @@ def per_second_extent(r):
 
 def plot_runs(paths, out, dpi):
     runs = [load_run(p) for p in paths]
-    schemes = list(dict.fromkeys(r["scheme"] for r in runs))
     psnrs = sorted(set(r["psnr"] for r in runs))
+    # One row per PSNR, its runs in the order given (a row may show other schemes than the next).
+    column = {}
+    for r in runs:
+        column[id(r)] = sum(1 for q in runs if q["psnr"] == r["psnr"] and id(q) in column)
+    columns = max(column.values()) + 1
     lo, hi = np.min([r["pen"].min(axis=0) for r in runs], axis=0), np.max([r["pen"].max(axis=0) for r in runs], axis=0)
     # One scale per row (PSNR), large enough for the noise circle: at low PSNR it dwarfs the letters.
     mid, half_pen = 0.5 * (lo + hi), 0.5 * float((hi - lo).max()) * 1.35 + 5
     half_of = {p: max(half_pen, 1.15 * max(r["sigma"] for r in runs if r["psnr"] == p)) for p in psnrs}
-    fig, axes = plt.subplots(len(psnrs), len(schemes), figsize=(4.8 * len(schemes), 4.8 * len(psnrs) + 1.3),
+    fig, axes = plt.subplots(len(psnrs), columns, figsize=(4.8 * columns, 4.8 * len(psnrs) + 1.3),
                              squeeze=False)
     for ax in axes.flat:
         ax.set_visible(False)
     for r in runs:
-        ax = axes[psnrs.index(r["psnr"])][schemes.index(r["scheme"])]
+        ax = axes[psnrs.index(r["psnr"])][column[id(r)]]
         ax.set_visible(True)
         half = half_of[r["psnr"]]
         ax.plot(r["hand"][:, 0], r["hand"][:, 1], "-", lw=0.9, color="tab:orange", label="hand (Panda TCP)")

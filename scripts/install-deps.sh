@@ -12,6 +12,7 @@ core=(
   libpng-dev ffmpeg nlohmann-json3-dev libtomlplusplus-dev libcli11-dev libgtest-dev libgmock-dev
   libbenchmark-dev hershey-fonts-data python3-numpy python3-matplotlib
   libopenmpi-dev openmpi-bin
+  nodejs npm python3-pip python3-setuptools python3-wheel
 )
 optional=(
   libtorch-dev libopenblas0-pthread libmujoco-dev libqhull-dev libclang-rt-14-dev clang-14 valgrind
@@ -23,9 +24,15 @@ want=("${core[@]}")
 if [[ "${1:-}" == "--optional" ]]; then want+=("${optional[@]}"); fi
 if [[ "${1:-}" == "--reliability" ]]; then want+=("${reliability[@]}"); fi
 
+# A package is present when it is installed or when an installed package provides it (NodeSource's nodejs
+# provides npm and conflicts with Debian's: asking apt for npm there would fail).
+provided=$(dpkg-query -W -f='${db:Status-Abbrev}|${Provides}\n' 2>/dev/null |
+  awk -F'|' '$1 ~ /^ii/ && $2 != "" {print $2}' | tr ',' '\n' | sed 's/([^)]*)//g; s/^ *//; s/ *$//' | sort -u)
 missing=()
 for p in "${want[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" && continue
+  grep -qxF "$p" <<<"$provided" && continue
+  missing+=("$p")
 done
 if [[ ${#missing[@]} -eq 0 ]]; then
   echo "install-deps: all ${#want[@]} packages present"

@@ -27,18 +27,18 @@ cd "$BUILD_DIR"
 # The known-optimum learning tests and the 10^5-slot random-action fault runs are statistical tests
 # that repeat code the rest of the suite runs under the sanitizers (230 of the stage's 550 s of test
 # time); they run in the plain suite of scripts/test.sh.
-ctest --output-on-failure -j "$JOBS" -E '^capi\.(python|node|install_consumer)$|^Sweep\.Mpi|^KnownOptimum\.|^PandaFaults\.' "$@"
+ctest --output-on-failure -j "$JOBS" -E '^capi\.(python|node|install_consumer)|^Sweep\.Mpi|^KnownOptimum\.|^PandaFaults\.' "$@"
 # The MPI sweep runs `isc3 sweep` under mpirun: Open MPI leaks in MPI_Init, mostly from plugins it
 # dlopens and closes again, so the stacks cannot be attributed (or suppressed) by library. There
 # ASan and UBSan stay on and only leak checking is off.
 ASAN_OPTIONS=${ASAN_OPTIONS/detect_leaks=1/detect_leaks=0} ctest --output-on-failure -R '^Sweep\.Mpi' "$@"
-# Three tests load the instrumented libisc3.so into uninstrumented programs: the Python and Node.js
-# bindings (into the interpreters) and the installed-package consumers (built with plain flags by CMake
+# The tests capi.python*, capi.node* and capi.install_consumer load the instrumented libisc3.so into
+# uninstrumented programs: the Python and Node.js bindings and packages (into the interpreters) and the installed-package consumers (built with plain flags by CMake
 # and pkg-config). The ASan runtime must then be preloaded; leak checking is off there because it would
 # report CPython's, Node's, CMake's and the compilers' never-freed state. libstdc++ is preloaded too, or
 # ASan's exception interceptor finds no __cxa_throw in Python (which does not link libstdc++).
 env LD_PRELOAD="$(g++ -print-file-name=libasan.so) $(g++ -print-file-name=libstdc++.so)" ASAN_OPTIONS=detect_leaks=0 \
-  ctest --output-on-failure -R '^capi\.(python|node|install_consumer)$' "$@"
+  ctest --output-on-failure -R '^capi\.(python|node|install_consumer)' "$@"
 asan_done=$(date +%s)
 cd "$ROOT"
 

@@ -16,7 +16,7 @@ mkdir -p "$RES" "$OUT/cards"
 # Every scheme of the catalogue ("all": the shipped, the paper's and the reference schemes) and the
 # fixed designs beside them: Case 1 and the Kalman receiver with the shipped schedule, and every s-th
 # sample with the SFR, or with the Kalman receiver, with the paper's gain and with the schedule.
-PAPER_NAMES=${PAPER_NAMES:-"hr-madrl case5 case6 case7"}
+PAPER_NAMES=${PAPER_NAMES:-"hr-madrl case5 case6 case7 scpc semccc"}
 fixed="case1:sched=1,kalman:sched=1"
 for s in 2 3 6 10 14; do fixed="$fixed,every_s_sfr:s=$s"; done
 for s in 2 3 4 5 6 7 8 10 12 14; do fixed="$fixed,every_s_sfr:s=$s,sched=1,kalman:s=$s,sched=1"; done
@@ -59,7 +59,7 @@ for split in test unseen; do
 done
 
 # The short checks: one generated trajectory, 2 seeds, 20 and 40 dB, every shipped learned scheme.
-CHECK_SCHEMES="hr-madrl-dc15 hr-madrl-dc30 hr-madrl-dc50 hr-madrl case3 case5 case6 case7"
+CHECK_SCHEMES="hr-madrl-dc15 hr-madrl-dc30 hr-madrl-dc50 hr-madrl case3 case5 case6 case7 scpc semccc"
 [ -f "$OUT/check-data/manifest.json" ] ||
   "$BIN" data generate --out "$OUT/check-data" --seed 5 --samples 14400 --test-fraction 0.5 --val-fraction 0 > /dev/null
 "$BIN" eval --schemes "$(echo $CHECK_SCHEMES | tr ' ' ',')" --psnr 20,40 --trajectories "$OUT/check-data/test" --seeds 2 \
@@ -73,7 +73,7 @@ done
 
 # The cards of the paper's models: their training part as it is, the evaluations new.
 for name in $PAPER_NAMES; do
-  awk '/^Evaluation \(|^## The choice|^## On test|^The paper.s configuration, shipped/ { exit } { print }' \
+  awk '/^Evaluation \(|^## The choice|^## On test|^The paper.s configuration, shipped|^Shipped as trained above/ { exit } { print }' \
     "assets/models/$name.md" > "$OUT/cards/$name.head.md"
   $PY scripts/ship_select.py card --name "$name" --test "$RES/test.csv" --unseen "$RES/unseen.csv" --models assets/models \
     --header "$OUT/cards/$name.head.md" \

@@ -210,7 +210,7 @@ def cmd_card(a):
 ```
 """
     else:
-        choice = "\nThe paper's configuration, shipped as its faithful reproduction: nothing about it was chosen on val/.\n"
+        choice = "\nShipped as trained above: nothing about it was chosen on val/.\n"
     text = header + choice + f"""
 ## On test/ (reported once; 10 trajectories x 2 seeds per PSNR)
 

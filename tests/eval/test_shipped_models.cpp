@@ -24,8 +24,8 @@ namespace fs = std::filesystem;
 namespace {
 
 // The shipped learned schemes: each must have its check file.
-const std::vector<std::string> kShipped = {"hr-madrl-dc15", "hr-madrl-dc30", "hr-madrl-dc50", "hr-madrl",
-                                           "case3",         "case5",         "case6",         "case7"};
+const std::vector<std::string> kShipped = {"hr-madrl-dc15", "hr-madrl-dc30", "hr-madrl-dc50", "hr-madrl", "case3",
+                                           "case5",         "case6",         "case7",         "scpc",     "semccc"};
 
 struct Check {
   double psnr_db = 0, dc = 0, se_mm = 0;

@@ -38,9 +38,10 @@ OUT=out/results
 EFFECT=${EFFECT:-out/effect/effect.csv}
 mkdir -p "$OUT"
 ISC3_BIN="$BIN" scripts/train_rl_seeds.sh
-[ -f out/unseen/fast-text/manifest.json ] ||
+# Fast handwriting as scripts/ship_models.sh makes it (10 test trajectories, no val/).
+grep -q '"val"' out/unseen/fast-text/manifest.json 2>/dev/null ||
   "$BIN" --config scripts/sweeps/fast_text.toml data generate --kind text --out out/unseen/fast-text --seed 77 \
-    --samples 48000 --test-fraction 0.5
+    --samples 80000 --test-fraction 0.9 --val-fraction 0
 "$BIN" --progress sweep scripts/sweeps/results.toml
 "$BIN" --progress sweep scripts/sweeps/unseen.toml
 results="$OUT/results.csv"

@@ -37,8 +37,13 @@ ASAN_OPTIONS=${ASAN_OPTIONS/detect_leaks=1/detect_leaks=0} ctest --output-on-fai
 # and pkg-config). The ASan runtime must then be preloaded; leak checking is off there because it would
 # report CPython's, Node's, CMake's and the compilers' never-freed state. libstdc++ is preloaded too, or
 # ASan's exception interceptor finds no __cxa_throw in Python (which does not link libstdc++).
+# capi.node_package is left out: koffi calls into the library on a stack of its own, which ASan cannot
+# follow when the library throws (and catches) an exception inside a call, so its error-path tests report
+# false stack overflows ("ASan is ignoring requested __asan_handle_no_return"); capi.node runs the same
+# library through koffi without exceptions, and the error paths run under ASan in capi.c_client and
+# capi.python*.
 env LD_PRELOAD="$(g++ -print-file-name=libasan.so) $(g++ -print-file-name=libstdc++.so)" ASAN_OPTIONS=detect_leaks=0 \
-  ctest --output-on-failure -R '^capi\.(python|node|install_consumer)' "$@"
+  ctest --output-on-failure -R '^capi\.(python|node|install_consumer)' -E '^capi\.node_package$' "$@"
 asan_done=$(date +%s)
 cd "$ROOT"
 

@@ -453,6 +453,12 @@ def main():
     ap.add_argument("--trace-psnr", type=float, default=20.0)
     ap.add_argument("--bound", default="", help="CSV of scripts/receiver_bound.py: the frontier figure with the bound")
     a = ap.parse_args()
+    # Paths inside the working directory read (and print in report.md) relative to it, so that a report
+    # names no absolute path of this machine.
+    for k in ("results", "out", "models", "traces", "tuning", "bound"):
+        v = getattr(a, k)
+        if v and os.path.abspath(v).startswith(os.getcwd() + os.sep):
+            setattr(a, k, os.path.relpath(v))
     os.makedirs(a.out, exist_ok=True)
     rows = read_results(a.results)
     g = group(rows)

@@ -7,8 +7,8 @@
 // ffmpeg to convert, through the writer thread's queue or sent by the rendering thread ("blocking").
 // The cases run interleaved: every round times one block of frames of each case in turn, so that load
 // swings on the shared machine hit all cases alike; the table gives the median and the best block.
-// Target: >= 60 fps with the official meshes at full detail, encoding included. Reference: issue 9
-// measured 5 000 triangles at 158-230 fps on this machine.
+// Target: >= 60 fps with the official meshes at full detail, encoding included. For scale: a scene of
+// 5 000 triangles rendered at 158-230 fps on this machine.
 //
 //   build/bin/bench_render [--rounds N] [--frames N] [--only TEXT] [--official DIR] [--snapshot DIR]
 //

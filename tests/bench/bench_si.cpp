@@ -7,7 +7,7 @@
 //   sfr_train/T160_B64    the same with windows of 160 (the mean of [sfr] long_window_slots batches)
 //   mine_train/B512       one step of Algorithm 1 on 512 joint + 512 shuffled pairs
 // After the runs a table sets the per-slot costs against the 50 µs budget of a 120 Hz slot's receiver
-// share and the libtorch figure for re-encoding at batch 1 (3.6-5.6 ms on this machine, issue 6), and
+// share and the libtorch figure for re-encoding at batch 1 (3.6-5.6 ms measured on this machine), and
 // gives training throughput in sequences (pairs) per second.
 //   build-si/bin/bench_si --benchmark_min_time=0.5
 #include <benchmark/benchmark.h>

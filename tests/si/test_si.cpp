@@ -258,7 +258,7 @@ TEST(SiSfr, TheDecoderStepOnDemandChangesNoReconstruction) {
   EXPECT_EQ(copy->velocity_mm(), asks.velocity_mm());
 }
 
-// Issue 6: the SFR beats holding the last value and constant-velocity extrapolation at horizons >= 5 on
+// The SFR beats holding the last value and constant-velocity extrapolation at horizons >= 5 on
 // held-out paths. Its y_1 also removes the anchor's channel noise, which is where most of the gain over
 // holding comes from at 20-30 dB (docs/si.md has the whole table, with the Kalman filter).
 TEST(SiSfr, BeatsHoldAndConstantVelocityOnHeldOutPaths) {

@@ -8,20 +8,7 @@ const path = require('path');
 const { execFileSync } = require('child_process');
 const isc3 = require('..');
 
-const SMALL = '[episode]\nlength_slots = 150\nwarmup_slots = 10\n[env]\npsnr_mode = "fixed"\n';
-const bits = (f32) => Array.from(new Uint32Array(Float32Array.from(f32).buffer));
-
-// Skips a test when no library can be found (ctest sets ISC3_LIBRARY to the built one).
-function needsLibrary() {
-  try {
-    isc3.findLibrary();
-    return {};
-  } catch (e) {
-    return { skip: `no libisc3: ${e.message.split('\n')[0]} (set ISC3_LIBRARY)` };
-  }
-}
-
-const need = needsLibrary();
+const { SMALL, bits, need } = require('./support');
 const hex = (f32) => bits(f32).map((u) => u.toString(16).padStart(8, '0')).join(' ');
 
 function throwsIsc3(fn, status, pattern) {

@@ -5,20 +5,7 @@ const test = require('node:test');
 const assert = require('node:assert/strict');
 const isc3 = require('..');
 
-const SMALL = '[episode]\nlength_slots = 150\nwarmup_slots = 10\n[env]\npsnr_mode = "fixed"\n';
-const bits = (f32) => Array.from(new Uint32Array(Float32Array.from(f32).buffer));
-
-// Skips a test when no library can be found (ctest sets ISC3_LIBRARY to the built one).
-function needsLibrary() {
-  try {
-    isc3.findLibrary();
-    return {};
-  } catch (e) {
-    return { skip: `no libisc3: ${e.message.split('\n')[0]} (set ISC3_LIBRARY)` };
-  }
-}
-
-const need = needsLibrary();
+const { SMALL, bits, need } = require('./support');
 const N = 3, SEED = 11, SLOTS = 320;  // 320 slots cross two ends of the 150-slot episodes
 
 function actions(t) {

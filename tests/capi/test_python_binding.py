@@ -9,8 +9,7 @@ import threading
 import unittest
 
 import isc3
-
-SMALL = '[episode]\nlength_slots = 150\nwarmup_slots = 10\n[env]\npsnr_mode = "fixed"\n'
+from python_support import SMALL
 
 
 def as_list(x):

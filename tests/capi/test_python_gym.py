@@ -6,11 +6,8 @@ import os
 import subprocess
 import sys
 import unittest
-import warnings
 
-for _p in os.environ.get("ISC3_PYDEPS", "").split(os.pathsep):
-    if _p and _p not in sys.path:
-        sys.path.append(_p)
+from python_support import SMALL, warned  # also puts ISC3_PYDEPS on sys.path
 
 try:
     import gymnasium
@@ -22,20 +19,13 @@ except ImportError as e:
 
 import isc3
 
-SMALL = '[episode]\nlength_slots = 150\nwarmup_slots = 10\n[env]\npsnr_mode = "fixed"\n'
 # check_env's only warnings on these envs: m_i and dx are unbounded (no finite bound is true for them).
 EXPECTED_WARNINGS = ("minimum value is -infinity", "maximum value is infinity")
 
 
 def checked(fn, *args, **kwargs):
-    """fn(*args, **kwargs) with every warning recorded; fails on one not in EXPECTED_WARNINGS."""
-    with warnings.catch_warnings(record=True) as seen:
-        warnings.simplefilter("always")
-        out = fn(*args, **kwargs)
-    other = [str(w.message) for w in seen if not any(e in str(w.message) for e in EXPECTED_WARNINGS)]
-    if other:
-        raise AssertionError(f"unexpected warnings: {other}")
-    return out
+    """fn(*args, **kwargs); fails on a warning not in EXPECTED_WARNINGS."""
+    return warned(fn, *args, allowed=EXPECTED_WARNINGS, **kwargs)
 
 
 @unittest.skipUnless(HAVE_GYMNASIUM, WHY)

@@ -12,9 +12,9 @@ import unittest
 from pathlib import Path
 
 import isc3
+from python_support import SMALL
 
 SOURCE = Path(__file__).resolve().parents[2] / "capi" / "python"  # the package's source (capi/python)
-SMALL = '[episode]\nlength_slots = 150\nwarmup_slots = 10\n[env]\npsnr_mode = "fixed"\n'
 
 
 def real_library():

@@ -2,14 +2,9 @@
 api_test on the AEC view. Skips (exit 0) when pettingzoo does not import; ISC3_PYDEPS (folders joined by
 ':') is added to sys.path first, for a pettingzoo run from source. Run with Debian's python3; ISC3_LIBRARY
 names the built library (ctest sets it)."""
-import os
-import sys
 import unittest
-import warnings
 
-for _p in os.environ.get("ISC3_PYDEPS", "").split(os.pathsep):
-    if _p and _p not in sys.path:
-        sys.path.append(_p)
+from python_support import SMALL, warned  # also puts ISC3_PYDEPS on sys.path
 
 try:
     import gymnasium
@@ -22,16 +17,11 @@ except ImportError as e:
 
 import isc3
 
-SMALL = '[episode]\nlength_slots = 150\nwarmup_slots = 10\n[env]\npsnr_mode = "fixed"\n'
 
 
 def no_warnings(fn, *args, **kwargs):
-    with warnings.catch_warnings(record=True) as seen:
-        warnings.simplefilter("always")
-        out = fn(*args, **kwargs)
-    if seen:
-        raise AssertionError(f"unexpected warnings: {[str(w.message) for w in seen]}")
-    return out
+    """fn(*args, **kwargs); fails on any warning."""
+    return warned(fn, *args, **kwargs)
 
 
 @unittest.skipUnless(HAVE_PETTINGZOO, WHY)

@@ -1,6 +1,6 @@
 // Every shipped learned model behaves as its card says: a short evaluation of each one, on a dataset
 // this test generates, against the figures stored beside the model (assets/models/<name>.check.csv,
-// written by scripts/ship_report.sh from the same evaluation): DC within ±0.03, S_e within 10 %.
+// written by scripts/ship_models.sh (step 5) from the same evaluation): DC within ±0.03, S_e within 10 %.
 // A retrain that changes what a model does, or a change of the env that moves it, fails here.
 #include <gtest/gtest.h>
 
@@ -71,7 +71,7 @@ TEST(ShippedModels, MatchTheirStoredChecks) {
   for (const std::string& scheme : kShipped) {
     SCOPED_TRACE(scheme);
     const std::string path = models + "/" + scheme + ".check.csv";
-    ASSERT_TRUE(fs::is_regular_file(path)) << path << " missing: scripts/ship_report.sh writes it";
+    ASSERT_TRUE(fs::is_regular_file(path)) << path << " missing: scripts/ship_models.sh (step 5) writes it";
     const std::vector<Check> want = read_check(path, scheme);
     ASSERT_FALSE(want.empty());
     EvalRequest r;

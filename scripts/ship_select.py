@@ -271,7 +271,7 @@ RESULTS_ORDER = ["hr-madrl-dc15", "hr-madrl-dc30", "hr-madrl-dc50", "hr-madrl", 
                  "deadband_pred", "send_on_delta", "mirror", "noise_free"]
 
 
-def grid(s, key, fmt, names, psnrs):
+def grid(s, fmt, names, psnrs):
     head = "| scheme | " + " | ".join(f"{p:g} dB" for p in psnrs) + " |\n|---|" + "---|" * len(psnrs) + "\n"
     body = ""
     for n in names:
@@ -303,10 +303,10 @@ def cmd_results(a):
     out = [open(a.header).read().rstrip(), ""]
     for label, s in (("test/", test), ("fast handwriting", unseen)):
         out += [f"## Every scheme on {label}", "", "S_e (mm) ± the 95 % interval over the 20 episodes:", "",
-                grid(s, "se", se, RESULTS_ORDER, psnrs), "DC (warm-up included):", "", grid(s, "dc", dc, RESULTS_ORDER, psnrs),
+                grid(s, se, RESULTS_ORDER, psnrs), "DC (warm-up included):", "", grid(s, dc, RESULTS_ORDER, psnrs),
                 f"The fixed designs over s on {label}, S_e in mm (DC): every s-th sample with the SFR and the schedule, "
                 "with the Kalman receiver and the schedule, and with the SFR and the paper's gain:", "",
-                grid(s, "both", both, every + kal + plain, psnrs)]
+                grid(s, both, every + kal + plain, psnrs)]
         for n in ("hr-madrl-dc15", "hr-madrl-dc30", "hr-madrl-dc50", "case3"):
             path = os.path.join(os.path.dirname(a.test), f"{'test' if s is test else 'unseen'}_seeds_{n}.csv")
             if not os.path.exists(path):
@@ -337,50 +337,38 @@ def cmd_shipped(a):
         s = read_summary(path)
         psnrs = sorted({p for (n, p) in s})
         every, _, _ = periodic_names(s)
-        out += [f"### On {label}", "", "S_e in mm (DC), 20 episodes per cell:", "", grid(s, "both", both, names + every, psnrs)]
+        out += [f"### On {label}", "", "S_e in mm (DC), 20 episodes per cell:", "", grid(s, both, names + every, psnrs)]
         for n in ("hr-madrl-dc15", "hr-madrl-dc30", "hr-madrl-dc50", "case3"):
             out += [f"- `{n}`:"] + ["  " + l for l in check_text(s, n, psnrs).splitlines()]
         out.append("")
     print("\n".join(out))
 
 
+# Each subcommand: its function and its required string options (the others are added below).
+COMMANDS = {
+    "schedule": (cmd_schedule, ["results", "out"]),
+    "choose": (cmd_choose, ["name", "runs", "reference", "models"]),
+    "card": (cmd_card, ["name", "test", "unseen", "models", "header"]),
+    "seeds": (cmd_seeds, ["name", "runs", "split", "out"]),
+    "results": (cmd_results, ["test", "unseen", "header", "footer", "out"]),
+    "shipped": (cmd_shipped, ["test", "unseen"]),
+}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
-    p = sub.add_parser("schedule")
-    p.add_argument("--results", required=True)
-    p.add_argument("--out", required=True)
-    p.add_argument("--command", default="isc3 eval")
-    p = sub.add_parser("choose")
-    p.add_argument("--name", required=True)
-    p.add_argument("--base", required=True, choices=["hr-madrl", "case3"])
-    p.add_argument("--runs", required=True)
-    p.add_argument("--seeds", type=int, nargs="+", required=True)
-    p.add_argument("--reference", required=True)
-    p.add_argument("--models", required=True)
-    p = sub.add_parser("card")
-    p.add_argument("--name", required=True)
-    p.add_argument("--test", required=True)
-    p.add_argument("--unseen", required=True)
-    p.add_argument("--models", required=True)
-    p.add_argument("--header", required=True, help="the card's first part (training, data, seed, command)")
-    p.add_argument("--command", default="isc3 eval")
-    p = sub.add_parser("seeds")
-    p.add_argument("--name", required=True)
-    p.add_argument("--runs", required=True)
-    p.add_argument("--split", required=True)
-    p.add_argument("--out", required=True)
-    p = sub.add_parser("results")
-    p.add_argument("--test", required=True)
-    p.add_argument("--unseen", required=True)
-    p.add_argument("--header", required=True)
-    p.add_argument("--footer", required=True)
-    p.add_argument("--out", required=True)
-    p = sub.add_parser("shipped")
-    p.add_argument("--test", required=True)
-    p.add_argument("--unseen", required=True)
+    parsers = {}
+    for name, (_, required) in COMMANDS.items():
+        parsers[name] = sub.add_parser(name)
+        for opt in required:
+            parsers[name].add_argument("--" + opt, required=True)
+    for name in ("schedule", "card"):
+        parsers[name].add_argument("--command", default="isc3 eval", help="the evaluation's command, for the text")
+    parsers["choose"].add_argument("--base", required=True, choices=["hr-madrl", "case3"])
+    parsers["choose"].add_argument("--seeds", type=int, nargs="+", required=True)
     a = ap.parse_args()
-    {"shipped": cmd_shipped, "results": cmd_results, "schedule": cmd_schedule, "choose": cmd_choose, "card": cmd_card, "seeds": cmd_seeds}[a.cmd](a)
+    COMMANDS[a.cmd][0](a)
 
 
 if __name__ == "__main__":

@@ -55,6 +55,13 @@ void pen_extent(const SlotSeries& s, double slot_hz, Eigen::Vector2d& whole, dou
   per_second = sides.empty() ? whole.maxCoeff() : sides[sides.size() / 2];
 }
 
+// The evaluation's row of a scheme at a PSNR, or null.
+const SummaryRow* summary_row(const std::vector<SummaryRow>& summary, const std::string& scheme, double db) {
+  for (const SummaryRow& r : summary)
+    if (r.scheme == scheme && std::abs(r.psnr_db - db) < 1e-9) return &r;
+  return nullptr;
+}
+
 // operating_points.md: the demo's runs, and from the evaluation the rows they are compared on.
 std::string operating_points_note(const std::vector<SimulatedRun>& runs, const std::vector<std::string>& names,
                                   const std::vector<double>& run_db, const std::vector<SummaryRow>& summary,
@@ -88,10 +95,9 @@ std::string operating_points_note(const std::vector<SimulatedRun>& runs, const s
   for (const double db : {run_db.front(), run_db.back()})
     for (const char* s : {"hr-madrl", "kalman:sched=1", "noise_free"}) rows.emplace_back(s, db);
   for (const auto& [want, db] : rows)
-    for (const SummaryRow& r : summary)
-      if (r.scheme == want && std::abs(r.psnr_db - db) < 1e-9)
-        md += "| " + r.scheme + fmt(" | %.0f | %.3f | %.1f ± %.1f", db, r.dc.mean, r.se_mm.mean, r.se_mm.ci95) +
-              fmt(" | %.0f %% |\n", r.se_mm.mean > 0 ? 100 * r.se_mm.ci95 / r.se_mm.mean : 0.0);
+    if (const SummaryRow* r = summary_row(summary, want, db))
+      md += "| " + r->scheme + fmt(" | %.0f | %.3f | %.1f ± %.1f", db, r->dc.mean, r->se_mm.mean, r->se_mm.ci95) +
+            fmt(" | %.0f %% |\n", r->se_mm.mean > 0 ? 100 * r->se_mm.ci95 / r->se_mm.mean : 0.0);
   md += "\nThe shipped models, how they were chosen on val/ and their figures on test/: docs/shipped.md.\n";
   return md;
 }
@@ -216,9 +222,8 @@ int demo(const Global& g, const DemoArgs& a) {
   //    views and top views of the writing), their path figure and a note.
   const auto runnable_has = [&](const std::string& s) { return std::find(runnable.begin(), runnable.end(), s) != runnable.end(); };
   const auto se_at = [&](const std::string& s, double db) {
-    for (const SummaryRow& r : summary)
-      if (r.scheme == s && std::abs(r.psnr_db - db) < 1e-9) return r.se_mm.mean;
-    return 1e300;
+    const SummaryRow* r = summary_row(summary, s, db);
+    return r ? r->se_mm.mean : 1e300;
   };
   std::string at40 = "hr-madrl-dc15";
   for (const char* s : {"hr-madrl-dc30", "hr-madrl-dc50"})

@@ -2,7 +2,6 @@
 // deadband and send-on-delta send only above their threshold, the Kalman filter beats raw samples
 // at low PSNR, predictors extrapolate what they should, SCPC and SemCCC learn what they claim.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -18,6 +17,7 @@
 #include "core/synth_operator.hpp"
 #include "envs/teleop_env.hpp"
 #include "tests/support/circle.hpp"
+#include "tests/support/eval_fixtures.hpp"
 
 using namespace isc3;
 
@@ -28,12 +28,9 @@ using test_support::circle;
 // A models directory with the committed Case 3 gain policy alone: the bare network, without the
 // recipe (case3.scheme.toml) that the shipped scheme runs with.
 std::string bare_case3_models() {
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("isc3_bare_case3_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  std::filesystem::copy_file(default_models_dir() + "/case3_gain.isc3nn", dir / "case3_gain.isc3nn",
-                             std::filesystem::copy_options::overwrite_existing);
-  return dir.string();
+  const std::string dir = test_support::fresh_temp_dir("isc3_bare", "case3");
+  std::filesystem::copy_file(default_models_dir() + "/case3_gain.isc3nn", dir + "/case3_gain.isc3nn");
+  return dir;
 }
 
 Config small_config() {

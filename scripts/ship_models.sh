@@ -2,9 +2,11 @@
 # Reproduces every shipped learned model of assets/models/ that docs/shipped.md describes, from a fresh
 # clone (after scripts/build.sh), resumable: re-running the same command skips finished steps and
 # resumes unfinished trainings from their checkpoints.
-#   1. data: the project's operator dataset (train/, val/, test/; seed 1) and fast handwriting, a kind
-#      of path no choice is made on (test/ only);
-#   2. the gain schedule: Case 1's best gain per PSNR on val/ -> assets/models/gain_schedule.toml;
+#   1. data: the project's operator dataset (train/, val/, test/; seed 1) and two kinds of path that
+#      nothing is trained on (test/ only): fast handwriting, and gestures with a strong slow tremor, on
+#      which no choice is made at all;
+#   2. the gain schedule: Case 1's best gain per PSNR on val/, never above the paper's K = 15 1/s ->
+#      assets/models/gain_schedule.toml;
 #   3. training: the rate points hr-madrl-dc15, -dc30, -dc50 and case3 (scripts/ship/*.toml with the
 #      schedule), 5 seeds each, JOBS at a time;
 #   4. choice on val/: each run with its learned gain free, never above the schedule (trust_above=0)
@@ -20,6 +22,7 @@ BIN=${ISC3_BIN:-build/bin/isc3}
 OUT=${OUT:-out/ship}
 DATA=${DATA:-out/rl/data}
 UNSEEN=${UNSEEN:-out/unseen/fast-text}
+GESTURES=${GESTURES:-out/unseen/gestures-tremor}
 JOBS=${JOBS:-2}
 STEPS=${STEPS:-"1 2 3 4 5"}
 SEEDS=${SEEDS:-"1 2 3 4 5"}
@@ -37,7 +40,10 @@ if has_step 1; then
   grep -q '"val"' "$UNSEEN/manifest.json" 2>/dev/null ||
     "$BIN" --config scripts/sweeps/fast_text.toml data generate --kind text --out "$UNSEEN" --seed 77 \
       --samples 80000 --test-fraction 0.9 --val-fraction 0
-  stamp "data in $DATA and $UNSEEN"
+  grep -q '"val"' "$GESTURES/manifest.json" 2>/dev/null ||
+    "$BIN" --config scripts/ship/gestures_tremor.toml data generate --out "$GESTURES" --seed 78 \
+      --samples 80000 --test-fraction 0.9 --val-fraction 0
+  stamp "data in $DATA, $UNSEEN and $GESTURES"
 fi
 
 # 2. The gain schedule, chosen on val/.
@@ -50,7 +56,7 @@ if has_step 2; then
     "$BIN" eval --schemes "${schemes%,}" --psnr "$SCHED_PSNR" --trajectories "$DATA/val" --seeds 4 --slots 1200 \
       --threads "$JOBS" --out "$OUT/schedule/val.csv" > "$OUT/schedule/eval.txt"
   fi
-  $PY scripts/ship_select.py schedule --results "$OUT/schedule/val.csv" \
+  $PY scripts/ship_select.py schedule --results "$OUT/schedule/val.csv" --max-gain 15 \
     --command "scripts/ship_models.sh (step 2): isc3 eval --schemes case1:gain=K --psnr $SCHED_PSNR --trajectories $DATA/val --seeds 4" \
     --out assets/models/gain_schedule.toml
   stamp "wrote assets/models/gain_schedule.toml"
@@ -121,9 +127,10 @@ if has_step 5; then
   for s in 2 3 6 10 14; do fixed="$fixed,every_s_sfr:s=$s"; done
   for s in 2 3 4 5 6 7 8 10 12 14; do fixed="$fixed,every_s_sfr:s=$s,sched=1,kalman:s=$s,sched=1"; done
   ARGS="--psnr 10,20,30,40,50 --seeds 2 --slots 1200 --threads 2 --strict"
-  for split in test unseen; do
-    dir=$DATA/test
-    [ "$split" = unseen ] && dir=$UNSEEN/test
+  split_dir() { case "$1" in test) echo "$DATA/test" ;; unseen) echo "$UNSEEN/test" ;; gestures) echo "$GESTURES/test" ;; esac; }
+  SPLITS="test unseen gestures"
+  for split in $SPLITS; do
+    dir=$(split_dir "$split")
     if [ ! -f "$RES/$split.summary.csv" ]; then
       "$BIN" --progress eval --schemes "all,$fixed" $ARGS --trajectories "$dir" --out "$RES/$split.csv" \
         --traces "$OUT/traces_$split" --trace-psnr 20 > "$OUT/$split.txt"
@@ -138,21 +145,20 @@ if has_step 5; then
     params=$(sed -n 's/^params = "\(.*\)"$/\1/p' "assets/models/$name.scheme.toml")
     spec=$base${params:+:$params}
     for run in "$OUT"/runs/"$name"/seed*; do
-      for split in test unseen; do
-        dir=$DATA/test
-        [ "$split" = unseen ] && dir=$UNSEEN/test
+      for split in $SPLITS; do
+        dir=$(split_dir "$split")
         [ -f "$run/$split.summary.csv" ] && continue
         "$BIN" --config "$OUT/configs/$name.toml" eval --models "$run" --schemes "$spec" $ARGS --trajectories "$dir" \
           --out "$run/$split.csv" > /dev/null
       done
     done
-    for split in test unseen; do
+    for split in $SPLITS; do
       $PY scripts/ship_select.py seeds --name "$name" --runs "$OUT/runs/$name" --split "$split" --out "$RES/${split}_seeds_$name.csv"
     done
   done
 
   # The reports (figures) of both splits.
-  for split in test unseen; do
+  for split in $SPLITS; do
     "$BIN" report --results "$RES/$split.csv" --tuning "$RES/${split}_tune.tuning.csv" --traces "$OUT/traces_$split" \
       --out "$RES/report_$split" > /dev/null
   done
@@ -174,9 +180,9 @@ if has_step 5; then
   for name in $PAPER_NAMES; do
     awk '/^Evaluation \(|^## The choice|^## On test|^The paper.s configuration, shipped|^Shipped as trained above/ { exit } { print }' \
       "assets/models/$name.md" > "$OUT/cards/$name.head.md"
-    $PY scripts/ship_select.py card --name "$name" --test "$RES/test.csv" --unseen "$RES/unseen.csv" --models assets/models \
+    $PY scripts/ship_select.py card --name "$name" --test "$RES/test.csv" --unseen "$RES/unseen.csv" --gestures "$RES/gestures.csv" --models assets/models \
       --header "$OUT/cards/$name.head.md" \
-      --command "isc3 eval --schemes <the shipped and fixed schemes> $ARGS --trajectories $DATA/test | $UNSEEN/test"
+      --command "isc3 eval --schemes <the shipped and fixed schemes> $ARGS --trajectories $DATA/test | $UNSEEN/test | $GESTURES/test"
   done
 
   # The cards of the models trained here.
@@ -204,13 +210,13 @@ if has_step 5; then
       "$BIN" curve "$run/curve.csv"
       echo '```'
     } > "$OUT/cards/$name.head.md"
-    $PY scripts/ship_select.py card --name "$name" --test "$RES/test.csv" --unseen "$RES/unseen.csv" --models assets/models \
+    $PY scripts/ship_select.py card --name "$name" --test "$RES/test.csv" --unseen "$RES/unseen.csv" --gestures "$RES/gestures.csv" --models assets/models \
       --header "$OUT/cards/$name.head.md" \
-      --command "isc3 eval --schemes <the shipped and fixed schemes> $ARGS --trajectories $DATA/test | $UNSEEN/test"
+      --command "isc3 eval --schemes <the shipped and fixed schemes> $ARGS --trajectories $DATA/test | $UNSEEN/test | $GESTURES/test"
   done
 
   # docs/results.md: every scheme's tables from the CSVs above.
-  $PY scripts/ship_select.py results --test "$RES/test.csv" --unseen "$RES/unseen.csv" \
+  $PY scripts/ship_select.py results --test "$RES/test.csv" --unseen "$RES/unseen.csv" --gestures "$RES/gestures.csv" \
     --header scripts/ship/results_header.md --footer scripts/ship/results_footer.md --out docs/results.md
   stamp "wrote the model cards"
 fi

@@ -3,7 +3,8 @@
 
   schedule  Case 1's best gain per PSNR on val/ -> a TOML [control] gain schedule
   choose    the gain bound and the median seed of a rate point on val/ -> its policy files and recipe
-  card      a shipped model's card from the test/ and fast-handwriting evaluations, and the frontier check
+  card      a shipped model's card from the evaluations on test/ and on the kinds of path no model was trained
+            on (fast handwriting; gestures with a slow tremor), and the frontier check
 
 Reads the summary CSVs of `isc3 eval` (<stem>.summary.csv: scheme, psnr_db, episodes, dc, ..., se_mm, se_ci95).
 Plain Python: no numpy needed.
@@ -51,16 +52,20 @@ def cmd_schedule(a):
     s = read_summary(a.results)
     psnrs = sorted({p for (_, p) in s})
     gains = sorted({float(name.split("gain=")[1]) for (name, _) in s if name.startswith("case1:gain=")})
+    tried = [g for g in gains if a.max_gain is None or g <= a.max_gain]
     chosen, lines = [], []
     for p in psnrs:
-        best = min(gains, key=lambda g: s[(f"case1:gain={g:g}", p)]["se_mm"])
+        best = min(tried, key=lambda g: s[(f"case1:gain={g:g}", p)]["se_mm"])
         chosen.append(best)
         at15 = s.get(("case1:gain=15", p))
         lines.append(f"#   {p:g} dB: K = {best:g} 1/s, S_e {s[(f'case1:gain={best:g}', p)]['se_mm']:.1f} mm"
                      + (f" (K = 15: {at15['se_mm']:.1f} mm)" if at15 else ""))
+    cap = ("" if a.max_gain is None else
+           f"# Never above K = {a.max_gain:g} 1/s, the paper's gain: a stiffer loop than the paper's rings on paths faster\n"
+           "# than the data it was chosen on (docs/shipped.md).\n")
     text = ("# The shipped gain schedule (docs/shipped.md): Case 1's gain with the lowest mean S_e at each PSNR on\n"
-            "# val/, from K in " + fmt_list(gains) + " 1/s; linear in PSNR between the points. The fixed-gain\n"
-            "# schemes use it with sched=1, and it is the prior of the shipped learned gains.\n"
+            "# val/, from K in " + fmt_list(tried) + " 1/s; linear in PSNR between the points. The fixed-gain\n"
+            "# schemes use it with sched=1, and it is the prior of the shipped learned gains.\n" + cap +
             f"# Written by scripts/ship_select.py from {a.command}.\n" + "\n".join(lines) + "\n"
             "[control]\n"
             f"gain_schedule_psnr_db = {fmt_list(psnrs)}\n"
@@ -175,7 +180,7 @@ def check_text(s, name, psnrs):
 def seeds_text(a):
     """The spread over the training seeds (docs/results/shipped/<split>_seeds_<name>.csv), when there is one."""
     out = []
-    for split, label in (("test", "test/"), ("unseen", "fast handwriting")):
+    for split, label, _ in path_kinds(a):
         path = os.path.join(os.path.dirname(a.test), f"{split}_seeds_{a.name}.csv")
         if not os.path.exists(path):
             continue
@@ -192,9 +197,34 @@ def seeds_text(a):
     return "\n".join(out)
 
 
+UNSEEN_TEXT = {
+    "unseen": "fast handwriting, text at 200-400 mm/s (nothing is trained on it; it set one rule: the schedule "
+              "never steers harder than the paper's gain)",
+    "gestures": "gestures with a slow tremor, free 3-D gestures at 100-300 mm/s with a 0.4 mm tremor at 4-6 Hz "
+                "(nothing is trained or chosen on it)",
+}
+
+
+def path_kinds(a):
+    """(key, label, summary path) of test/ and of each kind of path no model was trained on that was given."""
+    kinds = [("test", "test/", a.test), ("unseen", "fast handwriting", a.unseen)]
+    if getattr(a, "gestures", None):
+        kinds.append(("gestures", "gestures with a slow tremor", a.gestures))
+    return kinds
+
+
+def unseen_text(a, psnrs):
+    """The card's sections on the kinds of path no model was trained on."""
+    out = []
+    for key, label, path in path_kinds(a)[1:]:
+        s = read_summary(path)
+        out.append(f"## On {label}\n\n{UNSEEN_TEXT[key]}; 10 trajectories x 2 seeds.\n\n"
+                   f"{table(s, a.name, psnrs)}\n{check_text(s, a.name, psnrs)}\n")
+    return "\n".join(out)
+
+
 def cmd_card(a):
     test = read_summary(a.test)
-    unseen = read_summary(a.unseen)
     psnrs = sorted({p for (n, p) in test if n == a.name})
     recipe_path = os.path.join(a.models, f"{a.name}.scheme.toml")
     with open(a.header) as f:
@@ -222,11 +252,7 @@ SFR, each with the paper's gain and with the schedule):
 
 {check_text(test, a.name, psnrs)}
 
-## On fast handwriting (a kind of path no choice was made on; 10 trajectories x 2 seeds)
-
-{table(unseen, a.name, psnrs)}
-{check_text(unseen, a.name, psnrs)}
-
+{unseen_text(a, psnrs)}
 {seeds_text(a)}
 Evaluations: `{a.command}`; the CSVs are docs/results/shipped/. The CI test
 `ShippedModels.MatchTheirStoredChecks` reruns a short evaluation and compares it with
@@ -294,21 +320,22 @@ def periodic_names(s):
 
 
 def cmd_results(a):
-    test, unseen = read_summary(a.test), read_summary(a.unseen)
+    test = read_summary(a.test)
     psnrs = sorted({p for (n, p) in test})
     se = lambda r: f"{r['se_mm']:.1f} ± {r['se_ci95']:.1f}"
     dc = lambda r: f"{r['dc']:.3f}"
     both = lambda r: f"{r['se_mm']:.1f} ({r['dc']:.2f})"
     every, kal, plain = periodic_names(test)
     out = [open(a.header).read().rstrip(), ""]
-    for label, s in (("test/", test), ("fast handwriting", unseen)):
+    for key, label, path in path_kinds(a):
+        s = read_summary(path)
         out += [f"## Every scheme on {label}", "", "S_e (mm) ± the 95 % interval over the 20 episodes:", "",
                 grid(s, se, RESULTS_ORDER, psnrs), "DC (warm-up included):", "", grid(s, dc, RESULTS_ORDER, psnrs),
                 f"The fixed designs over s on {label}, S_e in mm (DC): every s-th sample with the SFR and the schedule, "
                 "with the Kalman receiver and the schedule, and with the SFR and the paper's gain:", "",
                 grid(s, both, every + kal + plain, psnrs)]
         for n in ("hr-madrl-dc15", "hr-madrl-dc30", "hr-madrl-dc50", "case3"):
-            path = os.path.join(os.path.dirname(a.test), f"{'test' if s is test else 'unseen'}_seeds_{n}.csv")
+            path = os.path.join(os.path.dirname(a.test), f"{key}_seeds_{n}.csv")
             if not os.path.exists(path):
                 continue
             with open(path, newline="") as f:
@@ -333,7 +360,7 @@ def cmd_shipped(a):
              "case1", "case1:sched=1", "kalman:sched=1"]
     both = lambda r: f"{r['se_mm']:.1f} ({r['dc']:.2f})"
     out = []
-    for label, path in (("test/", a.test), ("fast handwriting", a.unseen)):
+    for _, label, path in path_kinds(a):
         s = read_summary(path)
         psnrs = sorted({p for (n, p) in s})
         every, _, _ = periodic_names(s)
@@ -365,6 +392,9 @@ def main():
             parsers[name].add_argument("--" + opt, required=True)
     for name in ("schedule", "card"):
         parsers[name].add_argument("--command", default="isc3 eval", help="the evaluation's command, for the text")
+    for name in ("card", "results", "shipped"):
+        parsers[name].add_argument("--gestures", help="the summary of a second kind of path nothing is trained on")
+    parsers["schedule"].add_argument("--max-gain", type=float, help="the largest gain the schedule may take (1/s)")
     parsers["choose"].add_argument("--base", required=True, choices=["hr-madrl", "case3"])
     parsers["choose"].add_argument("--seeds", type=int, nargs="+", required=True)
     a = ap.parse_args()

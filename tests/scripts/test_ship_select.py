@@ -45,6 +45,10 @@ def main():
         run("schedule", "--results", os.path.join(d, "gains.csv"), "--out", out)
         text = open(out).read()
         check("gain_schedule_psnr_db = [20, 40]" in text and "gain_schedule = [5, 15]" in text, "schedule: " + text)
+        # Capped at 10: at 40 dB the best gain not above the cap is 5.
+        run("schedule", "--results", os.path.join(d, "gains.csv"), "--out", out, "--max-gain", "10")
+        text = open(out).read()
+        check("gain_schedule = [5, 5]" in text and "Never above K = 10" in text, "capped schedule: " + text)
 
         # choose: three seeds; the bound trust_above=0 has the lower mean score; scores under it 1.2, 0.9, 1.0
         # -> the median is seed 3 (1.0), not the best (seed 2).
@@ -89,10 +93,14 @@ def main():
         header = os.path.join(d, "head.md")
         with open(header, "w") as f:
             f.write("# hr-madrl-dc15\n")
+        summary(os.path.join(res, "gestures.csv"), [("hr-madrl-dc15", 20, 0.15, 10.0), ("every_s_sfr:s=4,sched=1", 20, 0.14, 8.0)])
         run("card", "--name", "hr-madrl-dc15", "--test", os.path.join(res, "test.csv"), "--unseen",
-            os.path.join(res, "unseen.csv"), "--models", models, "--header", header)
+            os.path.join(res, "unseen.csv"), "--gestures", os.path.join(res, "gestures.csv"), "--models", models,
+            "--header", header)
         card = open(os.path.join(models, "hr-madrl-dc15.md")).read()
-        test_part, unseen_part = card.split("## On fast handwriting")
+        test_part, rest = card.split("## On fast handwriting")
+        unseen_part, gestures_part = rest.split("## On gestures with a slow tremor")
+        check("dominated by every_s_sfr:s=4,sched=1 (8.0 mm at DC 0.140)" in gestures_part, "card, gestures: " + gestures_part)
         check("dominated by every_s_sfr:s=4,sched=1 (9.0 mm at DC 0.140)" in test_part, "card, test: " + test_part)
         check("s=3" not in test_part.split("Against every fixed scheme")[1], "card: a higher DC does not dominate")
         check("no fixed scheme has a DC at or below it" in unseen_part, "card, unseen: 9.6 is within 5 %")

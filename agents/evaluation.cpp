@@ -79,7 +79,8 @@ void write_trace(const std::string& path, const std::vector<SlotInfo>& slots) {
 // slots with its warm-up: known before the episode. nullopt for any other Tx.
 std::optional<double> schedule_dc(const TeleopEnv& env, int64_t n) {
   const UpdatePolicy* p = env.update_policy();
-  if (!p || !(dynamic_cast<const AlwaysSend*>(p) || dynamic_cast<const EverySSend*>(p))) return std::nullopt;
+  if (!p || !(dynamic_cast<const AlwaysSend*>(p) || dynamic_cast<const EverySSend*>(p) || dynamic_cast<const PeriodicSend*>(p)))
+    return std::nullopt;
   const int64_t max_steps = env.config().episode.max_steps;
   if (max_steps > 0) n = std::min(n, max_steps);
   const std::unique_ptr<UpdatePolicy> q = p->clone();

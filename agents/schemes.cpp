@@ -9,6 +9,7 @@
 #include <toml++/toml.h>
 
 #include "agents/baselines_classic.hpp"
+#include "agents/classic_frontier.hpp"
 #include "agents/policy_models.hpp"
 #include "agents/scpc.hpp"
 #include "agents/semantic_models.hpp"
@@ -32,18 +33,26 @@ const std::vector<SchemeInfo>& scheme_catalog() {
       {"hr-madrl_ff", "reference", true, "", "the proposed method with the Rx velocity fed forward"},
       {"scpc", "paper", true, "", "SCPC after Meng et al. 2023: learned interval S and horizon H"},
       {"semccc", "paper", true, "thr=2 h=40", "SemCCC after Girgis et al. 2024: Koopman autoencoder predictor, mirrored trigger"},
-      {"every_s_sfr", "reference", true, "s=4", "send every S samples, the Rx's SFR fills in, fixed gain (the SFR alone)"},
-      {"skip_error", "reference", true, "thr=5", "Tx runs a noise-free copy of the Rx's SFR, sends when the error it expects if it skips exceeds thr mm"},
+      {"every_s_sfr", "reference", true, "s=4", "send every S samples (or rate=R of the slots), the Rx's SFR fills in, fixed gain (the SFR alone)"},
+      {"skip_error", "reference", true, "thr=5", "Tx runs a copy of the Rx's SFR (noise-free; with [feedback] restarted from the fed-back state; oracle=1: the Rx's own), sends when the error it expects if it skips exceeds thr mm"},
       {"deadband_hold", "reference", false, "k=0.02 thr=0.5", "perceptual deadband (Weber fraction k), the Rx holds"},
       {"deadband_pred", "reference", false, "k=0.02 thr=0.5 h=20", "perceptual deadband with linear prediction at both ends"},
       {"send_on_delta", "reference", false, "delta=3", "send when the position moved by more than delta mm, the Rx holds"},
-      {"kalman", "reference", false, "accel=0.1 s=1", "every S-th sample, constant-velocity Kalman filter at the Rx"},
+      {"kalman", "reference", false, "accel=0.1 s=1", "every S-th sample (or rate=R of the slots), constant-velocity Kalman filter at the Rx"},
+      {"kalman_event", "reference", false, "thr=3 accel=0.1", "Kalman filter at the Rx; the Tx sends when its copy of the Rx is off by thr mm (as skip_error)"},
       {"kalman_ff", "reference", false, "accel=0.1 s=1", "kalman with its velocity fed forward in the controller"},
       {"mirror", "reference", false, "thr=3 h=20", "Tx mirrors the Rx's linear predictor, sends when off by thr mm"},
       {"noise_free", "bound", false, "", "every sample over a noise-free channel, fixed gain (the bound)"},
       {"hr-madrl-dc15", "shipped", true, "", "HR-MADRL at the rate point DC 0.15, chosen on val/ (assets/models/hr-madrl-dc15.md)"},
       {"hr-madrl-dc30", "shipped", true, "", "HR-MADRL at the rate point DC 0.3, chosen on val/ (assets/models/hr-madrl-dc30.md)"},
       {"hr-madrl-dc50", "shipped", true, "", "HR-MADRL at the rate point DC 0.5, chosen on val/ (assets/models/hr-madrl-dc50.md)"},
+      {"classic-dc15", "classic", true, "", "the best fixed design at DC 0.15 over the one-way link, chosen on val/ (docs/classic.md)"},
+      {"classic-dc30", "classic", true, "", "the best fixed design at DC 0.3 over the one-way link, chosen on val/ (docs/classic.md)"},
+      {"classic-dc50", "classic", true, "", "the best fixed design at DC 0.5 over the one-way link, chosen on val/ (docs/classic.md)"},
+      {"classic-dc100", "classic", true, "", "the best fixed design sending every sample, chosen on val/ (docs/classic.md)"},
+      {"classic-fb-dc15", "classic", true, "", "the best fixed design at DC 0.15 with the feedback link, chosen on val/ (docs/classic.md)"},
+      {"classic-fb-dc30", "classic", true, "", "the best fixed design at DC 0.3 with the feedback link, chosen on val/ (docs/classic.md)"},
+      {"classic-fb-dc50", "classic", true, "", "the best fixed design at DC 0.5 with the feedback link, chosen on val/ (docs/classic.md)"},
   };
   return c;
 }
@@ -245,7 +254,9 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
   const auto info = std::find_if(scheme_catalog().begin(), scheme_catalog().end(),
                                  [&](const SchemeInfo& s) { return s.name == base_name; });
   // A shipped scheme needs its recipe; any other learned scheme follows one when its directory has it.
-  if (info != scheme_catalog().end() && (info->family == "shipped" || (info->learned && fs::is_regular_file(dir + "/" + base_name + ".scheme.toml")))) {
+  const bool classic = info != scheme_catalog().end() && info->family == "classic";
+  if (info != scheme_catalog().end() && !classic &&
+      (info->family == "shipped" || (info->learned && fs::is_regular_file(dir + "/" + base_name + ".scheme.toml")))) {
     const Recipe r = read_recipe(base_name, dir);
     base = r.base;
     schedule = schedule || r.schedule;
@@ -280,6 +291,39 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     return S;
   };
   auto hold_rx = [] { return std::make_shared<const SelectorReceiver>(std::make_unique<HoldReconstructor>()); };
+  // The Tx of the periodic schemes: every S-th slot (s=S), or rate=R of the slots evenly spread.
+  auto periodic_tx = [&](double fallback_s) -> std::pair<std::unique_ptr<UpdatePolicy>, std::string> {
+    if (p.has("rate")) {
+      if (p.has("s")) throw Error("scheme \"" + spec + "\": give s (every S-th slot) or rate (a fraction of the slots), not both");
+      const double r = p.get("rate", 1.0);
+      if (!(r > 0 && r <= 1)) throw Error("scheme \"" + spec + "\": rate must be in (0, 1]");
+      std::ostringstream t;
+      t << "Tx=rate " << r;
+      return {std::make_unique<PeriodicSend>(r), t.str()};
+    }
+    const long S = long(send_interval(fallback_s));
+    if (S == 1) return {std::make_unique<AlwaysSend>(), "Tx=always"};
+    return {std::make_unique<EverySSend>(S), "Tx=every " + std::to_string(S)};
+  };
+  // oracle=1 on an event trigger: the Tx knows the Rx's state exactly (the feedback link with no delay
+  // and no loss), the bound of what knowing it can buy (docs/classic.md).
+  auto oracle = [&] {
+    if (p.get("oracle", 0.0) == 0.0) return std::string();
+    b.cfg.feedback.enabled = true;
+    b.cfg.feedback.delay_slots = 0;
+    b.cfg.feedback.loss_p = 0.0;
+    return std::string(" oracle (the Rx's state known)");
+  };
+  auto event_threshold = [&](double fallback) {
+    const double thr = p.get("thr", fallback);
+    if (!(thr >= 0) || thr > 1e4) throw Error("scheme \"" + spec + "\": thr must be in [0, 10000] mm");
+    return thr;
+  };
+  auto kalman_accel = [&] {
+    const double accel = p.get("accel", 0.1);
+    if (!(accel > 0) || accel > 1e3) throw Error("scheme \"" + spec + "\": accel must be in (0, 1000] mm/slot^2");
+    return accel;
+  };
 
   if (base == "case1" || base == "noise_free") {
     b.modules.update = std::make_unique<AlwaysSend>();
@@ -294,19 +338,65 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     b.modules.rx = hold_rx();
     mods << "Tx=every " << long(S) << " Rx=hold " << gain_text();
   } else if (base == "every_s_sfr") {
-    const double S = send_interval(4);
+    auto [tx, tx_text] = periodic_tx(4);
     const std::string sfr = set_sfr_rx(b, spec, dir);
-    b.modules.update = std::make_unique<EverySSend>(long(S));
+    b.modules.update = std::move(tx);
     b.modules.gain = fixed_gain();
-    mods << "Tx=every " << long(S) << " SFR=" << sfr << " " << gain_text();
+    mods << tx_text << " SFR=" << sfr << " " << gain_text();
   } else if (base == "skip_error") {
-    const double thr = p.get("thr", 5.0);
-    if (!(thr >= 0) || thr > 1e4) throw Error("scheme \"" + spec + "\": thr must be in [0, 10000] mm");
+    const double thr = event_threshold(5.0);
     const std::string sfr = set_sfr_rx(b, spec, dir);
     // The trigger asks for the Tx's copy of the Rx (needs_rx_mirror), so the env keeps one.
     b.modules.update = std::make_unique<SkipErrorTrigger>(thr);
     b.modules.gain = fixed_gain();
-    mods << "Tx=skip_error(thr=" << thr << "mm, mirror of the SFR) SFR=" << sfr << " " << gain_text();
+    mods << "Tx=skip_error(thr=" << thr << "mm, mirror of the SFR) SFR=" << sfr << " " << gain_text() << oracle();
+  } else if (base == "kalman_event") {
+    const double thr = event_threshold(3.0), accel = kalman_accel();
+    b.modules.update = std::make_unique<SkipErrorTrigger>(thr);
+    b.modules.gain = fixed_gain();
+    b.modules.rx = std::make_shared<const PredictorReceiver>(std::make_unique<KalmanPredictor>(accel));
+    mods << "Tx=skip_error(thr=" << thr << "mm, mirror of the Kalman filter) Rx=kalman(accel=" << accel << " mm/slot^2) "
+         << gain_text() << oracle();
+  } else if (classic) {
+    const std::string path = require_model(spec, dir, {base_name + ".scheme.toml"}, "its recipe (scripts/classic_frontier.sh)");
+    const ClassicRecipe r = read_classic_recipe(path);
+    if (r.schedule && !schedule) {
+      apply_shipped_schedule(b.cfg, spec, dir);
+      mods << "schedule=gain_schedule.toml ";
+    }
+    if (r.feedback) {
+      b.cfg.feedback.enabled = true;
+      b.cfg.feedback.delay_slots = r.feedback_delay_slots;
+      b.cfg.feedback.loss_p = r.feedback_loss_p;
+    }
+    // One receiver per kind of row: the SFR, or a Kalman filter per process noise.
+    std::vector<std::unique_ptr<Receiver>> kinds;
+    std::vector<size_t> kind_of_row;
+    std::map<double, size_t> kind_of_accel;  // the SFR under accel = -1
+    std::vector<double> psnr;
+    for (const ClassicRow& row : r.rows) {
+      const double key = row.sfr ? -1.0 : row.accel;
+      auto it = kind_of_accel.find(key);
+      if (it == kind_of_accel.end()) {
+        if (row.sfr) {
+          const std::string f = semantic_file(spec, dir, b.cfg.env.sfr_model, "sfr_lstm.isc3nn", "the SFR (LSTM) model");
+          kinds.push_back(std::make_unique<SelectorReceiver>(load_sfr(f, b.cfg)));
+        } else {
+          kinds.push_back(std::make_unique<PredictorReceiver>(std::make_unique<KalmanPredictor>(row.accel)));
+        }
+        it = kind_of_accel.emplace(key, kinds.size() - 1).first;
+      }
+      kind_of_row.push_back(it->second);
+      psnr.push_back(row.psnr_db);
+      mods << row.psnr_db << "dB: " << (row.event ? "event thr=" : "rate ") << (row.event ? row.thr_mm : row.rate)
+           << (row.sfr ? " SFR" : " kalman(accel=") << (row.sfr ? "" : std::to_string(row.accel) + ")") << "; ";
+    }
+    const PsnrRows at(psnr, panda_range_sq_mm2(b.cfg.spaces));
+    b.modules.update = std::make_unique<ClassicTx>(r.rows, at);
+    b.modules.rx = std::make_shared<const PsnrSwitchReceiver>(std::move(kinds), std::move(kind_of_row), at);
+    b.modules.gain = fixed_gain();
+    mods << "recipe=" << path << " " << gain_text();
+    if (r.feedback) mods << " feedback(delay=" << r.feedback_delay_slots << " slots, loss=" << r.feedback_loss_p << ")";
   } else if (base == "deadband_hold" || base == "deadband_pred" || base == "send_on_delta" || base == "mirror") {
     TriggerRule rule;
     std::unique_ptr<RxPredictor> pred;
@@ -333,15 +423,13 @@ SchemeBuild build_scheme(const std::string& spec, const Config& cfg, const std::
     b.modules.gain = fixed_gain();
     mods << " " << gain_text();
   } else if (base == "kalman" || base == "kalman_ff") {
-    const double accel = p.get("accel", 0.1);
-    if (!(accel > 0) || accel > 1e3) throw Error("scheme \"" + spec + "\": accel must be in (0, 1000] mm/slot^2");
-    const long S = long(send_interval(1));
-    if (S == 1) b.modules.update = std::make_unique<AlwaysSend>();
-    else b.modules.update = std::make_unique<EverySSend>(S);
+    const double accel = kalman_accel();
+    auto [tx, tx_text] = periodic_tx(1);
+    b.modules.update = std::move(tx);
     b.modules.gain = fixed_gain();
     b.modules.rx = std::make_shared<const PredictorReceiver>(std::make_unique<KalmanPredictor>(accel));
     b.cfg.control.feedforward = base == "kalman_ff";
-    mods << (S == 1 ? std::string("Tx=always") : "Tx=every " + std::to_string(S)) << " Rx=kalman(accel=" << accel << " mm/slot^2) " << gain_text() << (b.cfg.control.feedforward ? " feed-forward" : "");
+    mods << tx_text << " Rx=kalman(accel=" << accel << " mm/slot^2) " << gain_text() << (b.cfg.control.feedforward ? " feed-forward" : "");
   } else if (base == "scpc") {
     const std::string path = require_model(spec, dir, {"scpc.json"}, "the SCPC model (isc3 train scpc)");
     auto model = std::make_shared<const ScpcModel>(ScpcModel::load(path));

@@ -190,6 +190,12 @@ void visit(Config& c, V& v) {
   v.field("env", "tx_mirror", en.tx_mirror,
           "the Tx runs a noise-free copy of the Rx on what it sends, so it knows what the Rx shows if it skips "
           "(set by agents.update_features = \"mirror\")");
+
+  auto& fb = c.feedback;
+  v.field("feedback", "enabled", fb.enabled,
+          "the Rx sends its state back every slot; the Tx's copy of the Rx restarts from what arrives (beyond the paper)");
+  v.field("feedback", "delay_slots", fb.delay_slots, 0, 1000, "slots between the Rx's state and its arrival at the Tx (0: the Tx knows it exactly)");
+  v.field("feedback", "loss_p", fb.loss_p, 0.0, 1.0, "probability that a slot's feedback is lost");
 }
 
 std::string fmt_double(double x) {

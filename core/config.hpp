@@ -195,6 +195,14 @@ struct EnvConfig {
   bool tx_mirror = false;                  // the Tx runs a noise-free copy of the Rx (TxView::rx_skip_mm)
 };
 
+// The return link (beyond the paper; docs/env.md "The feedback link"): every slot the Rx sends its
+// state back to the Tx, which gets it delay_slots later unless it is lost.
+struct FeedbackConfig {
+  bool enabled = false;
+  int64_t delay_slots = 5;  // slots between the Rx's state and its arrival at the Tx (0: the oracle)
+  double loss_p = 0.0;      // probability that a slot's feedback is lost
+};
+
 struct Config {
   uint64_t seed = 1;
   TimeConfig time;
@@ -211,6 +219,7 @@ struct Config {
   DataConfig data;
   DriveConfig drive;
   EnvConfig env;
+  FeedbackConfig feedback;
 
   double dt() const { return 1.0 / time.slot_hz; }
 

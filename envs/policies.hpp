@@ -2,6 +2,7 @@
 // Policies that can play either agent inside the environment (so a caller can train one agent
 // against another). Built-ins here; trained ones (D3QN, TD3, ...) come from agents/.
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -32,6 +33,11 @@ struct TxView {
   // mirror of the Rx"). Without it, has_rx_mirror is false and rx_skip_mm is zero.
   bool has_rx_mirror = false;
   Eigen::Vector3d rx_skip_mm = Eigen::Vector3d::Zero();
+  // With [feedback] enabled (docs/env.md "The feedback link"): the copy restarts from the newest Rx
+  // state that came back and replays the Tx's sends since, so rx_skip_mm carries the channel noise up
+  // to that state. feedback_age_slots is this slot minus the slot of that state (1 with no delay);
+  // -1 while nothing has come back (rx_skip_mm is then the noise-free copy's).
+  long feedback_age_slots = -1;
 };
 
 class UpdatePolicy {
@@ -75,6 +81,23 @@ class EverySSend final : public UpdatePolicy {
 
  private:
   long s_;
+};
+
+// A periodic sender at any rate: `rate` of the slots, evenly spread (slot 0 sends; a rate of 1/S sends
+// the slots of every S-th). The rate counts the slots the policy decides, the warm-up's included.
+class PeriodicSend final : public UpdatePolicy {
+ public:
+  explicit PeriodicSend(double rate) : rate_(std::clamp(rate, 0.0, 1.0)) {}
+  // Slot t sends when floor(t r) steps up (1e-9 absorbs the rounding of r = 1/S).
+  int act(const UpdateObs&, const TxView& tx) override {
+    if (tx.slot <= 0) return 1;
+    return std::floor(double(tx.slot) * rate_ + 1e-9) > std::floor(double(tx.slot - 1) * rate_ + 1e-9) ? 1 : 0;
+  }
+  std::unique_ptr<UpdatePolicy> clone() const override { return std::make_unique<PeriodicSend>(rate_); }
+  std::string name() const override { return "periodic"; }
+
+ private:
+  double rate_;
 };
 
 // A gain per noise level ([control] gain_schedule, docs/env.md "Gain schedule"): K at the PSNR that a

@@ -141,6 +141,12 @@ UpdateObs TeleopEnv::reset(uint64_t seed, std::optional<double> psnr_db, std::op
   } else {
     mirror_.reset();
   }
+  fb_pending_.clear();
+  fb_latest_.reset();
+  fb_latest_slot_ = -1;
+  tx_sent_.clear();
+  if (mirror_ && cfg_.feedback.enabled) tx_sent_.reserve(traj_.size());
+  fb_rng_ = Rng::stream(seed, "feedback");
   last_sent_ = x_hat_b_;
   prepare_update_obs();
   return update_obs_;
@@ -158,8 +164,31 @@ void TeleopEnv::prepare_update_obs() {
   tx_.v_sent_mm = v_sent_;
   tx_.sigma2_mm2 = sigma2_;
   tx_.has_rx_mirror = mirror_ != nullptr;
+  tx_.feedback_age_slots = -1;
   if (mirror_) tx_.rx_skip_mm = mirror_->peek();
+  if (mirror_ && cfg_.feedback.enabled) update_from_feedback();
   phase_ = Phase::Update;
+}
+
+// The feedback link (docs/env.md "The feedback link"): the Rx's state after slot j reaches the Tx
+// before its decision in slot j + 1 + delay_slots unless it is lost. The Tx restarts its copy of the Rx
+// from the newest state that arrived and steps it with what it sent since, so the copy knows the
+// channel noise up to that state and nothing after it.
+void TeleopEnv::update_from_feedback() {
+  const long arrived_by = slot_ - 1 - long(cfg_.feedback.delay_slots);
+  while (!fb_pending_.empty() && fb_pending_.front().slot <= arrived_by) {
+    FedBack& f = fb_pending_.front();
+    if (!f.lost) {
+      fb_latest_ = std::move(f.rx);
+      fb_latest_slot_ = f.slot;
+    }
+    fb_pending_.pop_front();
+  }
+  if (!fb_latest_) return;
+  std::unique_ptr<Receiver> copy = fb_latest_->clone();
+  for (long j = fb_latest_slot_ + 1; j < slot_; ++j) copy->step(tx_sent_[size_t(j)], sigma2_);
+  tx_.rx_skip_mm = copy->peek();
+  tx_.feedback_age_slots = slot_ - fb_latest_slot_;
 }
 
 GainObs TeleopEnv::act_update(int a) {
@@ -184,6 +213,10 @@ GainObs TeleopEnv::act_update(int a) {
   x_tilde_ = rx_->step(packet ? std::optional<Vec3>(packet->value_mm) : std::nullopt, sigma2_);
   // The Tx cannot know the noise nor a loss: its copy gets the sensed value whenever it sends.
   if (mirror_) mirror_->step(a_ ? std::optional<Vec3>(x_hat_b_) : std::nullopt, sigma2_);
+  if (mirror_ && cfg_.feedback.enabled) {
+    tx_sent_.push_back(a_ ? std::optional<Vec3>(x_hat_b_) : std::nullopt);
+    fb_pending_.push_back({slot_, rx_->clone(), fb_rng_.bernoulli(cfg_.feedback.loss_p)});
+  }
   if (cfg_.control.feedforward) v_rx_ = rx_->velocity_mm();  // y_1 is computed only where it is used
   gain_obs_ << x_tilde_ - plant_->hand_mm(), delivered_ ? 1.0 : 0.0, sigma2_;
   phase_ = Phase::Gain;

@@ -8,6 +8,7 @@
 //   act_update(a)      -> gain observation of this slot   (channel, SFR selector)
 //   act_gain(k)        -> SlotResult (rewards, flags, info) and the next update observation
 // step(a, k) does both phases. The first warmup_slots slots force a_i = 1 (docs/spec.md §3.3).
+#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -133,6 +134,7 @@ class TeleopEnv {
  private:
   enum class Phase { Fresh, Update, Gain, Done };
   void prepare_update_obs();
+  void update_from_feedback();
 
   Config cfg_;
   std::shared_ptr<const TrajectorySource> source_;
@@ -140,6 +142,18 @@ class TeleopEnv {
   std::unique_ptr<FeatureExtractor> sfe_;
   std::unique_ptr<Receiver> rx_;
   std::unique_ptr<Receiver> mirror_;  // env.tx_mirror: the Tx's noise-free copy of rx_
+  // [feedback] with a mirror: the Rx's states on their way back (its slot, the state, lost or not),
+  // the newest that arrived and its slot, and what the Tx sent in each slot of the episode.
+  struct FedBack {
+    long slot;
+    std::unique_ptr<Receiver> rx;
+    bool lost;
+  };
+  std::deque<FedBack> fb_pending_;
+  std::unique_ptr<Receiver> fb_latest_;
+  long fb_latest_slot_ = -1;
+  std::vector<std::optional<Vec3>> tx_sent_;
+  Rng fb_rng_;
   std::unique_ptr<UpdatePolicy> update_policy_;
   std::unique_ptr<GainPolicy> gain_policy_;
   TouchToPanda map_;

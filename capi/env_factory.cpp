@@ -8,20 +8,17 @@
 
 namespace isc3 {
 
-EnvSetup setup_from_config(const Config& cfg) {
-  EnvSetup s;
-  s.cfg = cfg;
+std::shared_ptr<const EnvBuilder> builder_from_config(const Config& cfg) {
   try {
-    s.builder = std::make_shared<const EnvBuilder>(EnvBuilder::from_config(s.cfg));
+    return std::make_shared<const EnvBuilder>(EnvBuilder::from_config(cfg));
   } catch (const IoError&) {
     throw;
   } catch (const Error& e) {
     throw capi::ConfigError(e.what());
   }
-  return s;
 }
 
-EnvSetup setup_from_def(const isc3_env_def& def) {
+std::shared_ptr<const EnvBuilder> builder_from_def(const isc3_env_def& def) {
   Config cfg;
   try {
     const bool have_path = def.config_path && *def.config_path;
@@ -62,10 +59,8 @@ EnvSetup setup_from_def(const isc3_env_def& def) {
   } catch (const Error& e) {
     throw capi::ConfigError(e.what());
   }
-  return setup_from_config(cfg);
+  return builder_from_config(cfg);
 }
-
-std::unique_ptr<TeleopEnv> make_env(const EnvSetup& setup, int) { return setup.builder->make(); }
 
 namespace {
 void copy_space(const Space& from, isc3_space_spec* s) {

@@ -1,4 +1,4 @@
-// The C ABI of the environments: handles, definition, reset/step, specs, the vector env.
+// The C ABI of the environments: handles, definition, reset/step, specs, the vector env, models.
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -23,8 +23,21 @@ using isc3::capi::StateError;
 
 namespace {
 
+// The kinds of handle, carried in the top byte of a handle's index.
+constexpr uint32_t kEnvKind = 1, kVecKind = 2, kModelKind = 3;
+
+// What a handle of the wrong kind is, for the messages: " (it is a model's)"; "" for no kind.
+std::string owner_of(uint32_t kind) {
+  switch (kind) {
+    case kEnvKind: return " (it is an environment's)";
+    case kVecKind: return " (it is a vector environment's)";
+    case kModelKind: return " (it is a model's)";
+    default: return "";
+  }
+}
+
 // Generation-checked handle table. A handle's index is kind << 24 | (slot + 1), so that all-zero
-// is null and a handle of one kind never names an object of the other. Objects are shared: a call
+// is null and a handle of one kind never names an object of another. Objects are shared: a call
 // holds its object alive while it runs, so destroying a handle another thread is using frees the
 // object only when that call returns. Each object carries the mutex that serialises calls on it.
 template <class T>
@@ -34,7 +47,8 @@ class Registry {
     std::mutex mu;
     T value;
   };
-  Registry(uint32_t kind, const char* what) : kind_(kind), what_(what) {}
+  // article, what: the kind's name in messages ("an", "environment").
+  Registry(uint32_t kind, const char* article, const char* what) : kind_(kind), article_(article), what_(what) {}
 
   std::pair<uint32_t, uint32_t> add(std::shared_ptr<Object> obj) {
     std::lock_guard<std::mutex> lk(mu_);
@@ -90,23 +104,27 @@ class Registry {
     return (s.obj && s.generation == generation) ? &s : nullptr;
   }
   std::string why_stale(uint32_t index, uint32_t generation) const {
-    const std::string h = std::string(what_) + " handle {" + std::to_string(index) + ", " + std::to_string(generation) + "}";
+    const std::string h = "handle {" + std::to_string(index) + ", " + std::to_string(generation) + "}";
     if (index == 0 && generation == 0) return std::string("null ") + what_ + " handle";
-    if (index >> 24 != kind_)
-      return h + " is not a " + what_ + " handle" +
-             (index >> 24 == 1 ? " (it is an environment's)" : index >> 24 == 2 ? " (it is a vector environment's)" : "");
-    return "stale, destroyed or never created " + h;
+    if (index >> 24 != kind_) return h + " is not " + article_ + " " + what_ + " handle" + owner_of(index >> 24);
+    return "stale, destroyed or never created " + std::string(what_) + " " + h;
   }
 
   const uint32_t kind_;
+  const char* const article_;
   const char* const what_;
   std::mutex mu_;
   std::vector<Slot> slots_;
   std::vector<uint32_t> free_;
 };
 
+// The shared, immutable part of envs (an isc3 model): the builder and the files it loaded. Every
+// env and vector env holds the one it was made from, so the model may be destroyed before them.
+using Model = std::shared_ptr<const EnvBuilder>;
+
 // An environment with what rendering needs: the recent slots (trails) and a lazily made renderer.
 struct EnvEntry {
+  Model model;  // first: destroyed after the env that uses it
   std::unique_ptr<TeleopEnv> env;
   SlotInfo last;          // the last stepped slot (valid when stepped)
   bool stepped = false;   // a slot was stepped since the reset
@@ -115,16 +133,26 @@ struct EnvEntry {
   std::unique_ptr<RobotModel> robot;
   std::unique_ptr<Renderer> renderer;
 };
+struct VecEntry {
+  Model model;  // first: destroyed after the envs that use it
+  std::unique_ptr<VectorEnv> vec;
+};
 using EnvRegistry = Registry<EnvEntry>;
-using VecRegistry = Registry<std::unique_ptr<VectorEnv>>;
+using VecRegistry = Registry<VecEntry>;
+// A model's calls take no lock (it is immutable); its object's mutex is unused.
+using ModelRegistry = Registry<Model>;
 constexpr double kTrailSeconds = 2.0;
 
 EnvRegistry& envs() {
-  static EnvRegistry r(1, "environment");
+  static EnvRegistry r(kEnvKind, "an", "environment");
   return r;
 }
 VecRegistry& vecs() {
-  static VecRegistry r(2, "vector environment");
+  static VecRegistry r(kVecKind, "a", "vector environment");
+  return r;
+}
+ModelRegistry& models() {
+  static ModelRegistry r(kModelKind, "a", "model");
   return r;
 }
 
@@ -146,8 +174,28 @@ isc3_status with_vec(const char* fn, isc3_vec_id id, F&& f) noexcept {
   return capi::guard(fn, [&]() -> isc3_status {
     const auto obj = vecs().get(id.index, id.generation);
     std::lock_guard<std::mutex> lk(obj->mu);
-    return f(*obj->value);
+    return f(*obj->value.vec);
   });
+}
+
+// New handles of envs made from a model (each holds the model).
+isc3_env_id add_env(const Model& model) {
+  auto obj = std::make_shared<EnvRegistry::Object>();
+  obj->value.model = model;
+  obj->value.env = model->make();
+  auto [idx, gen] = envs().add(std::move(obj));
+  return isc3_env_id{idx, gen};
+}
+void check_vec_size(int32_t n, int32_t threads) {
+  need(n >= 1 && n <= 65536, "n = " + std::to_string(n) + " is out of range [1, 65536]");
+  need(threads >= 1 && threads <= 256, "threads = " + std::to_string(threads) + " is out of range [1, 256]");
+}
+isc3_vec_id add_vec(const Model& model, int32_t n, int32_t threads) {
+  auto obj = std::make_shared<VecRegistry::Object>();
+  obj->value.model = model;
+  obj->value.vec = std::make_unique<VectorEnv>(n, threads, [&](int) { return model->make(); });
+  auto [idx, gen] = vecs().add(std::move(obj));
+  return isc3_vec_id{idx, gen};
 }
 
 void fill_info(const SlotInfo& s, isc3_step_info* o) {
@@ -260,19 +308,9 @@ isc3_status isc3_env_create(const isc3_env_def* def, isc3_env_id* out) {
     need(out != nullptr, "out is NULL");
     *out = isc3_env_id{0, 0};
     check_def(def);
-    const EnvSetup setup = setup_from_def(*def);
-    auto obj = std::make_shared<EnvRegistry::Object>();
-    obj->value.env = make_env(setup, 0);
-    auto [idx, gen] = envs().add(std::move(obj));
-    *out = isc3_env_id{idx, gen};
+    *out = add_env(builder_from_def(*def));
     return ISC3_OK;
   });
-}
-
-isc3_status isc3_env_create_toml(const char* toml, isc3_env_id* out) {
-  isc3_env_def d = isc3_default_env_def();
-  d.config_toml = toml;
-  return isc3_env_create(&d, out);
 }
 
 isc3_status isc3_env_destroy(isc3_env_id id) {
@@ -417,13 +455,8 @@ isc3_status isc3_vec_create(const isc3_env_def* def, int32_t n, int32_t threads,
     need(out != nullptr, "out is NULL");
     *out = isc3_vec_id{0, 0};
     check_def(def);
-    need(n >= 1 && n <= 65536, "n = " + std::to_string(n) + " is out of range [1, 65536]");
-    need(threads >= 1 && threads <= 256, "threads = " + std::to_string(threads) + " is out of range [1, 256]");
-    const EnvSetup setup = setup_from_def(*def);
-    auto obj = std::make_shared<VecRegistry::Object>();
-    obj->value = std::make_unique<VectorEnv>(n, threads, [&](int i) { return make_env(setup, i); });
-    auto [idx, gen] = vecs().add(std::move(obj));
-    *out = isc3_vec_id{idx, gen};
+    check_vec_size(n, threads);
+    *out = add_vec(builder_from_def(*def), n, threads);
     return ISC3_OK;
   });
 }
@@ -484,6 +517,49 @@ isc3_status isc3_vec_step(isc3_vec_id id, const int32_t* a, const float* k, isc3
     std::vector<SlotInfo>& rows = vec_rows(v.size());
     v.step(a, k, rows.data(), update_obs, gain_obs);
     write_infos(rows, info);
+    return ISC3_OK;
+  });
+}
+
+isc3_status isc3_model_create(const isc3_env_def* def, isc3_model_id* out) {
+  return capi::guard("isc3_model_create", [&] {
+    need(out != nullptr, "out is NULL");
+    *out = isc3_model_id{0, 0};
+    check_def(def);
+    auto obj = std::make_shared<ModelRegistry::Object>();
+    obj->value = builder_from_def(*def);
+    auto [idx, gen] = models().add(std::move(obj));
+    *out = isc3_model_id{idx, gen};
+    return ISC3_OK;
+  });
+}
+
+isc3_status isc3_model_destroy(isc3_model_id id) {
+  return capi::guard("isc3_model_destroy", [&] {
+    models().remove(id.index, id.generation);  // the shared state lives on in the envs made from it
+    return ISC3_OK;
+  });
+}
+
+int isc3_model_is_valid(isc3_model_id id) { return models().find(id.index, id.generation) != nullptr; }
+
+isc3_status isc3_env_create_from_model(isc3_model_id model, isc3_env_id* out) {
+  return capi::guard("isc3_env_create_from_model", [&] {
+    need(out != nullptr, "out is NULL");
+    *out = isc3_env_id{0, 0};
+    const Model m = models().get(model.index, model.generation)->value;  // alive even if destroyed now
+    *out = add_env(m);
+    return ISC3_OK;
+  });
+}
+
+isc3_status isc3_vec_create_from_model(isc3_model_id model, int32_t n, int32_t threads, isc3_vec_id* out) {
+  return capi::guard("isc3_vec_create_from_model", [&] {
+    need(out != nullptr, "out is NULL");
+    *out = isc3_vec_id{0, 0};
+    const Model m = models().get(model.index, model.generation)->value;
+    check_vec_size(n, threads);
+    *out = add_vec(m, n, threads);
     return ISC3_OK;
   });
 }

@@ -7,7 +7,7 @@
 'use strict';
 const koffi = require('koffi');
 
-const ABI_VERSION = 2;
+const ABI_VERSION = 3;
 const PSNR_FROM_CONFIG = -1e9;
 const CONFIG = '[episode]\nlength_slots = 120\nwarmup_slots = 10\n[env]\npsnr_mode = "fixed"\n';
 const SEED = 7;

@@ -34,7 +34,7 @@ export declare const AGENTS: readonly ['update', 'gain'];
 export type Agent = 'update' | 'gain';
 export declare const UPDATE_OBS_DIM: 3;
 export declare const GAIN_OBS_DIM: 5;
-export declare const ABI_VERSION: 2;
+export declare const ABI_VERSION: 3;
 export declare const UPDATE_POLICIES: readonly ['external', 'always', 'every_s', 'model'];
 export declare const GAIN_POLICIES: readonly ['external', 'fixed', 'model'];
 export declare const LIBRARY_ENV: 'ISC3_LIBRARY';
@@ -48,7 +48,8 @@ export type UpdateAction = 0 | 1 | boolean | number;
 /** A gain action k in [-1, 1] (clipped; K = K_max (1 + k) / 2): a number or an array of one. */
 export type GainAction = number | ArrayLike<number>;
 
-export interface EnvOptions {
+/** The definition of an environment: the options of Model, and of Env and VectorEnv without a model. */
+export interface ModelOptions {
   /** TOML text (`isc3 config --defaults`); not with configPath. */
   configToml?: string | null;
   /** A TOML file (at most 1 MiB). */
@@ -59,6 +60,11 @@ export interface EnvOptions {
   episodeSlots?: number | null;
   updatePolicy?: UpdatePolicy | null;
   gainPolicy?: GainPolicy | null;
+}
+
+export interface EnvOptions extends ModelOptions {
+  /** A Model to make the env from, instead of the definition's options (giving both is a TypeError). */
+  model?: Model | null;
 }
 
 export interface VectorEnvOptions extends EnvOptions {
@@ -122,6 +128,19 @@ export interface Frame {
   height: number;
   /** width * height * 3 bytes, RGB, rows top-down. */
   data: Uint8Array;
+}
+
+/**
+ * One definition read once (config, trajectories, learned weights) and shared, immutable, by every env made
+ * from it: `new Env({ model })`, `new VectorEnv(n, { model })`; they play bit for bit like envs made from
+ * the same options. close() may come at any time: the envs already made keep working (the library counts
+ * them); a new env from a closed model throws Isc3Error with Status.STALE_HANDLE.
+ */
+export declare class Model {
+  constructor(options?: ModelOptions);
+  readonly closed: boolean;
+  /** Destroys the model (again: nothing); its envs keep working. */
+  close(): void;
 }
 
 /** One environment: two-phase slots (stepUpdate then stepGain) or step for both. */

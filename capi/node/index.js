@@ -1,7 +1,8 @@
 // isc3 for Node.js: the ISC3 teleoperation environment through libisc3's C ABI (capi/include/isc3/isc3.h),
 // called with koffi. `Env` is one environment (two-phase slots: stepUpdate then stepGain, or step for both),
-// `VectorEnv` n of them on the library's thread pool. Failures of the library throw `Isc3Error` with the C
-// status and message; wrong JavaScript types throw TypeError. See docs/capi.md for the semantics.
+// `VectorEnv` n of them on the library's thread pool, `Model` one definition read once and shared by the envs
+// made from it. Failures of the library throw `Isc3Error` with the C status and message; wrong JavaScript
+// types throw TypeError. See docs/capi.md for the semantics.
 //
 // The library is found like the Python binding finds it: ISC3_LIBRARY, then the source tree
 // (capi/node/../../build/lib/libisc3.so), then the install prefixes (lib/, lib/<multiarch>/ and lib64/ under
@@ -11,7 +12,7 @@
 const fs = require('fs');
 const path = require('path');
 
-const ABI_VERSION = 2;
+const ABI_VERSION = 3;
 const PSNR_FROM_CONFIG = -1e9;
 const UPDATE_OBS_DIM = 3;
 const GAIN_OBS_DIM = 5;
@@ -130,6 +131,7 @@ function declareTypes(koffi) {
   if (types) return types;
   const EnvId = koffi.struct('isc3_env_id', { index: 'uint32_t', generation: 'uint32_t' });
   const VecId = koffi.struct('isc3_vec_id', { index: 'uint32_t', generation: 'uint32_t' });
+  const ModelId = koffi.struct('isc3_model_id', { index: 'uint32_t', generation: 'uint32_t' });
   const Def = koffi.struct('isc3_env_def', {
     struct_size: 'uint32_t', abi_version: 'int32_t', config_toml: 'const char *', config_path: 'const char *',
     psnr_db: 'double', episode_slots: 'int64_t', update_policy: 'const char *', gain_policy: 'const char *',
@@ -149,7 +151,7 @@ function declareTypes(koffi) {
   const Version = koffi.struct('isc3_version_info', {
     struct_size: 'uint32_t', major: 'int32_t', minor: 'int32_t', patch: 'int32_t', abi: 'int32_t',
   });
-  types = { EnvId, VecId, Def, Space, Info, Version };
+  types = { EnvId, VecId, ModelId, Def, Space, Info, Version };
   return types;
 }
 
@@ -178,6 +180,11 @@ const SIGNATURES = [
   'int isc3_vec_step_gain(isc3_vec_id vec, const float *k, isc3_step_info *info, _Out_ float *update_obs)',
   'int isc3_vec_step(isc3_vec_id vec, const int32_t *a, const float *k, isc3_step_info *info, ' +
     '_Out_ float *update_obs, _Out_ float *gain_obs)',
+  'int isc3_model_create(const isc3_env_def *def, _Out_ isc3_model_id *out)',
+  'int isc3_model_destroy(isc3_model_id model)',
+  'int isc3_model_is_valid(isc3_model_id model)',
+  'int isc3_env_create_from_model(isc3_model_id model, _Out_ isc3_env_id *out)',
+  'int isc3_vec_create_from_model(isc3_model_id model, int32_t n, int32_t threads, _Out_ isc3_vec_id *out)',
 ];
 
 let loaded = null;
@@ -275,14 +282,23 @@ function textOrNull(x, what) {
   return x;
 }
 
+// The options that make the definition (isc3_env_def), and all the options.
+const DEF_OPTIONS = ['configToml', 'configPath', 'psnrDb', 'episodeSlots', 'updatePolicy', 'gainPolicy'];
+const OPTIONS = [...DEF_OPTIONS, 'threads', 'model'];
+
+// The options as an object whose every key is known.
+function optionsObject(options) {
+  const o = options || {};
+  if (typeof o !== 'object') throw new TypeError(`options must be an object, got ${typeof o}`);
+  const unknown = Object.keys(o).filter((key) => !OPTIONS.includes(key));
+  if (unknown.length) throw new TypeError(`unknown options ${unknown.join(', ')} (known: ${OPTIONS.join(', ')})`);
+  return o;
+}
+
 // The definition { struct_size, abi_version, ... } as the header's inline isc3_default_env_def fills it,
 // with the options' overrides.
 function envDef(api, options) {
-  const o = options || {};
-  if (typeof o !== 'object') throw new TypeError(`options must be an object, got ${typeof o}`);
-  const known = ['configToml', 'configPath', 'psnrDb', 'episodeSlots', 'updatePolicy', 'gainPolicy', 'threads'];
-  const unknown = Object.keys(o).filter((key) => !known.includes(key));
-  if (unknown.length) throw new TypeError(`unknown options ${unknown.join(', ')} (known: ${known.join(', ')})`);
+  const o = optionsObject(options);
   const def = {
     struct_size: api.koffi.sizeof(api.types.Def), abi_version: ABI_VERSION,
     config_toml: textOrNull(o.configToml, 'configToml'), config_path: textOrNull(o.configPath, 'configPath'),
@@ -327,17 +343,67 @@ const finalizer = new FinalizationRegistry(({ destroy, id }) => {
   }
 });
 
+// ------------------------------------------------------------------ Model
+
+// What every environment of one definition shares (the C ABI's isc3_model_*): the config, the trajectories
+// and the learned modules' weights, each file read once, here. Immutable. `new Env({ model })` and
+// `new VectorEnv(n, { model })` make envs from it without reading a file again; they play bit for bit like
+// envs made from the same options. Options: those of Env. close() may come at any time: the envs already made
+// keep what they share alive (the library counts them); a new env from a closed model throws Isc3Error
+// STALE_HANDLE.
+class Model {
+  constructor(options = {}) {
+    const api = loadLibrary();
+    const o = optionsObject(options);
+    if (o.threads !== undefined) throw new TypeError('threads is an option of VectorEnv, not Model');
+    if (o.model !== undefined) throw new TypeError('model is an option of Env and VectorEnv, not Model');
+    const id = {};
+    check(api, api.fn.isc3_model_create(envDef(api, o), id));
+    this._api = api;
+    this._id = { index: id.index, generation: id.generation };
+    this._closed = false;
+    finalizer.register(this, { destroy: api.fn.isc3_model_destroy, id: this._id }, this);
+  }
+
+  get closed() {
+    return this._closed;
+  }
+
+  // Destroys the model (again: nothing); its envs keep working.
+  close() {
+    if (this._closed) return;
+    this._closed = true;
+    finalizer.unregister(this);
+    check(this._api, this._api.fn.isc3_model_destroy(this._id));
+  }
+}
+
+// The handle of options.model for the *_create_from_model calls, or null without a model. A model brings its
+// own definition: definition options beside it are refused, naming them.
+function modelHandle(options) {
+  const o = optionsObject(options);
+  if (o.model === undefined || o.model === null) return null;
+  if (!(o.model instanceof Model)) throw new TypeError(`model must be an isc3 Model, got ${typeof o.model}`);
+  const given = DEF_OPTIONS.filter((key) => o[key] !== undefined && o[key] !== null);
+  if (given.length) {
+    throw new TypeError(`give model or ${given.join(', ')}, not both (the envs of a model use its definition)`);
+  }
+  return o.model._id;
+}
+
 // ------------------------------------------------------------------ Env
 
 // One environment. Options: configToml (TOML text) or configPath (a file), psnrDb, episodeSlots,
-// updatePolicy ("external", "always", "every_s", "model"), gainPolicy ("external", "fixed", "model").
+// updatePolicy ("external", "always", "every_s", "model"), gainPolicy ("external", "fixed", "model"); or
+// model, a Model to make the env from.
 class Env {
   constructor(options = {}) {
     const api = loadLibrary();
     if (options && options.threads !== undefined) throw new TypeError('threads is an option of VectorEnv, not Env');
-    const def = envDef(api, options);
+    const model = modelHandle(options);
     const id = {};
-    check(api, api.fn.isc3_env_create(def, id));
+    if (model) check(api, api.fn.isc3_env_create_from_model(model, id));
+    else check(api, api.fn.isc3_env_create(envDef(api, options), id));
     this._api = api;
     this._id = { index: id.index, generation: id.generation };
     this._closed = false;
@@ -434,7 +500,7 @@ class Env {
 // n environments stepped on `threads` worker threads of the library (default: min(n, CPU count)). Env i is
 // seeded seed + i; when it ends its row already holds its next episode's first observation (auto-reset,
 // seed + i + n * episode count) and its info the final slot. Observations are row-major Float32Arrays
-// (n x 3, n x 5); actions are arrays or typed arrays of n.
+// (n x 3, n x 5); actions are arrays or typed arrays of n. Options: those of Env (model included) and threads.
 class VectorEnv {
   constructor(n, options = {}) {
     const api = loadLibrary();
@@ -442,9 +508,10 @@ class VectorEnv {
     const cpus = require('os').cpus().length || 1;
     const threads = checkInt(options && options.threads !== undefined ? options.threads : Math.max(1, Math.min(n, cpus)),
       'threads', 1, 256);
-    const def = envDef(api, Object.assign({}, options, { threads: undefined }));
+    const model = modelHandle(options);
     const id = {};
-    check(api, api.fn.isc3_vec_create(def, n, threads, id));
+    if (model) check(api, api.fn.isc3_vec_create_from_model(model, n, threads, id));
+    else check(api, api.fn.isc3_vec_create(envDef(api, Object.assign({}, options, { threads: undefined })), n, threads, id));
     this._api = api;
     this._id = { index: id.index, generation: id.generation };
     this._closed = false;
@@ -528,7 +595,7 @@ class VectorEnv {
 }
 
 module.exports = {
-  Env, VectorEnv, Isc3Error, LibraryNotFoundError, Status, AGENTS, UPDATE_OBS_DIM, GAIN_OBS_DIM, ABI_VERSION,
+  Env, VectorEnv, Model, Isc3Error, LibraryNotFoundError, Status, AGENTS, UPDATE_OBS_DIM, GAIN_OBS_DIM, ABI_VERSION,
   UPDATE_POLICIES, GAIN_POLICIES, LIBRARY_ENV, findLibrary, sourceTreeLibrary, installPrefixLibraries, loadLibrary,
   libraryPath, version,
 };

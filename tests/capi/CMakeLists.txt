@@ -4,14 +4,18 @@ add_executable(capi_c_client c_client.c)
 set_target_properties(capi_c_client PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_compile_options(capi_c_client PRIVATE -Wall -Wextra -pedantic -Werror)
 target_link_libraries(capi_c_client PRIVATE isc3)
+# The model tests load the learned modules of assets/models.
+target_compile_definitions(capi_c_client PRIVATE ISC3_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME capi.c_client COMMAND capi_c_client WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
 set_tests_properties(capi.c_client PROPERTIES LABELS capi TIMEOUT 120)
 
-# Threads: destroy while stepping, two threads on one env (also under TSan: scripts/sanitize.sh).
+# Threads: destroy while stepping, two threads on one env, many threads on one learned model (also
+# under TSan: scripts/sanitize.sh).
 add_executable(capi_c_threads c_threads.c)
 set_target_properties(capi_c_threads PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_compile_options(capi_c_threads PRIVATE -Wall -Wextra -pedantic -Werror)
 target_link_libraries(capi_c_threads PRIVATE isc3 Threads::Threads)
+target_compile_definitions(capi_c_threads PRIVATE ISC3_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME capi.c_threads COMMAND capi_c_threads WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
 set_tests_properties(capi.c_threads PROPERTIES LABELS capi TIMEOUT 600)
 
@@ -39,7 +43,7 @@ else()
   set_tests_properties(capi.node_missing PROPERTIES LABELS capi)
 endif()
 
-# Python: the binding, the package (library discovery, pip install, action checks), and the Gymnasium and
+# Python: the binding, the package (library discovery, pip install, action checks), isc3.Model, and the Gymnasium and
 # PettingZoo environments with the real packages (those two skip when gymnasium / pettingzoo do not import;
 # ISC3_PYDEPS, folders joined by ':', in ctest's environment puts them on sys.path, e.g. sources run in place).
 find_program(DEBIAN_PYTHON3 /usr/bin/python3)
@@ -48,11 +52,11 @@ if(DEBIAN_PYTHON3)
     "ISC3_LIBRARY=$<TARGET_FILE:isc3>;PYTHONPATH=${PROJECT_SOURCE_DIR}/capi/python;PYTHONDONTWRITEBYTECODE=1")
   add_test(NAME capi.python COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_python_binding.py
     WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
-  foreach(t package gym pettingzoo)
+  foreach(t package model gym pettingzoo)
     add_test(NAME capi.python_${t} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_python_${t}.py
       WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
   endforeach()
-  set_tests_properties(capi.python capi.python_package capi.python_gym capi.python_pettingzoo PROPERTIES
+  set_tests_properties(capi.python capi.python_package capi.python_model capi.python_gym capi.python_pettingzoo PROPERTIES
     LABELS capi TIMEOUT 300 ENVIRONMENT "${ISC3_PYTHON_TEST_ENV}")
 endif()
 

@@ -32,7 +32,20 @@ static int failures = 0;
     }                                                                                      \
   } while (0)
 
-static const char* kSmall = "[episode]\nlength_slots = 120\nwarmup_slots = 10\n[env]\npsnr_mode = \"fixed\"\n";
+#define SMALL "[episode]\nlength_slots = 120\nwarmup_slots = 10\n[env]\npsnr_mode = \"fixed\"\n"
+static const char* kSmall = SMALL;
+
+/* The learned modules from assets/models (ISC3_SOURCE_DIR: the source tree, set by CMake): the MINE
+ * SFE and the streaming LSTM SFR with external agents, and with the learned agents too (D3QN update,
+ * TD3 gain; the actions passed are then ignored). */
+#ifndef ISC3_SOURCE_DIR
+#error "ISC3_SOURCE_DIR (the source tree, whose assets/models the model tests load) is not defined"
+#endif
+#define MODEL_FILE(name) "'" ISC3_SOURCE_DIR "/assets/models/" name "'"
+#define LEARNED_MODULES SMALL "sfe_model = " MODEL_FILE("sfe_mine.isc3nn") "\nsfr_model = " MODEL_FILE("sfr_lstm.isc3nn") "\n"
+static const char* kLearnedModules = LEARNED_MODULES;
+static const char* kLearned = LEARNED_MODULES "update_policy = \"model\"\nupdate_model = " MODEL_FILE(
+    "hr-madrl_update.isc3nn") "\ngain_policy = \"model\"\ngain_model = " MODEL_FILE("hr-madrl_gain.isc3nn") "\n";
 
 static void test_version(void) {
   isc3_version_info v = isc3_version();
@@ -389,6 +402,251 @@ static void test_vector_env(void) {
   CHECK_STATUS(isc3_env_destroy(single), ISC3_OK);
 }
 
+/* ------------------------------------------------------------ models */
+
+static int is_null_env(isc3_env_id e) { return e.index == 0 && e.generation == 0; }
+static int is_null_vec(isc3_vec_id v) { return v.index == 0 && v.generation == 0; }
+
+/* Steps x and y through one episode of seed with the same actions (two-phase); returns the number of
+ * slots if every observation and info was bit for bit the same, else -1. busy (unless null), an env of
+ * the same model as x, is stepped with other actions between x's and y's calls: envs of one model
+ * share no mutable state. */
+static int same_episode(isc3_env_id x, isc3_env_id y, uint64_t seed, isc3_env_id busy) {
+  float ux[3], uy[3], gx[5], gy[5], ub[3], gb[5];
+  isc3_step_info ix, iy, ib;
+  int t, same;
+  ix.struct_size = iy.struct_size = ib.struct_size = sizeof ix;
+  if (isc3_env_reset(x, seed, ux) != ISC3_OK || isc3_env_reset(y, seed, uy) != ISC3_OK) return -1;
+  if (!is_null_env(busy) && isc3_env_reset(busy, seed + 1, ub) != ISC3_OK) return -1;
+  same = memcmp(ux, uy, sizeof ux) == 0;
+  for (t = 0; t < 1000; ++t) {
+    const int32_t a = t % 3 == 0;
+    const float k = 0.4f * (float)(t % 5 - 2);
+    if (isc3_env_step_update(x, a, gx) != ISC3_OK) return -1;
+    if (!is_null_env(busy)) {
+      if (isc3_env_step(busy, !a, -k, &ib, ub, gb) == ISC3_ERR_STATE) isc3_env_reset(busy, seed + 2, ub);
+    }
+    if (isc3_env_step_update(y, a, gy) != ISC3_OK) return -1;
+    if (isc3_env_step_gain(x, k, &ix, ux) != ISC3_OK || isc3_env_step_gain(y, k, &iy, uy) != ISC3_OK) return -1;
+    same &= memcmp(gx, gy, sizeof gx) == 0 && memcmp(ux, uy, sizeof ux) == 0 && memcmp(&ix, &iy, sizeof ix) == 0;
+    if (ix.terminated || ix.truncated || iy.terminated || iy.truncated) break;
+  }
+  return same ? t + 1 : -1;
+}
+
+/* The same for two vector envs of n <= 4 envs over `slots` fused steps (auto-resets included). */
+static int same_vec(isc3_vec_id x, isc3_vec_id y, int n, uint64_t seed, int slots) {
+  enum { MAXN = 4 };
+  int32_t a[MAXN];
+  float k[MAXN], ux[MAXN * 3], uy[MAXN * 3], gx[MAXN * 5], gy[MAXN * 5];
+  isc3_step_info ix[MAXN], iy[MAXN];
+  int t, i, same;
+  if (n > MAXN) return 0;
+  ix[0].struct_size = iy[0].struct_size = sizeof ix[0];
+  if (isc3_vec_reset(x, seed, ux) != ISC3_OK || isc3_vec_reset(y, seed, uy) != ISC3_OK) return 0;
+  same = memcmp(ux, uy, sizeof(float) * 3 * (size_t)n) == 0;
+  for (t = 0; t < slots; ++t) {
+    for (i = 0; i < n; ++i) {
+      a[i] = (t + i) % 2;
+      k[i] = 0.25f * (float)(i % 3);
+    }
+    if (isc3_vec_step(x, a, k, ix, ux, gx) != ISC3_OK || isc3_vec_step(y, a, k, iy, uy, gy) != ISC3_OK) return 0;
+    same &= memcmp(ux, uy, sizeof(float) * 3 * (size_t)n) == 0 && memcmp(gx, gy, sizeof(float) * 5 * (size_t)n) == 0 &&
+            memcmp(ix, iy, sizeof ix[0] * (size_t)n) == 0;
+  }
+  return same;
+}
+
+/* Null pointers, bad definitions, bad sizes, null, never-created and destroyed model handles. */
+static void test_model_errors(void) {
+  isc3_env_def def = isc3_default_env_def();
+  isc3_model_id model = {1, 1}, stale;
+  isc3_model_id null_id = {0, 0}, bogus = {(3u << 24) | 12345u, 7};
+  isc3_env_id env = {1, 1};
+  isc3_vec_id vec = {1, 1};
+  CHECK_STATUS(isc3_model_create(NULL, &model), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_MSG("isc3_model_create: def is NULL");
+  CHECK(model.index == 0 && model.generation == 0);
+  CHECK_STATUS(isc3_model_create(&def, NULL), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_MSG("out is NULL");
+  def.abi_version = ISC3_ABI_VERSION - 1; /* a caller built against the previous header */
+  CHECK_STATUS(isc3_model_create(&def, &model), ISC3_ERR_ABI_MISMATCH);
+  CHECK_MSG("ABI");
+  def = isc3_default_env_def();
+  def.struct_size = sizeof def + 8;
+  CHECK_STATUS(isc3_model_create(&def, &model), ISC3_ERR_ABI_MISMATCH);
+  def = isc3_default_env_def();
+  def.config_toml = "[channel]\nloss_p = 2.0\n";
+  CHECK_STATUS(isc3_model_create(&def, &model), ISC3_ERR_CONFIG);
+  CHECK_MSG("channel.loss_p");
+  def.config_toml = "[env]\nsfe_model = \"/nonexistent/sfe.isc3nn\"\n";
+  CHECK_STATUS(isc3_model_create(&def, &model), ISC3_ERR_IO);
+  CHECK_MSG("/nonexistent/sfe.isc3nn");
+  def.config_path = "/nonexistent/isc3.toml";
+  CHECK_STATUS(isc3_model_create(&def, &model), ISC3_ERR_CONFIG); /* both a path and a text */
+  CHECK_MSG("not both");
+  def.config_toml = NULL;
+  CHECK_STATUS(isc3_model_create(&def, &model), ISC3_ERR_IO);
+  CHECK_MSG("isc3_model_create: ");
+  CHECK_MSG("/nonexistent/isc3.toml");
+  CHECK(model.index == 0 && model.generation == 0);
+  CHECK(!isc3_model_is_valid(model));
+
+  def = isc3_default_env_def();
+  def.config_toml = kSmall;
+  CHECK_STATUS(isc3_model_create(&def, &model), ISC3_OK);
+  CHECK(isc3_model_is_valid(model));
+  CHECK_STATUS(isc3_env_create_from_model(model, NULL), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_MSG("isc3_env_create_from_model: out is NULL");
+  CHECK_STATUS(isc3_vec_create_from_model(model, 2, 1, NULL), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_MSG("isc3_vec_create_from_model: out is NULL");
+  CHECK_STATUS(isc3_vec_create_from_model(model, 0, 1, &vec), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_MSG("n = 0 is out of range [1, 65536]");
+  CHECK(is_null_vec(vec));
+  CHECK_STATUS(isc3_vec_create_from_model(model, 65537, 1, &vec), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_STATUS(isc3_vec_create_from_model(model, 2, 0, &vec), ISC3_ERR_INVALID_ARGUMENT);
+  CHECK_MSG("threads = 0 is out of range [1, 256]");
+  CHECK_STATUS(isc3_vec_create_from_model(model, 2, 257, &vec), ISC3_ERR_INVALID_ARGUMENT);
+
+  CHECK_STATUS(isc3_env_create_from_model(null_id, &env), ISC3_ERR_STALE_HANDLE);
+  CHECK_MSG("null model handle");
+  CHECK(is_null_env(env));
+  CHECK_STATUS(isc3_vec_create_from_model(null_id, 2, 1, &vec), ISC3_ERR_STALE_HANDLE);
+  CHECK_STATUS(isc3_env_create_from_model(bogus, &env), ISC3_ERR_STALE_HANDLE);
+  CHECK_MSG("never created model handle");
+  CHECK_STATUS(isc3_model_destroy(null_id), ISC3_ERR_STALE_HANDLE);
+  CHECK_STATUS(isc3_model_destroy(bogus), ISC3_ERR_STALE_HANDLE);
+  CHECK(!isc3_model_is_valid(null_id) && !isc3_model_is_valid(bogus));
+
+  /* Destroyed: the handle is stale, also once a new model takes its slot. */
+  stale = model;
+  CHECK_STATUS(isc3_model_destroy(model), ISC3_OK);
+  CHECK(!isc3_model_is_valid(stale));
+  CHECK_STATUS(isc3_model_destroy(stale), ISC3_ERR_STALE_HANDLE);
+  CHECK_MSG("isc3_model_destroy: stale, destroyed or never created model handle");
+  CHECK_STATUS(isc3_env_create_from_model(stale, &env), ISC3_ERR_STALE_HANDLE);
+  CHECK_MSG("isc3_env_create_from_model: stale");
+  CHECK(is_null_env(env));
+  CHECK_STATUS(isc3_vec_create_from_model(stale, 2, 1, &vec), ISC3_ERR_STALE_HANDLE);
+  CHECK(is_null_vec(vec));
+  CHECK_STATUS(isc3_model_create(&def, &model), ISC3_OK);
+  CHECK(model.index == stale.index && model.generation != stale.generation);
+  CHECK_STATUS(isc3_env_create_from_model(stale, &env), ISC3_ERR_STALE_HANDLE);
+  CHECK(!isc3_model_is_valid(stale) && isc3_model_is_valid(model));
+  CHECK_STATUS(isc3_model_destroy(model), ISC3_OK);
+}
+
+/* A model handle where an env or vector env handle is expected, and the reverse: STALE_HANDLE,
+ * naming both kinds; nothing is destroyed by such a call. */
+static void test_model_kinds(void) {
+  isc3_env_def def = isc3_default_env_def();
+  isc3_model_id model, as_model;
+  isc3_env_id env, as_env, made = {1, 1};
+  isc3_vec_id vec, as_vec, made_vec = {1, 1};
+  int32_t n = 0;
+  def.config_toml = kSmall;
+  CHECK_STATUS(isc3_model_create(&def, &model), ISC3_OK);
+  CHECK_STATUS(isc3_env_create_from_model(model, &env), ISC3_OK);
+  CHECK_STATUS(isc3_vec_create_from_model(model, 2, 1, &vec), ISC3_OK);
+
+  memcpy(&as_env, &model, sizeof as_env);
+  CHECK(!isc3_env_is_valid(as_env));
+  CHECK_STATUS(isc3_env_reset(as_env, 1, NULL), ISC3_ERR_STALE_HANDLE);
+  CHECK_MSG("is not an environment handle (it is a model's)");
+  CHECK_STATUS(isc3_env_destroy(as_env), ISC3_ERR_STALE_HANDLE);
+  memcpy(&as_vec, &model, sizeof as_vec);
+  CHECK_STATUS(isc3_vec_reset(as_vec, 1, NULL), ISC3_ERR_STALE_HANDLE);
+  CHECK_MSG("is not a vector environment handle (it is a model's)");
+  CHECK_STATUS(isc3_vec_destroy(as_vec), ISC3_ERR_STALE_HANDLE);
+
+  memcpy(&as_model, &env, sizeof as_model);
+  CHECK(!isc3_model_is_valid(as_model));
+  CHECK_STATUS(isc3_env_create_from_model(as_model, &made), ISC3_ERR_STALE_HANDLE);
+  CHECK_MSG("is not a model handle (it is an environment's)");
+  CHECK(is_null_env(made));
+  CHECK_STATUS(isc3_model_destroy(as_model), ISC3_ERR_STALE_HANDLE);
+  memcpy(&as_model, &vec, sizeof as_model);
+  CHECK_STATUS(isc3_vec_create_from_model(as_model, 2, 1, &made_vec), ISC3_ERR_STALE_HANDLE);
+  CHECK_MSG("is not a model handle (it is a vector environment's)");
+  CHECK(is_null_vec(made_vec));
+  CHECK_STATUS(isc3_model_destroy(as_model), ISC3_ERR_STALE_HANDLE);
+
+  CHECK(isc3_model_is_valid(model) && isc3_env_is_valid(env));
+  CHECK_STATUS(isc3_vec_size(vec, &n), ISC3_OK);
+  CHECK(n == 2);
+  CHECK_STATUS(isc3_env_destroy(env), ISC3_OK);
+  CHECK_STATUS(isc3_vec_destroy(vec), ISC3_OK);
+  CHECK_STATUS(isc3_model_destroy(model), ISC3_OK);
+}
+
+/* An env and a vector env of a learned model outlive it: destroyed mid-episode, they keep stepping and
+ * play like envs made by isc3_env_create / isc3_vec_create (their last destroy frees the shared state:
+ * ASan checks the order). */
+static void test_model_outlived(void) {
+  enum { N = 3 };
+  isc3_env_def def = isc3_default_env_def();
+  isc3_model_id model;
+  isc3_env_id env, ref, none = {0, 0}, other;
+  isc3_vec_id vec, vref;
+  float uo[3], go[5];
+  isc3_step_info info;
+  int i;
+  info.struct_size = sizeof info;
+  def.config_toml = kLearned;
+  CHECK_STATUS(isc3_model_create(&def, &model), ISC3_OK);
+  CHECK_STATUS(isc3_env_create_from_model(model, &env), ISC3_OK);
+  CHECK_STATUS(isc3_vec_create_from_model(model, N, 2, &vec), ISC3_OK);
+  CHECK_STATUS(isc3_env_reset(env, 5, uo), ISC3_OK);
+  for (i = 0; i < 30; ++i) CHECK_STATUS(isc3_env_step(env, 1, 0.0f, &info, uo, go), ISC3_OK);
+  CHECK_STATUS(isc3_model_destroy(model), ISC3_OK);
+  CHECK(!isc3_model_is_valid(model));
+  CHECK_STATUS(isc3_env_create_from_model(model, &other), ISC3_ERR_STALE_HANDLE);
+  for (i = 30; i < 120; ++i) CHECK_STATUS(isc3_env_step(env, 1, 0.0f, &info, uo, go), ISC3_OK);
+  CHECK(info.terminated);
+  CHECK_STATUS(isc3_env_create(&def, &ref), ISC3_OK);
+  CHECK(same_episode(env, ref, 8, none) == 120);
+  CHECK_STATUS(isc3_vec_create(&def, N, 2, &vref), ISC3_OK);
+  CHECK(same_vec(vec, vref, N, 3, 130));
+  CHECK_STATUS(isc3_env_destroy(env), ISC3_OK);
+  CHECK_STATUS(isc3_vec_destroy(vec), ISC3_OK);
+  CHECK_STATUS(isc3_env_destroy(ref), ISC3_OK);
+  CHECK_STATUS(isc3_vec_destroy(vref), ISC3_OK);
+}
+
+/* An env of a model and an env of isc3_env_create with the same def play bit for bit alike (every
+ * observation and info, same seeds and actions): the plain config, learned modules with external
+ * agents, and learned agents too. So do two envs of one model stepped in turn, and vector envs. */
+static void test_model_determinism(void) {
+  const char* configs[3];
+  isc3_env_def def = isc3_default_env_def();
+  isc3_model_id model;
+  isc3_env_id from_model, from_def, second, none = {0, 0};
+  isc3_vec_id vm, vd;
+  int c;
+  configs[0] = kSmall;
+  configs[1] = kLearnedModules;
+  configs[2] = kLearned;
+  for (c = 0; c < 3; ++c) {
+    def.config_toml = configs[c];
+    CHECK_STATUS(isc3_model_create(&def, &model), ISC3_OK);
+    CHECK_STATUS(isc3_env_create_from_model(model, &from_model), ISC3_OK);
+    CHECK_STATUS(isc3_env_create(&def, &from_def), ISC3_OK);
+    CHECK(same_episode(from_model, from_def, 11, none) == 120);
+    CHECK(same_episode(from_model, from_def, 12, none) == 120); /* nothing carried over */
+    CHECK_STATUS(isc3_env_create_from_model(model, &second), ISC3_OK);
+    CHECK(same_episode(second, from_def, 13, from_model) == 120);
+    CHECK_STATUS(isc3_vec_create_from_model(model, 3, 2, &vm), ISC3_OK);
+    CHECK_STATUS(isc3_vec_create(&def, 3, 2, &vd), ISC3_OK);
+    CHECK(same_vec(vm, vd, 3, 21, 130));
+    CHECK_STATUS(isc3_env_destroy(from_model), ISC3_OK);
+    CHECK_STATUS(isc3_env_destroy(from_def), ISC3_OK);
+    CHECK_STATUS(isc3_env_destroy(second), ISC3_OK);
+    CHECK_STATUS(isc3_vec_destroy(vm), ISC3_OK);
+    CHECK_STATUS(isc3_vec_destroy(vd), ISC3_OK);
+    CHECK_STATUS(isc3_model_destroy(model), ISC3_OK);
+  }
+}
+
 int main(void) {
   test_version();
   test_create_errors();
@@ -398,6 +656,10 @@ int main(void) {
   test_builtin_policies();
   test_render();
   test_vector_env();
+  test_model_errors();
+  test_model_kinds();
+  test_model_outlived();
+  test_model_determinism();
   if (failures) {
     fprintf(stderr, "c_client: %d failures\n", failures);
     return 1;

@@ -17,6 +17,9 @@
  *     object is freed when the last running call on it returns.
  *   - A vector env steps its envs on its own pool of `threads` worker threads (created at
  *     isc3_vec_create, joined at destroy); a vector call returns when every env has finished.
+ *   - A model (isc3_model_id) is immutable: isc3_env_create_from_model and isc3_vec_create_from_model
+ *     on one model run in parallel on any threads (they take no lock), and isc3_model_destroy may
+ *     come at any time (see "model" below).
  *   - isc3_env_render draws with the env's own off-screen context, on the calling thread (OSMesa's
  *     llvmpipe may add its own worker threads; LP_NUM_THREADS=0 keeps it on the calling thread).
  *   - isc3_last_error() is per thread. isc3_version() may be called at any time. */
@@ -50,7 +53,7 @@ extern "C" {
 #define ISC3_VERSION_MINOR 1
 #define ISC3_VERSION_PATCH 0
 /* Bumped on every incompatible change of a struct or a call below (docs/capi.md lists them). */
-#define ISC3_ABI_VERSION 2
+#define ISC3_ABI_VERSION 3
 
 typedef enum isc3_status {
   ISC3_OK = 0,
@@ -81,9 +84,9 @@ ISC3_API const char* isc3_last_error(void);
 
 /* ------------------------------------------------------------------ handles
  * Handles are small value structs (Box2D style): all-zero is null; a destroyed handle is detected
- * (ISC3_ERR_STALE_HANDLE) because its generation no longer matches; an env handle given where a
- * vector handle is expected (or the reverse) is ISC3_ERR_STALE_HANDLE too (the index carries the
- * kind). */
+ * (ISC3_ERR_STALE_HANDLE) because its generation no longer matches; a handle of one kind (env,
+ * vector env, model) given where another kind is expected is ISC3_ERR_STALE_HANDLE too (the index
+ * carries the kind). */
 typedef struct isc3_env_id {
   uint32_t index;
   uint32_t generation;
@@ -94,10 +97,15 @@ typedef struct isc3_vec_id {
   uint32_t generation;
 } isc3_vec_id;
 
+typedef struct isc3_model_id {
+  uint32_t index;
+  uint32_t generation;
+} isc3_model_id;
+
 /* ------------------------------------------------------------------ definition
  * Fill with isc3_default_env_def() (inline: it records this header's ABI version and struct
- * size, which isc3_env_create / isc3_vec_create check against the library's), then change what
- * you need. Strings are copied at create. */
+ * size, which isc3_env_create, isc3_vec_create and isc3_model_create check against the
+ * library's), then change what you need. Strings are copied at create. */
 #define ISC3_PSNR_FROM_CONFIG (-1e9)
 
 typedef struct isc3_env_def {
@@ -181,11 +189,18 @@ typedef struct isc3_step_info {
 
 /* ------------------------------------------------------------------ single environment */
 
-/* Creates an environment. On failure *out is null and the message says why (config key, value,
- * range, file:line). */
+/* Creates an environment, reading the def's config and every file it names (to make many envs of
+ * one def, make a model once: isc3_model_create). On failure *out is null and the message says why
+ * (config key, value, range, file:line). */
 ISC3_API isc3_status isc3_env_create(const isc3_env_def* def, isc3_env_id* out);
-/* Same, with config TOML text only (NULL: defaults). */
-ISC3_API isc3_status isc3_env_create_toml(const char* config_toml, isc3_env_id* out);
+/* isc3_env_create with the default def and config TOML text (NULL: defaults). Inline, so the def
+ * records this header's ABI version and size and the library checks them; messages name
+ * isc3_env_create. */
+static inline isc3_status isc3_env_create_toml(const char* config_toml, isc3_env_id* out) {
+  isc3_env_def d = isc3_default_env_def();
+  d.config_toml = config_toml;
+  return isc3_env_create(&d, out);
+}
 ISC3_API isc3_status isc3_env_destroy(isc3_env_id env);
 ISC3_API int isc3_env_is_valid(isc3_env_id env);
 
@@ -240,6 +255,29 @@ ISC3_API isc3_status isc3_vec_step_gain(isc3_vec_id vec, const float* k /* n */,
                                         float* update_obs /* n x 3 */);
 ISC3_API isc3_status isc3_vec_step(isc3_vec_id vec, const int32_t* a, const float* k, isc3_step_info* info,
                                    float* update_obs, float* gain_obs);
+
+/* ------------------------------------------------------------------ model: one definition, many envs
+ * A model is what every env of one def shares, made once (MuJoCo's mjModel beside each env's
+ * mjData): the config, parsed and checked, the trajectories and the learned modules' weights, each
+ * file read once by isc3_model_create. It is immutable. An env or vector env made from it owns only
+ * its mutable state (plant, channel, recurrent states, activations) and plays, bit for bit, like one
+ * that isc3_env_create / isc3_vec_create make from the same def.
+ * Reference-counted: every env and vector env made from a model keeps the shared state alive.
+ * isc3_model_destroy may be called at any time, also while its envs are being used: the model handle
+ * is stale from then on (no new envs from it), its envs keep working, and the shared state is freed
+ * with the last of them. */
+
+/* Reads and checks the def as isc3_env_create does (the same checks and statuses). On failure *out is
+ * null. */
+ISC3_API isc3_status isc3_model_create(const isc3_env_def* def, isc3_model_id* out);
+ISC3_API isc3_status isc3_model_destroy(isc3_model_id model);
+ISC3_API int isc3_model_is_valid(isc3_model_id model);
+/* A new environment of the model (reads no config, trajectory or model file). On failure *out is
+ * null. */
+ISC3_API isc3_status isc3_env_create_from_model(isc3_model_id model, isc3_env_id* out);
+/* A new vector env of n envs of the model on `threads` worker threads (the ranges and semantics of
+ * isc3_vec_create). On failure *out is null. */
+ISC3_API isc3_status isc3_vec_create_from_model(isc3_model_id model, int32_t n, int32_t threads, isc3_vec_id* out);
 
 #ifdef __cplusplus
 }

@@ -101,7 +101,7 @@ test('loading through ISC3_LIBRARY, the source tree and an install prefix', need
   let out = node(`const i = require(${JSON.stringify(here)}); console.log(i.libraryPath(), i.version().abi)`,
     Object.assign({}, base, { ISC3_LIBRARY: lib }), d.root);
   assert.equal(out.status, 0, out.stderr);
-  assert.equal(out.stdout.trim(), `${lib} 2`);
+  assert.equal(out.stdout.trim(), `${lib} 3`);  // the ABI of this binding (index.js) and of the library
   // The source tree: a copy of the package beside build/lib/libisc3.so.
   fs.copyFileSync(path.join(here, 'index.js'), path.join(d.pkg, 'index.js'));
   fs.mkdirSync(path.dirname(d.treeLib), { recursive: true });

@@ -9,6 +9,8 @@ Views on one environment (see docs/python.md):
   ``reset(*, seed=None, options=None) -> (obs, info)``, ``step(a) -> (obs, r, terminated, truncated, info)``.
 * ``VectorEnv``: n environments stepped on the library's thread pool, two-phase like the C ABI, with
   auto-reset; env i equals a single env seeded seed + i.
+* ``Model``: one definition read once (config, trajectories, learned weights) and shared by the envs made
+  from it, ``ParallelEnv(model=m)`` and ``VectorEnv(n, model=m)``.
 * ``isc3.gym`` (needs gymnasium): ``gymnasium.Env`` subclasses, registered as ``isc3/TeleopGain-v0`` and
   ``isc3/TeleopUpdate-v0``; ``isc3.pettingzoo`` (needs pettingzoo): ``parallel_env()``, a
   ``pettingzoo.ParallelEnv``. Neither is imported by ``import isc3``.
@@ -27,12 +29,12 @@ from ._ffi import (ABI_VERSION, AGENTS, GAIN_OBS_DIM, GAIN_POLICIES, LIBRARY_ENV
                    LibraryNotFound, StaleHandle, StateError, _Def, _Id, _Info, _Space, _Version, find_library,
                    install_prefix_libraries, library_path, load_library, source_tree_library, version)
 from ._values import _np
-from .env import ParallelEnv, SingleAgentEnv
+from .env import Model, ParallelEnv, SingleAgentEnv
 from .spaces import Box, Discrete
 from .vector import VectorEnv
 
 __version__ = "0.1.0"
 
 __all__ = ["Isc3Error", "InvalidArgument", "StaleHandle", "ConfigError", "IoError", "StateError", "LibraryNotFound",
-           "ParallelEnv", "SingleAgentEnv", "VectorEnv", "Box", "Discrete", "version", "load_library",
+           "Model", "ParallelEnv", "SingleAgentEnv", "VectorEnv", "Box", "Discrete", "version", "load_library",
            "find_library", "library_path"]

@@ -13,7 +13,7 @@ import sys
 import sysconfig
 from pathlib import Path
 
-ABI_VERSION = 2
+ABI_VERSION = 3
 PSNR_FROM_CONFIG = -1e9
 UPDATE_POLICIES = ("external", "always", "every_s", "model")
 GAIN_POLICIES = ("external", "fixed", "model")
@@ -42,7 +42,7 @@ class InvalidArgument(Isc3Error, ValueError):
 
 
 class StaleHandle(Isc3Error):
-    """ISC3_ERR_STALE_HANDLE: the environment was closed."""
+    """ISC3_ERR_STALE_HANDLE: the environment (or the model an env is made from) was closed."""
 
 
 class ConfigError(Isc3Error, ValueError):
@@ -123,6 +123,11 @@ _SIGNATURES = {
     "isc3_vec_step_gain": ([_Id, C.POINTER(C.c_float), C.POINTER(_Info), C.POINTER(C.c_float)], _st),
     "isc3_vec_step": ([_Id, C.POINTER(C.c_int32), C.POINTER(C.c_float), C.POINTER(_Info), C.POINTER(C.c_float),
                        C.POINTER(C.c_float)], _st),
+    "isc3_model_create": ([C.POINTER(_Def), C.POINTER(_Id)], _st),
+    "isc3_model_destroy": ([_Id], _st),
+    "isc3_model_is_valid": ([_Id], C.c_int),
+    "isc3_env_create_from_model": ([_Id, C.POINTER(_Id)], _st),
+    "isc3_vec_create_from_model": ([_Id, C.c_int32, C.c_int32, C.POINTER(_Id)], _st),
 }
 
 # ------------------------------------------------------------------ finding the library

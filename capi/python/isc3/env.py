@@ -1,6 +1,7 @@
 """One environment, two views: ``ParallelEnv`` (both agents act every step, PettingZoo-Parallel style)
 and ``SingleAgentEnv`` (one agent, the other a built-in policy, Gymnasium style). Both own a ``_Handle``,
-the C environment. ``isc3.gym`` and ``isc3.pettingzoo`` wrap these views into the real base classes."""
+the C environment. ``Model`` is what many environments of one definition share, read once.
+``isc3.gym`` and ``isc3.pettingzoo`` wrap these views into the real base classes."""
 from __future__ import annotations
 
 import ctypes as C
@@ -12,7 +13,7 @@ from ._ffi import (AGENTS, GAIN_OBS_DIM, GAIN_POLICIES, PSNR_FROM_CONFIG, UPDATE
 from ._values import _array, _int, _np, _SeedSequence, _seed, _text, _to_float_action, _to_int_action
 from .spaces import _space
 
-__all__ = ["ParallelEnv", "SingleAgentEnv"]
+__all__ = ["Model", "ParallelEnv", "SingleAgentEnv"]
 
 
 def _env_def(config_toml, config_path, psnr_db, episode_slots, update_policy=None, gain_policy=None):
@@ -75,15 +76,56 @@ class _Owner:
             pass
 
 
-class _Handle(_Owner):
-    """Owns one C environment."""
+class Model(_Owner):
+    """What every environment of one definition shares (C ABI ``isc3_model_*``): the config, the trajectories
+    and the learned modules' weights, each file read once, here. Immutable, so envs may be made from it on any
+    threads. ``ParallelEnv(model=m)`` and ``VectorEnv(n, model=m)`` make envs from it without reading a file
+    again; they play bit for bit like envs made from the same arguments. The arguments are those of
+    ``ParallelEnv`` plus the agents' policies (``update_policy``, ``gain_policy``: a built-in name or "model").
+    ``close()`` may come at any time: the envs already made keep what they share alive (the library counts
+    them); a new env from a closed model raises ``StaleHandle``."""
 
-    def __init__(self, config_toml=None, config_path=None, psnr_db=None, episode_slots=None, update_policy=None,
+    def __init__(self, config_toml=None, *, config_path=None, psnr_db=None, episode_slots=None, update_policy=None,
                  gain_policy=None):
         lib = load_library()
-        d, self._keep = _env_def(config_toml, config_path, psnr_db, episode_slots, update_policy, gain_policy)
+        d, _ = _env_def(config_toml, config_path, psnr_db, episode_slots, update_policy, gain_policy)
+        mid = _Id()
+        check(lib.isc3_model_create(C.byref(d), C.byref(mid)))  # the library copies what d points to
+        self.id = mid  # owned only once created
+
+    @property
+    def closed(self):
+        return self._closed
+
+    def _destroy(self):
+        check(_ffi._lib.isc3_model_destroy(self.id))
+
+
+def _model_id(model, **definition):
+    """The handle of ``model`` for the *_create_from_model calls. A model comes with its own definition:
+    giving definition arguments too is refused, naming them."""
+    if not isinstance(model, Model):
+        raise TypeError(f"model must be an isc3.Model, got {type(model).__name__}")
+    given = [name for name, value in definition.items() if value is not None]
+    if given:
+        raise TypeError(f"give model or {', '.join(given)}, not both (the envs of a model use its definition)")
+    return model.id
+
+
+class _Handle(_Owner):
+    """Owns one C environment, made from the definition's arguments or from ``model``."""
+
+    def __init__(self, config_toml=None, config_path=None, psnr_db=None, episode_slots=None, update_policy=None,
+                 gain_policy=None, model=None):
+        lib = load_library()
         eid = _Id()
-        check(lib.isc3_env_create(C.byref(d), C.byref(eid)))
+        if model is None:
+            d, self._keep = _env_def(config_toml, config_path, psnr_db, episode_slots, update_policy, gain_policy)
+            check(lib.isc3_env_create(C.byref(d), C.byref(eid)))
+        else:
+            mid = _model_id(model, config_toml=config_toml, config_path=config_path, psnr_db=psnr_db,
+                            episode_slots=episode_slots)
+            check(lib.isc3_env_create_from_model(mid, C.byref(eid)))
         self.id = eid  # owned only once created
         self.uo = (C.c_float * UPDATE_OBS_DIM)()
         self.go = (C.c_float * GAIN_OBS_DIM)()
@@ -160,15 +202,18 @@ class ParallelEnv:
     packet: [x̃ - x̄ (3, mm), whether a packet arrived in the last slot, σ²]; its action applies in the
     next slot after the update decision. (The exact same-slot observation needs the two-phase
     calls, which ``SingleAgentEnv`` and the C API offer.)
+
+    ``model``: an ``isc3.Model`` to make the env from (instead of the definition's arguments), sharing
+    its loaded files with every other env of that model.
     """
 
     metadata = {"name": "isc3_teleop_v0", "render_modes": ["rgb_array"], "render_fps": 120}
     possible_agents = list(AGENTS)
 
-    def __init__(self, config_toml=None, *, config_path=None, psnr_db=None, episode_slots=None,
+    def __init__(self, config_toml=None, *, config_path=None, psnr_db=None, episode_slots=None, model=None,
                  render_mode=None, render_size=(640, 480)):
         self.render_mode, self.render_size = _check_render_mode(render_mode, render_size)
-        self._h = _Handle(config_toml, config_path, psnr_db, episode_slots)
+        self._h = _Handle(config_toml, config_path, psnr_db, episode_slots, model=model)
         self.metadata = dict(type(self).metadata, render_fps=self._h.slot_hz)  # one step is one slot
         self._seeds = _SeedSequence()
         self.agents = []

@@ -4,7 +4,8 @@
 ``"gain"`` (Rx, Box(1) k in [-1, 1]) over ``isc3.ParallelEnv``: both act in every step, so the gain agent
 sees the Rx state before the next slot's packet (``isc3_env_next_gain_obs``, docs/python.md).
 ``env(**kw)`` is the same as an AEC env (PettingZoo's ``parallel_to_aec``). Keyword arguments:
-``config_toml``, ``config_path``, ``psnr_db``, ``episode_slots``, ``render_mode``, ``render_size``.
+``config_toml``, ``config_path``, ``psnr_db``, ``episode_slots``, ``model`` (an ``isc3.Model`` instead of
+the four before), ``render_mode``, ``render_size``.
 """
 from __future__ import annotations
 
@@ -28,10 +29,10 @@ class TeleopParallelEnv(_PettingZooParallelEnv):
     metadata = {"name": "isc3_teleop_v0", "render_modes": ["rgb_array"], "render_fps": 120,
                 "is_parallelizable": True}
 
-    def __init__(self, config_toml=None, *, config_path=None, psnr_db=None, episode_slots=None, render_mode=None,
-                 render_size=(640, 480)):
+    def __init__(self, config_toml=None, *, config_path=None, psnr_db=None, episode_slots=None, model=None,
+                 render_mode=None, render_size=(640, 480)):
         self._env = ParallelEnv(config_toml, config_path=config_path, psnr_db=psnr_db, episode_slots=episode_slots,
-                                render_mode=render_mode, render_size=render_size)
+                                model=model, render_mode=render_mode, render_size=render_size)
         self.render_mode = render_mode
         self.metadata = dict(type(self).metadata, render_fps=self._env.metadata["render_fps"])
         self.possible_agents = list(self._env.possible_agents)

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from . import _ffi
 from ._ffi import GAIN_OBS_DIM, UPDATE_OBS_DIM, InvalidArgument, _Id, _Info, check, load_library
 from ._values import _int, _np, _seed, _to_float_action, _to_int_action
-from .env import _env_def, _info_dict, _Owner
+from .env import _env_def, _info_dict, _model_id, _Owner
 
 __all__ = ["VectorEnv"]
 
@@ -25,18 +25,25 @@ class VectorEnv(_Owner):
     observation row is already the first of its next episode. ``reset(seed)``: env i is seeded seed + i
     and equals a single env reset with seed + i. Arrays are numpy (float32, bool) when numpy imports,
     else lists of rows; ``infos`` is a list of n dicts. Actions are a list or tuple of n, or an array of
-    shape (n,) (gain actions also (n, 1)).
+    shape (n,) (gain actions also (n, 1)). ``model``: an ``isc3.Model`` to make the n envs from (instead of
+    the definition's arguments).
     """
 
-    def __init__(self, n, *, threads=None, config_toml=None, config_path=None, psnr_db=None, episode_slots=None):
+    def __init__(self, n, *, threads=None, config_toml=None, config_path=None, psnr_db=None, episode_slots=None,
+                 model=None):
         lib = load_library()
         n = _int(n, "n", 1, 65536)
         if threads is None:
             threads = max(1, min(n, os.cpu_count() or 1))
         threads = _int(threads, "threads", 1, 256)
-        d, self._keep = _env_def(config_toml, config_path, psnr_db, episode_slots)
         vid = _Id()
-        check(lib.isc3_vec_create(C.byref(d), int(n), int(threads), C.byref(vid)))
+        if model is None:
+            d, self._keep = _env_def(config_toml, config_path, psnr_db, episode_slots)
+            check(lib.isc3_vec_create(C.byref(d), int(n), int(threads), C.byref(vid)))
+        else:
+            mid = _model_id(model, config_toml=config_toml, config_path=config_path, psnr_db=psnr_db,
+                            episode_slots=episode_slots)
+            check(lib.isc3_vec_create_from_model(mid, int(n), int(threads), C.byref(vid)))
         self.id = vid  # owned only once created
         size = C.c_int32()
         check(lib.isc3_vec_size(self.id, C.byref(size)))

@@ -150,14 +150,10 @@ Eigen::Vector3d SfrStreamingReconstructor::predict() {
   return y1_mm_;
 }
 
+// A copy: the stepper's rest state and buffers come along, so a clone costs no encoder steps (the Tx's
+// copy of the Rx clones it every slot with the feedback link).
 std::unique_ptr<Reconstructor> SfrStreamingReconstructor::clone() const {
-  auto r = std::make_unique<SfrStreamingReconstructor>(step_.model_ptr());
-  r->state_.h = state_.h;
-  r->state_.c = state_.c;
-  r->u_ = u_;
-  r->decoded_ = decoded_;
-  r->y1_mm_ = y1_mm_;
-  return r;
+  return std::make_unique<SfrStreamingReconstructor>(*this);
 }
 
 SfrWindowedReconstructor::SfrWindowedReconstructor(std::shared_ptr<const SfrModel> model)
@@ -185,11 +181,7 @@ void SfrWindowedReconstructor::push(const Eigen::Vector3d& v_mm) {
 }
 
 std::unique_ptr<Reconstructor> SfrWindowedReconstructor::clone() const {
-  auto r = std::make_unique<SfrWindowedReconstructor>(step_.model_ptr());
-  r->ring_ = ring_;
-  r->head_ = head_;
-  r->y1_mm_ = y1_mm_;
-  return r;
+  return std::make_unique<SfrWindowedReconstructor>(*this);
 }
 
 // ------------------------------------------------------------------------------------------------

@@ -8,7 +8,7 @@
 #      assets/models/classic-dc{15,30,50,100}.scheme.toml and classic-fb-dc{15,30,50}.scheme.toml;
 #   4. the feedback-delay study on val/: the event trigger (the SFR, or a Kalman filter with accel 0.3)
 #      against the periodic sender at DC 0.15 and 0.3, for the oracle (the Rx's state known) and the
-#      delays DELAYS with no loss ->
+#      delays DELAYS with no loss, and the one-way link (the Tx's noise-free copy), thresholds STUDY_THRS ->
 #      docs/results/classic/headroom.csv (docs/experiments/feedback_delay.md).
 #   scripts/classic_frontier.sh        (STEPS="1 2 3 4"; after scripts/build.sh and the data of
 #                                       scripts/ship_models.sh step 1)
@@ -23,7 +23,8 @@ FB_DELAY=${FB_DELAY:-5}
 FB_LOSS=${FB_LOSS:-0.05}
 ACCELS="0.03 0.1 0.3 1"
 THRS="0.5 0.75 1 1.5 2 3 4 6 8 12 16 24 32 48 64 96"
-DELAYS="1 2 5 10 20"
+STUDY_THRS="1 2 3 4 6 8 12 16 24 32 48 64"
+DELAYS="1 5 20"
 PY=/usr/bin/python3
 ARGS="--psnr 10,20,30,40,50 --trajectories $DATA/val --seeds 2 --slots 1200 --threads 2 --strict"
 start=$(date +%s)
@@ -40,9 +41,9 @@ periodic_specs() {
   done
   echo "${s#,}"
 }
-event_specs() {  # $1: the Kalman filters' process noises
+event_specs() {  # $1: the Kalman filters' process noises, $2: the thresholds
   local s=""
-  for t in $THRS; do
+  for t in $2; do
     s="$s,skip_error:thr=$t,sched=1"
     for a in $1; do s="$s,kalman_event:thr=$t,accel=$a,sched=1"; done
   done
@@ -64,7 +65,7 @@ fi
 if has_step 2; then
   feedback_config "$OUT/feedback.toml" "$FB_DELAY" "$FB_LOSS"
   [ -f "$RES/val_feedback.summary.csv" ] ||
-    "$BIN" --config "$OUT/feedback.toml" --progress eval --schemes "$(event_specs "$ACCELS")" $ARGS \
+    "$BIN" --config "$OUT/feedback.toml" --progress eval --schemes "$(event_specs "$ACCELS" "$THRS")" $ARGS \
       --out "$OUT/val_feedback.csv" > "$OUT/val_feedback.txt"
   [ -f "$RES/val_feedback.summary.csv" ] || cp "$OUT/val_feedback.summary.csv" "$RES/val_feedback.summary.csv"
   stamp "feedback candidates on val/ (delay $FB_DELAY slots, loss $FB_LOSS)"
@@ -91,17 +92,19 @@ fi
 if has_step 4; then
   SARGS="--psnr 20,30,40 --trajectories $DATA/val --seeds 2 --slots 1200 --threads 2 --strict"
   labels=""
-  for d in oracle $DELAYS; do
+  for d in oracle $DELAYS oneway; do
     f="$OUT/delay_$d.csv"
     if [ ! -f "$RES/delay_$d.summary.csv" ]; then
       if [ "$d" = oracle ]; then
-        specs=$(for t in $THRS; do printf 'skip_error:thr=%s,sched=1,oracle=1,kalman_event:thr=%s,accel=0.3,sched=1,oracle=1,' "$t" "$t"; done)
+        specs=$(for t in $STUDY_THRS; do printf 'skip_error:thr=%s,sched=1,oracle=1,kalman_event:thr=%s,accel=0.3,sched=1,oracle=1,' "$t" "$t"; done)
         "$BIN" --progress eval --schemes "${specs%,}" $SARGS --out "$f" > /dev/null
         # The headroom table reads the oracle's rows under the candidates' names.
         sed -i 's/,oracle=1//' "${f%.csv}.summary.csv"
+      elif [ "$d" = oneway ]; then
+        "$BIN" --progress eval --schemes "$(event_specs 0.3 "$STUDY_THRS")" $SARGS --out "$f" > /dev/null
       else
         feedback_config "$OUT/delay_$d.toml" "$d" 0
-        "$BIN" --config "$OUT/delay_$d.toml" --progress eval --schemes "$(event_specs 0.3)" $SARGS --out "$f" > /dev/null
+        "$BIN" --config "$OUT/delay_$d.toml" --progress eval --schemes "$(event_specs 0.3 "$STUDY_THRS")" $SARGS --out "$f" > /dev/null
       fi
       cp "${f%.csv}.summary.csv" "$RES/delay_$d.summary.csv"
     fi
@@ -111,6 +114,7 @@ if has_step 4; then
     labels="$labels d$d=$OUT/delay_${d}_all.csv"
   done
   labels=${labels//doracle=/oracle=}
+  labels=${labels//doneway=/oneway=}
   $PY scripts/classic_select.py headroom --results $labels --target-dc 0.15 --target-dc 0.3 --out "$RES/headroom.csv" \
     | tee "$OUT/headroom.md"
   stamp "wrote $RES/headroom.csv"

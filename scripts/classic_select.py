@@ -221,12 +221,14 @@ def interp(rows, target):
 
 
 def label_key(label):
-    """oracle sorts as delay -1, dN as N."""
+    """oracle sorts as delay -1, dN as N, oneway (no feedback: the Tx's noise-free copy) last."""
     if label == "oracle":
         return -1
+    if label == "oneway":
+        return 10 ** 9
     if label.startswith("d") and label[1:].isdigit():
         return int(label[1:])
-    fail(f"--results: label {label!r} is neither 'oracle' nor d<delay in slots>")
+    fail(f"--results: label {label!r} is none of 'oracle', d<delay in slots>, 'oneway'")
 
 
 def parse_results(items):
@@ -309,7 +311,7 @@ def main():
     c.add_argument("--command", default="isc3 eval", help="the evaluation's command, for the text")
     h = ps["headroom"]
     h.add_argument("--results", nargs="+", required=True, metavar="LABEL=PATH",
-                   help="one results CSV per feedback delay: oracle=PATH, d0=PATH, d5=PATH, ...")
+                   help="one results CSV per feedback delay: oracle=PATH, d0=PATH, d5=PATH, ..., oneway=PATH")
     h.add_argument("--target-dc", type=float, action="append", required=True)
     h.add_argument("--out", required=True, help="the table CSV to write")
     a = ap.parse_args()

@@ -172,6 +172,9 @@ RATE_VARIANT = re.compile(r"^rate_(?:(.+?)_)?dc(\d+)/(.+)$")
 FRONTIER_POINTS = ["case1", "case1:gain=15", "case1:sched=1", "kalman", "kalman:sched=1", "kalman_ff", "case3"]
 # The shipped rate points (docs/shipped.md), drawn as stars joined over their DC, and the paper's configuration.
 SHIPPED = ["hr-madrl-dc15", "hr-madrl-dc30", "hr-madrl-dc50"]
+# The classical designs (docs/classic.md), each family joined over its DC: one-way, and with the feedback link.
+CLASSIC = {"classic-dc": ("classic-dc15/30/50/100 (best fixed design, one-way)", "navy", "s"),
+           "classic-fb-dc": ("classic-fb-dc15/30/50 (with the feedback link)", "seagreen", "D")}
 
 
 def read_bound(path):
@@ -232,6 +235,12 @@ def plot_frontier(g, tuning, bound, path):
             for d, e, n in ship:
                 ax.annotate(n.replace("hr-madrl-", ""), (d, e), fontsize=7, color="crimson", xytext=(4, -9),
                             textcoords="offset points")
+        for prefix, (label, color, marker) in CLASSIC.items():
+            pts = sorted((mean_ci([r["dc"] for r in g[n][p]])[0], mean_ci([r["se"] for r in g[n][p]])[0])
+                         for n in g if n.startswith(prefix) and n[len(prefix):].isdigit() and p in g[n])
+            if pts:
+                ax.plot([d for d, _ in pts], [e for _, e in pts], "-", marker=marker, color=color, markersize=5, lw=1.2,
+                        label=label, zorder=4)
         if "hr-madrl" in g and p in g["hr-madrl"] and not seeds_of(g["hr-madrl"]):
             ax.plot([mean_ci([r["dc"] for r in g["hr-madrl"][p]])[0]], [mean_ci([r["se"] for r in g["hr-madrl"][p]])[0]],
                     "*", color="crimson", markerfacecolor="none", markersize=12, label="hr-madrl (the paper's configuration)")
@@ -491,7 +500,8 @@ def main():
         md += ["## The frontier", "",
                "Per PSNR: the tuned baselines (grey lines: " + ", ".join(tuning) + "), fixed points (open markers), "
                "the shipped rate points hr-madrl-dc15/30/50 (red stars, joined over their DC) and the paper's "
-               "configuration hr-madrl (open red star), each learned scheme's training seeds (small) and their "
+               "configuration hr-madrl (open red star), the classical designs of docs/classic.md (navy: one-way; "
+               "green: with the feedback link), each learned scheme's training seeds (small) and their "
                "mean (large), the rate knob's runs joined over their target duty cycle"
                + (f", and the receiver references of docs/rl.md from `{a.bound}` (black: the estimation error of "
                   "the best constant-velocity Kalman filter on every S-th sample or on an event trigger, without the "

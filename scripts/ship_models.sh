@@ -164,7 +164,8 @@ if has_step 5; then
   done
 
   # The short checks: one generated trajectory, 2 seeds, 20 and 40 dB, every shipped learned scheme.
-  CHECK_SCHEMES="hr-madrl-dc15 hr-madrl-dc30 hr-madrl-dc50 hr-madrl case3 case5 case6 case7 scpc semccc"
+  CHECK_SCHEMES="hr-madrl-dc15 hr-madrl-dc30 hr-madrl-dc50 hr-madrl case3 case5 case6 case7 scpc semccc
+    classic-dc15 classic-dc30 classic-dc50 classic-dc100 classic-fb-dc15 classic-fb-dc30 classic-fb-dc50"
   [ -f "$OUT/check-data/manifest.json" ] ||
     "$BIN" data generate --out "$OUT/check-data" --seed 5 --samples 14400 --test-fraction 0.5 --val-fraction 0 > /dev/null
   "$BIN" eval --schemes "$(echo $CHECK_SCHEMES | tr ' ' ',')" --psnr 20,40 --trajectories "$OUT/check-data/test" --seeds 2 \

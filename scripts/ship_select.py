@@ -124,7 +124,7 @@ def row_text(s, scheme, psnrs):
 
 
 def fixed_schemes(s):
-    return sorted({n for (n, _) in s if n.startswith(("case1", "case2", "kalman", "every_s_sfr"))})
+    return sorted({n for (n, _) in s if n.startswith(("case1", "case2", "kalman", "every_s_sfr", "classic-dc"))})  # one-way designs: the learned points have no feedback
 
 
 def dominating(s, scheme, p, margin=0.05):
@@ -154,6 +154,9 @@ def table(s, name, psnrs):
     head = "| scheme | " + " | ".join(f"{p:g} dB" for p in psnrs) + " |\n|---|" + "---|" * len(psnrs) + "\n"
     rows = [(name, name), ("hr-madrl (the paper's)", "hr-madrl"), ("Case 1", "case1"),
             ("Case 1, schedule", "case1:sched=1"), ("Kalman, schedule", "kalman:sched=1")]
+    if name.startswith("hr-madrl-dc"):  # the classical designs at the same target DC (docs/classic.md)
+        dc = name[len("hr-madrl-dc"):]
+        rows += [(f"classic-dc{dc} (one-way)", f"classic-dc{dc}"), (f"classic-fb-dc{dc} (feedback)", f"classic-fb-dc{dc}")]
     body = ""
     for label, scheme in rows:
         if any((scheme, p) in s for p in psnrs):
@@ -294,7 +297,8 @@ def cmd_seeds(a):
 RESULTS_ORDER = ["hr-madrl-dc15", "hr-madrl-dc30", "hr-madrl-dc50", "hr-madrl", "case3", "case4", "case5", "case6",
                  "case7", "hr-madrl_ff", "case1", "case1:sched=1", "case2:s=2", "case2:s=3", "case2:s=4", "kalman",
                  "kalman:sched=1", "kalman_ff", "every_s_sfr", "skip_error", "scpc", "semccc", "deadband_hold",
-                 "deadband_pred", "send_on_delta", "mirror", "noise_free"]
+                 "deadband_pred", "send_on_delta", "mirror", "kalman_event", "noise_free", "classic-dc15", "classic-dc30",
+                 "classic-dc50", "classic-dc100", "classic-fb-dc15", "classic-fb-dc30", "classic-fb-dc50"]
 
 
 def grid(s, fmt, names, psnrs):
@@ -357,7 +361,8 @@ def cmd_shipped(a):
     """docs/shipped.md's tables: the shipped schemes beside the references, S_e (DC), test/ and fast handwriting,
     and for each rate point the fixed schemes with a DC at or below its own and an S_e more than 5 % below."""
     names = ["hr-madrl-dc15", "hr-madrl-dc30", "hr-madrl-dc50", "hr-madrl", "case3", "case5", "case6", "case7",
-             "case1", "case1:sched=1", "kalman:sched=1"]
+             "case1", "case1:sched=1", "kalman:sched=1", "classic-dc15", "classic-dc30", "classic-dc50", "classic-dc100",
+             "classic-fb-dc15", "classic-fb-dc30", "classic-fb-dc50"]
     both = lambda r: f"{r['se_mm']:.1f} ({r['dc']:.2f})"
     out = []
     for _, label, path in path_kinds(a):

@@ -23,9 +23,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The shipped learned schemes: each must have its check file.
-const std::vector<std::string> kShipped = {"hr-madrl-dc15", "hr-madrl-dc30", "hr-madrl-dc50", "hr-madrl", "case3",
-                                           "case5",         "case6",         "case7",         "scpc",     "semccc"};
+// The shipped learned schemes and the classical designs chosen on val/ (docs/classic.md): each must have
+// its check file.
+const std::vector<std::string> kShipped = {
+    "hr-madrl-dc15", "hr-madrl-dc30", "hr-madrl-dc50", "hr-madrl",        "case3",           "case5",
+    "case6",         "case7",         "scpc",          "semccc",          "classic-dc15",    "classic-dc30",
+    "classic-dc50",  "classic-dc100", "classic-fb-dc15", "classic-fb-dc30", "classic-fb-dc50"};
 
 struct Check {
   double psnr_db = 0, dc = 0, se_mm = 0;

@@ -44,6 +44,8 @@ def check_rates():
     from classic_select import rate_for
     check(abs(rate_for(0.15, 1200, 80) - 0.0892857) < 1e-7, "rate_for(0.15, 1200, 80)")
     check(rate_for(1, 1200, 80) == 1, "rate_for(1, ...) = 1")
+    from classic_select import label_key
+    check(label_key("oracle") < label_key("d0") < label_key("d20") < label_key("oneway"), "headroom labels: oracle, delays, oneway")
     out = run("rates", "--slots", "1200", "--warmup", "80").stdout.splitlines()
     check(out == ["0.15 0.0892857", "0.3 0.25", "0.5 0.464286", "1 1"], "rates: " + str(out))
 

@@ -39,10 +39,13 @@ using namespace isc3;
 
 #if defined(__x86_64__)
 #include <immintrin.h>
+#include "tests/support/bench_stats.hpp"
 #define ISC3_BENCH_RELAX() _mm_pause()
 #else
 #define ISC3_BENCH_RELAX() std::this_thread::yield()
 #endif
+
+using isc3::test_support::median;
 
 namespace {
 
@@ -276,12 +279,6 @@ struct FloorTimes {
 FloorTimes& floor_times() {
   static FloorTimes t;
   return t;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n == 0 ? NAN : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 void BM_SlotVsFloor(benchmark::State& st) {

@@ -4,3 +4,4 @@
 add_executable(bench_model_share ${CMAKE_CURRENT_SOURCE_DIR}/bench_model_share.cpp)
 target_link_libraries(bench_model_share PRIVATE isc3)
 target_compile_definitions(bench_model_share PRIVATE ISC3_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(bench_model_share PRIVATE ${PROJECT_SOURCE_DIR})

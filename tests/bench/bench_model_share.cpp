@@ -22,6 +22,10 @@
 #include <vector>
 
 #include "isc3/isc3.h"
+#include "tests/support/bench_stats.hpp"
+
+using isc3::test_support::median;
+using isc3::test_support::status_kb;
 
 namespace {
 
@@ -38,14 +42,6 @@ struct Options {
 struct Figures {
   double make_ms = 0, peak_mb = 0, above_start_mb = 0;
 };
-
-long status_kb(const char* key) {
-  std::ifstream f("/proc/self/status");
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind(key, 0) == 0) return std::atol(line.c_str() + std::strlen(key));
-  return -1;
-}
 
 std::string learned_config(const Options& o) {
   auto file = [&](const char* name) { return "'" + o.models + "/" + name + "'"; };
@@ -132,12 +128,6 @@ bool measure(const std::string& self, const Options& o, const char* way, Figures
   out.peak_mb = peak_kb / 1024.0;
   out.above_start_mb = above_kb / 1024.0;
   return true;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 }  // namespace

@@ -35,9 +35,12 @@
 #include "render/video_writer.hpp"
 #include "tests/support/franka_meshes.hpp"
 #include "tests/support/render_scene.hpp"
+#include "tests/support/bench_stats.hpp"
 
 namespace fs = std::filesystem;
 using namespace isc3;
+
+using isc3::test_support::median;
 
 namespace {
 
@@ -96,12 +99,6 @@ void time_block(Case& c, int frames, int first_frame) {
   c.ffmpeg_ms.push_back(1e3 * (children_cpu_s() - child0) / frames);
   c.add_frame_ms.push_back(1e3 * in_add_frame_s / frames);
   if (c.encode) fs::remove(path);
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 }  // namespace

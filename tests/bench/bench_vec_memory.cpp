@@ -17,18 +17,13 @@
 #include "agents/schemes.hpp"
 #include "core/nn/tensor_file.hpp"
 #include "envs/vector_env.hpp"
+#include "tests/support/bench_stats.hpp"
 
 using namespace isc3;
 
-namespace {
+using isc3::test_support::status_kb;
 
-long status_kb(const char* key) {
-  std::ifstream f("/proc/self/status");
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind(key, 0) == 0) return std::atol(line.c_str() + std::strlen(key));
-  return -1;
-}
+namespace {
 
 Config learned_config() {
   const std::string m = default_models_dir();

@@ -13,18 +13,10 @@ import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCRIPT = os.path.join(ROOT, "scripts", "classic_select.py")
-HEAD = "scheme,psnr_db,episodes,dc,dc_ci95,dc_after_warmup,dc_after_warmup_ci95,se_mm,se_ci95,p95_mm,p95_ci95,max_mm,max_ci95\n"
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from test_ship_select import summary  # noqa: E402  (the summary CSV writer both script tests use)
 R15 = "0.0892857"  # rate_for(0.15, 1200, 80)
 R30 = "0.25"       # rate_for(0.3, 1200, 80)
-
-
-def summary(path, rows):
-    """rows: (scheme, psnr, dc, se)"""
-    with open(path[:-4] + ".summary.csv", "w") as f:
-        f.write(HEAD)
-        for s, p, dc, se in rows:
-            name = f'"{s}"' if "," in s else s
-            f.write(f"{name},{p},10,{dc},0,{dc},0,{se},1.0,0,0,0,0\n")
 
 
 def run(*args, ok=True):

@@ -8,17 +8,9 @@ const path = require('path');
 const { execFileSync } = require('child_process');
 const isc3 = require('..');
 
-const { SMALL, bits, need } = require('./support');
+const { SMALL, bits, throwsIsc3, need } = require('./support');
 const hex = (f32) => bits(f32).map((u) => u.toString(16).padStart(8, '0')).join(' ');
 
-function throwsIsc3(fn, status, pattern) {
-  assert.throws(fn, (e) => {
-    assert.ok(e instanceof isc3.Isc3Error, `${e && e.name}: ${e && e.message}`);
-    assert.equal(e.status, status, e.message);
-    if (pattern) assert.match(e.message, pattern);
-    return true;
-  });
-}
 
 test('an episode equals episode.js\'s, observation for observation', need, () => {
   const config = '[episode]\nlength_slots = 120\nwarmup_slots = 10\n[env]\npsnr_mode = "fixed"\n';

@@ -7,7 +7,7 @@ const assert = require('node:assert/strict');
 const path = require('path');
 const isc3 = require('..');
 
-const { SMALL, bits, need } = require('./support');
+const { SMALL, bits, throwsIsc3, need } = require('./support');
 const MODELS = path.resolve(__dirname, '..', '..', '..', 'assets', 'models');
 // Every learned module: MINE SFE, streaming LSTM SFR, the D3QN update and TD3 gain agents of hr-madrl.
 const LEARNED = SMALL +
@@ -37,14 +37,6 @@ function vectorRollout(vec, seed, slots) {
   return out;
 }
 
-function throwsIsc3(fn, status, pattern) {
-  assert.throws(fn, (e) => {
-    assert.ok(e instanceof isc3.Isc3Error, `${e && e.name}: ${e && e.message}`);
-    assert.equal(e.status, status, e.message);
-    if (pattern) assert.match(e.message, pattern);
-    return true;
-  });
-}
 
 for (const [name, config] of [['plain', SMALL], ['learned', LEARNED]]) {
   test(`${name}: envs of a model play like envs of the same options`, need, () => {

@@ -216,6 +216,26 @@ if has_step 5; then
       --command "isc3 eval --schemes <the shipped and fixed schemes> $ARGS --trajectories $DATA/test | $UNSEEN/test | $GESTURES/test"
   done
 
+  # The cards of the classical designs (scripts/classic_frontier.sh chose their recipes on val/).
+  for name in classic-dc15 classic-dc30 classic-dc50 classic-dc100 classic-fb-dc15 classic-fb-dc30 classic-fb-dc50; do
+    {
+      echo "# $name"
+      echo
+      echo "The best fixed design at its duty cycle (docs/classic.md): per PSNR a periodic sender or, with the"
+      echo "feedback link, an event trigger; the SFR or a Kalman filter; the gain schedule. Nothing is trained."
+      echo
+      echo "- Data: chosen on val/ of the project's operator dataset (\`isc3 data generate --out $DATA --seed 1\`),"
+      echo "  reported on test/ and on the two kinds of path below; the SFR: assets/models/sfr_lstm.isc3nn."
+      echo "- Seeds: the evaluation's, 2 per trajectory (val/: 5 trajectories, test/: 10); no training seed."
+      echo "- Command: \`scripts/classic_frontier.sh\` (steps 1-3) chose the recipe; \`STEPS=5 scripts/ship_models.sh\`"
+      echo "  wrote this card."
+      echo "- Curves per PSNR band: none (no training)."
+    } > "$OUT/cards/$name.head.md"
+    $PY scripts/ship_select.py card --name "$name" --test "$RES/test.csv" --unseen "$RES/unseen.csv" --gestures "$RES/gestures.csv" --models assets/models \
+      --header "$OUT/cards/$name.head.md" \
+      --command "isc3 eval --schemes <the shipped and fixed schemes> $ARGS --trajectories $DATA/test | $UNSEEN/test | $GESTURES/test"
+  done
+
   # docs/results.md: every scheme's tables from the CSVs above.
   $PY scripts/ship_select.py results --test "$RES/test.csv" --unseen "$RES/unseen.csv" --gestures "$RES/gestures.csv" \
     --header scripts/ship/results_header.md --footer scripts/ship/results_footer.md --out docs/results.md
